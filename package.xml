@@ -1,0 +1,30 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>physint_ros</name>
+  <version>0.1.0</version>
+  <description>
+    Planning and compliant execution of physical interaction with articulated objects
+    (door handles, drawers, sliding doors, buttons, knobs, sliders, books, pick and place):
+    task-oriented hand preshapes, task frame formalism, online grasp-link estimation from
+    F/T and tactile feedback, and a MuJoCo emulation of the hardware.
+  </description>
+  <maintainer email="dev@physint.invalid">physint developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

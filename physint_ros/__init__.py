@@ -1,0 +1,7 @@
+"""physint: task-oriented grasping and compliant physical interaction for ROS 2 Jazzy.
+
+Layers (each importable without the one above it):
+  physint_ros.core  pure Python + numpy + pinocchio (no rclpy, no MuJoCo)
+  physint_ros.sim   MuJoCo emulation of the arm, hand, sensors and objects
+  physint_ros.nodes thin rclpy nodes, one per executable
+"""

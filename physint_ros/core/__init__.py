@@ -1,0 +1,1 @@
+"""Pure-Python core: no rclpy and no MuJoCo import anywhere below this package."""
