@@ -1,0 +1,67 @@
+# Barrett-like three-finger hand (001 Fig. 10; 002 §V) as the emulator builds it.
+# Lengths in metres, angles in radians, poses in the flange frame `ee` unless stated.
+# Joint convention: docs/conventions.md (0 = finger straight along the palm normal,
+# positive = closing toward the palm axis).
+name: barrett
+finger_thickness: 0.025          # the gap test of the planner (DESIGN.md, Gap)
+size_thresholds:                 # DESIGN.md, size classes
+  elongated_ratio: 3.0
+  compact_max: 0.08
+  liftable_max: 0.30
+  small_max: 0.06
+mass: 1.2                        # kg of everything beyond the F/T sensor (palm + fingers)
+center_of_mass: [0.0, 0.0, 0.085]  # in the ft_sensor frame (m), fingers straight
+ft_sensor: {xyz: [0, 0, 0.03], rpy: [0, 0, 0]}
+geometry:
+  palm: {size: [0.09, 0.09, 0.08], center: [0, 0, 0.07]}     # palm box; surface at z = 0.11
+  finger_base:                                               # proximal joint positions
+    f1: [0.025, 0.025, 0.11]
+    f2: [0.025, -0.025, 0.11]
+    f3: [-0.030, 0.0, 0.11]
+  proximal_length: 0.070
+  distal_length: 0.056
+  finger_width: 0.022
+  pad: {rows: 8, cols: 5, pitch: 0.0045, stiffness_kpa_per_mm: 40.0}
+joint_limits:
+  spread: [0.0, 3.1416]
+  prox: [0.0, 2.44]
+  dist: [0.0, 0.84]
+# Ideal preshape -> Barrett posture (001 Fig. 10): pinch and lateral map to
+# cylindrical_precision; every other ideal preshape has its own posture.
+adaptor:
+  hook_power: hook_power
+  hook_precision: hook_precision
+  cylindrical_power: cylindrical_power
+  cylindrical_precision: cylindrical_precision
+  one_finger_frontal: one_finger_frontal
+  one_finger_precision: one_finger_precision
+  pinch: cylindrical_precision
+  lateral: cylindrical_precision
+# Each posture: the preshape joint targets (set before the approach), the closing
+# targets (where the fingers go when told to close; they stop on contact), and the hand
+# frame EMH of the posture (Z = the direction the hand pushes / approaches).
+postures:
+  hook_power:        # palm on the part, f1/f2 curled behind it, f3 folded away
+    joints: {spread: 0.0, f1_prox: 0.6, f1_dist: 0.6, f2_prox: 0.6, f2_dist: 0.6, f3_prox: 1.6, f3_dist: 0.8}
+    close: {f1_prox: 1.4, f1_dist: 0.8, f2_prox: 1.4, f2_dist: 0.8}
+    hand_frame: {xyz: [0.0, 0.0, 0.11], rpy: [0, 0, 0]}
+  hook_precision:    # fingertips of f1/f2 hooked at 90 degrees, contact on the tips
+    joints: {spread: 0.0, f1_prox: 0.0, f1_dist: 1.57, f2_prox: 0.0, f2_dist: 1.57, f3_prox: 1.6, f3_dist: 0.8}
+    close: {}
+    hand_frame: {xyz: [0.0, 0.0, 0.18], rpy: [0, 0, 0]}
+  cylindrical_power: # f1/f2 opposing f3, enveloping; H at the palm-fingertip polyhedron
+    joints: {spread: 0.0, f1_prox: 0.3, f1_dist: 0.2, f2_prox: 0.3, f2_dist: 0.2, f3_prox: 0.3, f3_dist: 0.2}
+    close: {f1_prox: 1.6, f1_dist: 0.84, f2_prox: 1.6, f2_dist: 0.84, f3_prox: 1.6, f3_dist: 0.84}
+    hand_frame: {xyz: [0.0, 0.0, 0.15], rpy: [0, 0, 0]}
+  cylindrical_precision:  # fingertips opposing; H at the fingertip centroid
+    joints: {spread: 0.0, f1_prox: 0.2, f1_dist: 0.5, f2_prox: 0.2, f2_dist: 0.5, f3_prox: 0.2, f3_dist: 0.5}
+    close: {f1_prox: 1.2, f1_dist: 0.84, f2_prox: 1.2, f2_dist: 0.84, f3_prox: 1.2, f3_dist: 0.84}
+    hand_frame: {xyz: [0.0, 0.0, 0.22], rpy: [0, 0, 0]}
+  one_finger_frontal:     # f3 straight, f1/f2 closed away; H at the f3 fingertip end
+    joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 0.0}
+    close: {}
+    hand_frame: {xyz: [-0.030, 0.0, 0.236], rpy: [0, 0, 0]}
+  one_finger_precision:   # f3 bent at the distal joint; H on its pad, Z out of the pad
+    joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 1.57}
+    close: {}
+    hand_frame: {xyz: [-0.002, 0.0, 0.18], rpy: [0, 0, 0]}
