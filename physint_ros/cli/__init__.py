@@ -1,0 +1,1 @@
+"""Command-line tools: physint-plan, physint-run, physint-topic, physint-bench, physint-snapshot."""

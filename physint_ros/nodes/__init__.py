@@ -1,0 +1,1 @@
+"""One thin rclpy node per executable: parameters, QoS, conversions; no math."""

@@ -1,0 +1,2 @@
+"""MuJoCo emulation of the arm, hand, sensors and articulated objects (imports core, never
+the reverse)."""
