@@ -51,7 +51,6 @@ setup(
     maintainer_email='dev@physint.invalid',
     description='Task-oriented grasp and compliant physical interaction for ROS 2 Jazzy',
     license='Apache-2.0',
-    tests_require=['pytest'],
     entry_points={
         'console_scripts': [f'{name} = {target}' for name, target in {**NODES, **TOOLS}.items()],
     },
