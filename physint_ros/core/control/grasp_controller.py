@@ -1,0 +1,355 @@
+"""Grasp controller (001 §4.3.1, eq. 4; 000 §V-A two-step reaching; 002 §IV eq. 5).
+
+The arm law is eq. 4 of 001, `v_H = λ·h(HMH*)` with `HMH* = HMG·(HMG*)⁻¹`, where h is
+the pose vector (translation t, axis-angle uθ) of HMH*: the position-based servoing law
+of 002 eq. 5 with s = (t, uθ), whose L_w⁻¹·uθ = uθ. The twist is that of the hand frame,
+about its origin, in hand axes; the origin moves on a straight line in the world. It is
+rate-limited in the hand frame and sent to the flange as `v_E = EWH·v_H`.
+
+Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
+- reaching: to the pre-grasp (hand at OMP·HMG*⁻¹: G moved back along the approach axis),
+  fingers preshaped; then along the approach axis to the grasp (`approach`), and on hook
+  and one-finger preshapes a guarded overtravel until the F/T feels the part (`guarded`).
+  Reaching uses the model grasp link from the believed object pose.
+- grasping: the arm holds the pose where the approach ended; each finger closes toward its
+  `close` target until its tactile pad reports contact or its joint stalls.
+- interacting: keeps HMG at HMG* on the DOFs Sc constrains, from the *estimated* grasp
+  link, until the task controller reports done or failed.
+A stale wrench (None), or missing tactile when the closing needs it, gives a zero twist.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+import pinocchio as pin
+
+from physint_msgs_py.records import PhysicalInteractionTask
+from physint_ros.core.control.limits import TwistLimiter, TwistLimits
+from physint_ros.core.estimation.grasp_link import GraspLinkState
+
+HOOK_LIKE = ('hook_power', 'hook_precision', 'one_finger_frontal', 'one_finger_precision')
+
+
+@dataclass
+class GraspInputs:
+    world_M_ee: pin.SE3
+    world_M_object: pin.SE3                 # believed pose of O
+    hand_joints: dict[str, float]
+    tactile: dict[str, np.ndarray] | None
+    wrench_hand: np.ndarray | None          # compensated, sensor frame; None = stale
+    grasp_link: GraspLinkState | None       # estimate (None before contact)
+    task_phase: str = 'idle'                # the task controller's phase
+
+
+@dataclass
+class GraspOutputs:
+    twist_ee: np.ndarray                    # (6,) [v; w] of the flange in ee axes
+    finger_targets: dict[str, float]        # hand/command targets
+    phase: str                              # idle | reaching | grasping | interacting | done | failed
+    reason: str = ''
+    # Optional additions (docs/control_api.md):
+    stage: str = ''                         # pregrasp | approach | guarded | closing | holding
+    hMg_model: pin.SE3 | None = None        # model grasp link from the believed object pose
+    twist_hand: np.ndarray = field(default_factory=lambda: np.zeros(6))  # v_H, hand axes
+
+
+def pose_vector(iMj: pin.SE3) -> np.ndarray:
+    """h = (t, uθ) of iMj: translation (m) and axis-angle rotation (rad), 001 eq. 4."""
+    return np.concatenate([np.array(iMj.translation), pin.log3(np.array(iMj.rotation))])
+
+
+def close_targets_from_hand(hand: Any, posture: str) -> dict[str, float]:
+    """The `close` joint targets of `posture` from a hand config mapping
+    (config/hands/*.yaml) or a HandAdaptor-like object (`close_targets(posture)`,
+    `postures`, or a `config` mapping)."""
+    if hand is None:
+        return {}
+    if hasattr(hand, 'close_targets') and callable(hand.close_targets):
+        return {k: float(v) for k, v in hand.close_targets(posture).items()}
+    cfg = hand if isinstance(hand, Mapping) else getattr(hand, 'config', None)
+    postures = None
+    if isinstance(cfg, Mapping):
+        postures = cfg.get('postures')
+    if postures is None:
+        postures = getattr(hand, 'postures', None)
+    if not isinstance(postures, Mapping) or posture not in postures:
+        raise ValueError(f'GraspController: hand has no posture {posture!r} '
+                         f'(postures: {sorted(postures) if isinstance(postures, Mapping) else postures})')
+    entry = postures[posture]
+    close = entry.get('close', {}) if isinstance(entry, Mapping) else getattr(entry, 'close', {})
+    return {k: float(v) for k, v in (close or {}).items()}
+
+
+@dataclass
+class _Finger:
+    joints: list[str]
+    start: dict[str, float]
+    goal: dict[str, float]
+    command: dict[str, float]
+    state: str = 'closing'                  # closing | contact | stalled | closed
+    stall_since: float | None = None
+
+
+class GraspController:
+    """Reach, preshape, grasp and hold the grasp link (module docstring).
+
+    plan: the PhysicalInteractionTask; hand: the hand config mapping or a HandAdaptor
+    (for the `close` targets of the plan's posture; None: no closing).
+    Params: see `DEFAULTS` (gains 1/s, speeds m/s and rad/s, accelerations, tolerances in
+    m and deg, forces in N, pressures in kPa, times in s).
+    """
+
+    DEFAULTS = {
+        'gain': 1.5,                     # λ of eq. 4 while reaching (1/s)
+        'hold_gain': 2.0,                # λ of eq. 4 while interacting (1/s)
+        'v_max': 0.15, 'w_max': 0.6, 'a_max': 0.4, 'alpha_max': 1.5,
+        'v_approach': 0.03,              # speed along the approach axis (m/s)
+        'v_guarded': 0.01,               # speed of the guarded overtravel (m/s)
+        'v_hold': 0.03, 'w_hold': 0.3,   # limits while holding the grasp link
+        'pregrasp_tol_m': 0.004, 'pregrasp_tol_deg': 2.0,
+        'grasp_tol_m': 0.002, 'grasp_tol_deg': 1.0,
+        'guarded_overtravel_m': None,    # None: 0.02 on hook/one-finger preshapes, else 0
+        'contact_force_N': 3.0,          # F/T contact during the approach
+        'reach_collision_force_N': 15.0, # unexpected contact before the pre-grasp
+        'close_speed': 1.0,              # finger closing rate (rad/s)
+        'tactile_contact_kpa': 5.0,      # a pad taxel above this = finger contact
+        'squeeze_rad': 0.08,             # extra closing past the contact (grip force)
+        'stall_error_rad': 0.12, 'stall_time_s': 0.15,
+        'settle_s': 0.2,                 # wait after the last finger stops
+        'use_tactile': True,             # False: fingers stop on stall only
+        'preshape_time_s': 0.0,          # minimum preshape time before the approach
+        'reach_timeout_s': 30.0, 'grasp_timeout_s': 6.0,
+    }
+
+    def __init__(self, plan: PhysicalInteractionTask, hand: Any = None, **params):
+        unknown = set(params) - set(self.DEFAULTS)
+        if unknown:
+            raise ValueError(f'GraspController: unknown parameters {sorted(unknown)}; '
+                             f'expected some of {sorted(self.DEFAULTS)}')
+        self.params = {**self.DEFAULTS, **params}
+        prm = self.params
+        self.plan = plan
+        self.ee_M_hand = plan.hand_frame.to_se3()
+        self.hMg_star = plan.HMG_star.to_se3()
+        self.o_M_g = plan.grasp_frame.to_se3()
+        self.o_M_p = plan.pregrasp_frame.to_se3()
+        self.Sc = np.asarray(plan.Sc, dtype=float)
+        self.preshape = {k: float(v) for k, v in plan.hand_joint_targets.items()}
+        self.close = close_targets_from_hand(hand, plan.hand_posture)
+        overtravel = prm['guarded_overtravel_m']
+        if overtravel is None:
+            overtravel = 0.02 if plan.preshape in HOOK_LIKE else 0.0
+        self.overtravel = float(overtravel)
+        self.reach_limits = TwistLimits(prm['v_max'], prm['w_max'], prm['a_max'],
+                                        prm['alpha_max'])
+        self.limiter = TwistLimiter(self.reach_limits)
+        self.phase = 'idle'
+        self.stage = ''
+        self.reason = ''
+        self._t_phase = 0.0
+        self._t_stage = 0.0
+        self._world_M_hand_goal: pin.SE3 | None = None
+        self._fingers: dict[str, _Finger] = {}
+        self._targets = dict(self.preshape)
+        self._settle_since: float | None = None
+
+    # -- helpers -----------------------------------------------------------------------
+    def model_hMg(self, world_M_ee: pin.SE3, world_M_object: pin.SE3) -> pin.SE3:
+        """HMG from the believed object pose: (wMe·EMH)⁻¹ · wMo · OMG."""
+        return (world_M_ee * self.ee_M_hand).actInv(world_M_object * self.o_M_g)
+
+    def _servo(self, hMh_star: pin.SE3, gain: float, Sc: np.ndarray | None = None) -> np.ndarray:
+        v_h = gain * pose_vector(hMh_star)
+        if Sc is not None:
+            v_h = Sc * v_h
+        return v_h
+
+    def _set_phase(self, phase: str, t: float, reason: str = '') -> None:
+        if phase != self.phase:
+            self.phase = phase
+            self._t_phase = t
+        self.reason = reason
+
+    def _set_stage(self, stage: str, t: float) -> None:
+        if stage != self.stage:
+            self.stage = stage
+            self._t_stage = t
+
+    def _out(self, v_h: np.ndarray | None, t: float, hMg_model: pin.SE3 | None,
+             limits: TwistLimits | None = None) -> GraspOutputs:
+        if v_h is None:
+            v_h_cmd = self.limiter.stop(t)
+        else:
+            if limits is not None:
+                self.limiter.limits = limits
+            v_h_cmd = self.limiter.step(v_h, t)
+        twist_ee = self.ee_M_hand.action @ v_h_cmd
+        return GraspOutputs(twist_ee, dict(self._targets), self.phase, self.reason, self.stage,
+                            hMg_model, v_h_cmd)
+
+    def _within(self, hMh_star: pin.SE3, tol_m: float, tol_deg: float) -> bool:
+        h = pose_vector(hMh_star)
+        return (np.linalg.norm(h[:3]) <= tol_m
+                and np.degrees(np.linalg.norm(h[3:])) <= tol_deg)
+
+    def _start_closing(self, joints_now: Mapping[str, float]) -> None:
+        groups: dict[str, list[str]] = {}
+        for name in self.close:
+            finger = name.split('_')[0]
+            groups.setdefault(finger, []).append(name)
+        self._fingers = {}
+        for finger, names in groups.items():
+            start = {n: float(self._targets.get(n, joints_now.get(n, 0.0))) for n in names}
+            self._fingers[finger] = _Finger(names, start, {n: self.close[n] for n in names},
+                                            dict(start))
+        self._settle_since = None
+
+    def _close_fingers(self, inputs: GraspInputs, t: float, dt: float) -> bool:
+        """Advance every finger; True when all have stopped (contact, stall or closed)."""
+        prm = self.params
+        joints = inputs.hand_joints or {}
+        for finger, f in self._fingers.items():
+            if f.state != 'closing':
+                continue
+            pad = None if inputs.tactile is None else inputs.tactile.get(finger)
+            touched = (prm['use_tactile'] and pad is not None
+                       and float(np.nanmax(np.asarray(pad, dtype=float)))
+                       > prm['tactile_contact_kpa'])
+            lag = max((abs(f.command[n] - joints.get(n, f.command[n])) for n in f.joints),
+                      default=0.0)
+            if lag > prm['stall_error_rad']:
+                f.stall_since = t if f.stall_since is None else f.stall_since
+            else:
+                f.stall_since = None
+            stalled = f.stall_since is not None and t - f.stall_since >= prm['stall_time_s']
+            if touched or stalled:
+                f.state = 'contact' if touched else 'stalled'
+                for n in f.joints:
+                    q = joints.get(n, f.command[n])
+                    sense = np.sign(f.goal[n] - f.start[n]) or 1.0
+                    f.command[n] = float(q + sense * prm['squeeze_rad'])
+                continue
+            done = True
+            for n in f.joints:
+                step = prm['close_speed'] * dt
+                err = f.goal[n] - f.command[n]
+                f.command[n] += float(np.clip(err, -step, step))
+                done &= abs(f.goal[n] - f.command[n]) < 1e-9
+            if done:
+                f.state = 'closed'
+        for f in self._fingers.values():
+            self._targets.update(f.command)
+        return all(f.state != 'closing' for f in self._fingers.values())
+
+    @property
+    def finger_states(self) -> dict[str, str]:
+        return {k: f.state for k, f in self._fingers.items()}
+
+    # -- step --------------------------------------------------------------------------
+    def step(self, inputs: GraspInputs, t: float) -> GraspOutputs:
+        """One control step at time t (s): the flange twist and the finger targets."""
+        prm = self.params
+        t = float(t)
+        dt = 0.0 if not hasattr(self, '_t_last') else max(0.0, t - self._t_last)
+        self._t_last = t
+        hMg_model = self.model_hMg(inputs.world_M_ee, inputs.world_M_object)
+        world_M_hand = inputs.world_M_ee * self.ee_M_hand
+
+        if self.phase in ('done', 'failed'):
+            return self._out(None, t, hMg_model)
+        if inputs.task_phase == 'failed' and self.phase == 'interacting':
+            self._set_phase('failed', t, 'task controller failed')
+            return self._out(None, t, hMg_model)
+        if inputs.task_phase == 'done' and self.phase == 'interacting':
+            self._set_phase('done', t, 'task done')
+            return self._out(None, t, hMg_model)
+        if self.phase == 'idle':
+            self._set_phase('reaching', t)
+            self._set_stage('pregrasp', t)
+            self._targets = dict(self.preshape)
+        if inputs.wrench_hand is None:
+            self.reason = 'wrench stale: holding still'
+            return self._out(None, t, hMg_model)
+        force = float(np.linalg.norm(np.asarray(inputs.wrench_hand)[:3]))
+
+        if self.phase == 'reaching':
+            if t - self._t_phase > prm['reach_timeout_s']:
+                self._set_phase('failed', t, f'reach timeout after {prm["reach_timeout_s"]} s')
+                return self._out(None, t, hMg_model)
+            self.reason = ''
+            hMh_grasp = hMg_model * self.hMg_star.inverse()
+            if self.stage == 'pregrasp':
+                if force > prm['reach_collision_force_N']:
+                    self._set_phase('failed', t, f'unexpected contact while reaching '
+                                                 f'({force:.1f} N)')
+                    return self._out(None, t, hMg_model)
+                world_M_goal = (inputs.world_M_object * self.o_M_p
+                                * self.hMg_star.inverse())
+                hMh_star = world_M_hand.actInv(world_M_goal)
+                if self._within(hMh_star, prm['pregrasp_tol_m'], prm['pregrasp_tol_deg']) \
+                        and t - self._t_phase >= prm['preshape_time_s']:
+                    self._set_stage('approach', t)
+                else:
+                    return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model,
+                                     self.reach_limits)
+            if self.stage in ('approach', 'guarded') and force > prm['contact_force_N']:
+                self._world_M_hand_goal = world_M_hand
+                self._enter_grasping(inputs, t, 'contact on approach')
+                return self._out(None, t, hMg_model)   # guarded move: stop at once
+            if self.stage == 'approach':
+                if self._within(hMh_grasp, prm['grasp_tol_m'], prm['grasp_tol_deg']):
+                    if self.overtravel > 0.0:
+                        self._set_stage('guarded', t)
+                        self._world_M_hand_goal = (
+                            inputs.world_M_object * self.o_M_g * self.hMg_star.inverse()
+                            * pin.SE3(np.eye(3), np.array([0.0, 0.0, self.overtravel])))
+                    else:
+                        self._world_M_hand_goal = world_M_hand
+                        self._enter_grasping(inputs, t, 'at the grasp pose')
+                        return self._out(np.zeros(6), t, hMg_model)
+                else:
+                    lim = TwistLimits(prm['v_approach'], prm['w_max'], prm['a_max'],
+                                      prm['alpha_max'])
+                    return self._out(self._servo(hMh_grasp, prm['gain']), t, hMg_model, lim)
+            if self.stage == 'guarded':
+                hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
+                if self._within(hMh_star, prm['grasp_tol_m'], prm['grasp_tol_deg']):
+                    self._world_M_hand_goal = world_M_hand
+                    self._enter_grasping(inputs, t, 'guarded overtravel done without contact')
+                    return self._out(np.zeros(6), t, hMg_model)
+                lim = TwistLimits(prm['v_guarded'], prm['w_max'], prm['a_max'], prm['alpha_max'])
+                return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model, lim)
+
+        if self.phase == 'grasping':
+            if t - self._t_phase > prm['grasp_timeout_s']:
+                self._set_phase('failed', t, f'grasp timeout after {prm["grasp_timeout_s"]} s')
+                return self._out(None, t, hMg_model)
+            needs_tactile = prm['use_tactile'] and any(
+                f.state == 'closing' for f in self._fingers.values())
+            if needs_tactile and inputs.tactile is None:
+                self.reason = 'tactile stale: holding still'
+                return self._out(None, t, hMg_model)
+            all_stopped = self._close_fingers(inputs, t, dt)
+            if all_stopped:
+                self._settle_since = t if self._settle_since is None else self._settle_since
+                if t - self._settle_since >= prm['settle_s']:
+                    states = ', '.join(f'{k}: {v}' for k, v in self.finger_states.items())
+                    self._set_phase('interacting', t, f'grasped ({states})' if states
+                                    else 'grasped')
+                    self._set_stage('holding', t)
+            hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
+            lim = TwistLimits(prm['v_hold'], prm['w_hold'], prm['a_max'], prm['alpha_max'])
+            return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model, lim)
+
+        # interacting: eq. 4 on the constrained DOFs, from the estimated grasp link
+        hMg = inputs.grasp_link.hMg if inputs.grasp_link is not None else hMg_model
+        hMh_star = hMg * self.hMg_star.inverse()
+        lim = TwistLimits(prm['v_hold'], prm['w_hold'], prm['a_max'], prm['alpha_max'])
+        return self._out(self._servo(hMh_star, prm['hold_gain'], self.Sc), t, hMg_model, lim)
+
+    def _enter_grasping(self, inputs: GraspInputs, t: float, why: str) -> None:
+        self._set_phase('grasping', t, why)
+        self._set_stage('closing', t)
+        self._start_closing(inputs.hand_joints or {})

@@ -1,0 +1,261 @@
+"""Task controller (001 §4.3.2, eq. 5-7; 000 §V-B and §VI).
+
+Every step, with f the wrench the hand exerts on the object in the task frame T
+(docs/conventions.md: f = −(compensated wrench moved to T)):
+
+- eq. 6: `v_T* = Sf K⁻¹ (f* − f) + (I − Sf) v*` — the generalized spring on the force
+  axes (pushing harder than f* moves the hand back), the velocity reference elsewhere;
+- along the task direction the speed is bounded by `cap_gain·(cap_margin·cap − f_task)`,
+  so the hand slows down as the force approaches the cap (000 §VI: "the velocity
+  decreases ... the force finally reaches 15 N ... the task is considered as finished");
+- lateral compliance (000 §V-B): on the velocity-controlled axes other than the task
+  direction, the environment's force (−f) moves the hand, `v += lateral_gain·(−f)` past a
+  deadband, so tangential forces correct the trajectory (and torques its orientation);
+- eq. 7: `v_E = EWH·HWG·GWT·v_T*` through the *estimated* grasp link HMG.
+
+The twist is rate-limited in the hand frame (the hand's point keeps its direction).
+Phases: idle, reaching, grasping (mirroring the grasp controller), interacting, done
+(force cap reached along the task direction, or the planned travel done), failed
+(timeout, lost contact, safety stop, grasp failure). A stale wrench gives a zero twist.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from physint_msgs_py.records import PhysicalInteractionTask, TaskStatus
+from physint_ros.core.control.limits import TwistLimiter, TwistLimits
+from physint_ros.core.estimation.grasp_link import GraspLinkState
+
+
+@dataclass
+class TaskInputs:
+    wrench_hand: np.ndarray | None          # compensated, sensor frame; None = stale
+    grasp_link: GraspLinkState | None
+    grasp_phase: str                        # from the grasp controller
+    world_M_ee: pin.SE3
+
+
+@dataclass
+class TaskOutputs:
+    twist_ee: np.ndarray                    # (6,)
+    status: TaskStatus                      # phase + reason (physint_msgs_py record)
+    force_along_task: float                 # N the hand exerts along the task direction
+    travel: float                           # m or rad done so far (estimated from the hand)
+
+
+def _deadband(vec: np.ndarray, width: float) -> np.ndarray:
+    """Shrink a vector's norm by `width` (zero inside the band), keeping its direction."""
+    norm = float(np.linalg.norm(vec))
+    if norm <= width or norm < 1e-12:
+        return np.zeros_like(vec)
+    return vec * ((norm - width) / norm)
+
+
+class TaskController:
+    """Compliant execution of the task part {T, v*, f*, Sf} of a plan (module docstring).
+
+    plan: the PhysicalInteractionTask (limits: force_cap_N, travel, timeout_s, and
+    optionally torque_cap_Nm, safety_force_N); ee_M_sensor: the F/T sensor in the flange.
+    Params: see `DEFAULTS` (gains in m/s per N and rad/s per N·m, speeds m/s, rad/s).
+    """
+
+    DEFAULTS = {
+        'cap_gain': 0.002,               # m/s per N of margin to the cap along the task
+        'cap_margin': 1.1,               # the slow-down aims at margin·cap (crosses the cap)
+        'lateral_gain': 0.004,           # m/s per N on the lateral velocity axes
+        'lateral_deadband_N': 0.5,
+        'rot_gain': 0.5,                 # rad/s per N·m on the rotational velocity axes
+        'rot_deadband_Nm': 0.03,
+        'v_max': 0.05, 'w_max': 0.5, 'a_max': 0.3, 'alpha_max': 1.5,
+        'timeout_s': None,               # None: plan limits.timeout_s, else 30 s
+        'engaged_force_N': 2.0,          # contact is established above this |f|
+        'lost_force_N': 0.3,             # and lost below this for lost_time_s
+        'lost_time_s': 1.5,
+        'safety_force_N': None,          # None: limits.safety_force_N, else 3·cap (or 60 N)
+        'require_grasp_link': True,      # stop when no estimate arrives (else use HMG*)
+    }
+
+    def __init__(self, plan: PhysicalInteractionTask,
+                 ee_M_sensor: pin.SE3 = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.03])),
+                 **params):
+        unknown = set(params) - set(self.DEFAULTS)
+        if unknown:
+            raise ValueError(f'TaskController: unknown parameters {sorted(unknown)}; '
+                             f'expected some of {sorted(self.DEFAULTS)}')
+        self.params = {**self.DEFAULTS, **params}
+        prm = self.params
+        self.plan = plan
+        self.ee_M_sensor = ee_M_sensor
+        self.ee_M_hand = plan.hand_frame.to_se3()
+        self.hMg_star = plan.HMG_star.to_se3()
+        self.gMt = plan.grasp_frame.to_se3().actInv(plan.task_frame.to_se3())
+        self.Sf = np.asarray(plan.Sf, dtype=float)
+        self.v_ref = np.asarray(plan.v_ref, dtype=float)
+        self.f_ref = np.asarray(plan.f_ref, dtype=float)
+        K = np.asarray(plan.stiffness, dtype=float)
+        if np.any((self.Sf > 0) & ~(K > 0)):
+            raise ValueError(f'TaskController: stiffness must be > 0 on the force axes '
+                             f'Sf={plan.Sf}, got {plan.stiffness}')
+        self.K_inv = np.where(self.Sf > 0, 1.0 / np.where(K > 0, K, 1.0), 0.0)
+        limits = dict(plan.limits)
+        self.force_cap = float(limits.get('force_cap_N', 0.0)) or None
+        self.torque_cap = float(limits.get('torque_cap_Nm', 0.0)) or None
+        self.travel_goal = float(limits.get('travel', 0.0)) or None
+        timeout = prm['timeout_s'] if prm['timeout_s'] is not None \
+            else limits.get('timeout_s', 30.0)
+        self.timeout = float(timeout)
+        safety = prm['safety_force_N'] if prm['safety_force_N'] is not None \
+            else limits.get('safety_force_N', 3.0 * self.force_cap if self.force_cap else 60.0)
+        self.safety_force = float(safety)
+        # task direction in T: linear velocity axis, else angular, else the force reference
+        v_lin = (1.0 - self.Sf[:3]) * self.v_ref[:3]
+        v_rot = (1.0 - self.Sf[3:]) * self.v_ref[3:]
+        f_lin = self.Sf[:3] * self.f_ref[:3]
+        self.kind = 'none'
+        self.dir_t = np.zeros(3)
+        if np.linalg.norm(v_lin) > 1e-9:
+            self.kind, self.dir_t = 'linear', v_lin / np.linalg.norm(v_lin)
+        elif np.linalg.norm(v_rot) > 1e-9:
+            self.kind, self.dir_t = 'angular', v_rot / np.linalg.norm(v_rot)
+        elif np.linalg.norm(f_lin) > 1e-9:
+            self.kind, self.dir_t = 'force', f_lin / np.linalg.norm(f_lin)
+        self.limits = TwistLimits(prm['v_max'], prm['w_max'], prm['a_max'], prm['alpha_max'])
+        self.limiter = TwistLimiter(self.limits)
+        self.phase = 'idle'
+        self.reason = ''
+        self.travel = 0.0
+        self.peak_force_along_task = 0.0
+        self._t_start: float | None = None
+        self._engaged = False
+        self._low_since: float | None = None
+        self._last_world_M_hand: pin.SE3 | None = None
+        self.last_wrench_t = np.zeros(6)     # f (hand on object) in T, last step
+
+    # -- frames ------------------------------------------------------------------------
+    def ee_M_task(self, hMg: pin.SE3) -> pin.SE3:
+        """EMT = EMH · HMG · GMT (001 §4.3.3), through the given grasp link."""
+        return self.ee_M_hand * hMg * self.gMt
+
+    def hand_on_object_in_task(self, wrench_s: np.ndarray, hMg: pin.SE3) -> np.ndarray:
+        """f: the wrench the hand exerts on the object, at T's origin, in T's axes."""
+        t_M_s = self.ee_M_task(hMg).actInv(self.ee_M_sensor)
+        return -(t_M_s.dualAction @ np.asarray(wrench_s, dtype=float))
+
+    def task_twist(self, f_t: np.ndarray) -> np.ndarray:
+        """v_T* of eq. 6 with the cap slow-down and the lateral compliance (in T)."""
+        prm = self.params
+        v_t = self.Sf * self.K_inv * (self.f_ref - f_t) + (1.0 - self.Sf) * self.v_ref
+        vel = 1.0 - self.Sf
+        d = self.dir_t
+        if self.kind == 'linear' and self.force_cap:
+            f_task = float(f_t[:3] @ d)
+            speed = float(self.v_ref[:3] @ d)
+            slow = prm['cap_gain'] * (prm['cap_margin'] * self.force_cap - f_task)
+            v_t[:3] += (float(np.clip(slow, 0.0, speed)) - speed) * d
+        if self.kind == 'angular' and self.torque_cap:
+            m_task = float(f_t[3:] @ d)
+            speed = float(self.v_ref[3:] @ d)
+            slow = prm['rot_gain'] * (prm['cap_margin'] * self.torque_cap - m_task)
+            v_t[3:] += (float(np.clip(slow, 0.0, speed)) - speed) * d
+        # lateral compliance on the velocity-controlled axes, the task axis excluded
+        f_lin = vel[:3] * f_t[:3]
+        m = vel[3:] * f_t[3:]
+        if self.kind in ('linear', 'force'):
+            f_lin = f_lin - float(f_lin @ d) * d
+        if self.kind == 'angular':
+            m = m - float(m @ d) * d
+        v_t[:3] += vel[:3] * (-prm['lateral_gain'] * _deadband(f_lin, prm['lateral_deadband_N']))
+        v_t[3:] += vel[3:] * (-prm['rot_gain'] * _deadband(m, prm['rot_deadband_Nm']))
+        return v_t
+
+    # -- status ------------------------------------------------------------------------
+    def _status(self, twist: np.ndarray, t: float, f_task: float) -> TaskOutputs:
+        status = TaskStatus(phase=self.phase, reason=self.reason,
+                            request_id=self.plan.request_id, stamp=float(t),
+                            travel=float(self.travel))
+        return TaskOutputs(twist, status, float(f_task), float(self.travel))
+
+    def _finish(self, phase: str, reason: str, t: float, f_task: float) -> TaskOutputs:
+        self.phase, self.reason = phase, reason
+        return self._status(self.limiter.stop(t), t, f_task)
+
+    def _update_travel(self, world_M_hand: pin.SE3, world_M_task: pin.SE3) -> None:
+        last = self._last_world_M_hand
+        self._last_world_M_hand = world_M_hand
+        if last is None or self.kind == 'none':
+            return
+        d_w = np.array(world_M_task.rotation) @ self.dir_t
+        if self.kind == 'angular':
+            w = pin.log3(np.array(world_M_hand.rotation) @ np.array(last.rotation).T)
+            self.travel += float(w @ d_w)
+        else:
+            self.travel += float((world_M_hand.translation - last.translation) @ d_w)
+
+    # -- step --------------------------------------------------------------------------
+    def step(self, inputs: TaskInputs, t: float) -> TaskOutputs:
+        """One control step at time t (s)."""
+        prm = self.params
+        t = float(t)
+        if self.phase in ('done', 'failed'):
+            return self._status(self.limiter.stop(t), t, 0.0)
+        if inputs.grasp_phase == 'failed':
+            return self._finish('failed', 'grasp controller failed', t, 0.0)
+        if inputs.grasp_phase in ('idle', 'reaching', 'grasping'):
+            self.phase, self.reason = inputs.grasp_phase, ''
+            return self._status(self.limiter.stop(t), t, 0.0)
+        if inputs.grasp_phase == 'done' and self.phase != 'interacting':
+            return self._finish('failed', 'grasp controller done before the task', t, 0.0)
+        if self.phase != 'interacting':
+            self.phase, self.reason = 'interacting', ''
+            self._t_start = t
+        if t - self._t_start > self.timeout:
+            return self._finish('failed', f'timeout after {self.timeout:.1f} s of interaction',
+                                t, 0.0)
+        if inputs.grasp_link is not None:
+            hMg = inputs.grasp_link.hMg
+        elif not prm['require_grasp_link']:
+            hMg = self.hMg_star
+        else:
+            self.reason = 'grasp link missing: holding still'
+            return self._status(self.limiter.stop(t), t, 0.0)
+        world_M_hand = inputs.world_M_ee * self.ee_M_hand
+        world_M_task = world_M_hand * hMg * self.gMt
+        self._update_travel(world_M_hand, world_M_task)
+        if inputs.wrench_hand is None:
+            self.reason = 'wrench stale: holding still'
+            return self._status(self.limiter.stop(t), t, 0.0)
+        self.reason = ''
+        f_t = self.hand_on_object_in_task(inputs.wrench_hand, hMg)
+        self.last_wrench_t = f_t
+        f_task = float(f_t[:3] @ self.dir_t) if self.kind != 'angular' else 0.0
+        m_task = float(f_t[3:] @ self.dir_t) if self.kind == 'angular' else 0.0
+        self.peak_force_along_task = max(self.peak_force_along_task, f_task)
+        f_norm = float(np.linalg.norm(f_t[:3]))
+        if f_norm > self.safety_force:
+            return self._finish('failed', f'safety stop: |f| = {f_norm:.1f} N > '
+                                          f'{self.safety_force:.1f} N', t, f_task)
+        if self.force_cap and self.kind != 'angular' and f_task >= self.force_cap:
+            return self._finish('done', f'force cap reached ({f_task:.1f} N >= '
+                                        f'{self.force_cap:.1f} N)', t, f_task)
+        if self.torque_cap and self.kind == 'angular' and m_task >= self.torque_cap:
+            return self._finish('done', f'torque cap reached ({m_task:.2f} N·m)', t, m_task)
+        if self.travel_goal and self.travel >= self.travel_goal:
+            return self._finish('done', f'travel done ({self.travel:.3f} >= '
+                                        f'{self.travel_goal:.3f})', t, f_task)
+        # lost contact: force had been established and has vanished for a while
+        if f_norm > prm['engaged_force_N']:
+            self._engaged = True
+        if self._engaged and f_norm < prm['lost_force_N']:
+            self._low_since = t if self._low_since is None else self._low_since
+            if t - self._low_since >= prm['lost_time_s']:
+                return self._finish('failed', 'lost contact', t, f_task)
+        else:
+            self._low_since = None
+        v_t = self.task_twist(f_t)
+        h_M_t = hMg * self.gMt
+        v_h = self.limiter.step(h_M_t.action @ v_t, t)
+        return self._status(self.ee_M_hand.action @ v_h, t,
+                            m_task if self.kind == 'angular' else f_task)

@@ -1,0 +1,213 @@
+"""Grasp controller: two-step reaching, closing on contact, holding HMG on Sc (eq. 4)."""
+import numpy as np
+import pinocchio as pin
+import pytest
+import yaml
+
+from control_plans import G_DOWN, integrate, make_plan, rot
+from physint_ros.core.control.grasp_controller import GraspController, GraspInputs, pose_vector
+from physint_ros.core.estimation.grasp_link import GraspLinkState
+
+DT = 0.002
+EE_M_S = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.03]))
+WORLD_M_O = pin.SE3.Identity()
+
+
+@pytest.fixture
+def barrett(config_dir):
+    return yaml.safe_load((config_dir / 'hands' / 'barrett.yaml').read_text())
+
+
+class KinematicHand:
+    """A flange that integrates its twist, a handle top at world z = surface_z (a spring
+    contact on the hand frame origin), and fingers that follow their targets and stop
+    on the part at `touch` radians of the proximal joint."""
+
+    def __init__(self, plan, world_M_ee, surface_z=1.0, touch=1.0, k=3000.0):
+        self.plan = plan
+        self.e_M_h = plan.hand_frame.to_se3()
+        self.world_M_ee = world_M_ee
+        self.surface_z = surface_z
+        self.touch = touch
+        self.k = k
+        self.joints = dict(plan.hand_joint_targets)
+
+    @property
+    def world_M_hand(self):
+        return self.world_M_ee * self.e_M_h
+
+    def wrench(self):
+        z = self.world_M_hand.translation[2]
+        f_world = np.array([0.0, 0.0, self.k * max(0.0, self.surface_z - z)])
+        f_s = (self.world_M_ee * EE_M_S).rotation.T @ f_world
+        return np.concatenate([f_s, np.zeros(3)])
+
+    def tactile(self):
+        pads = {}
+        for f in ('f1', 'f2', 'f3'):
+            q = self.joints.get(f'{f}_prox', 0.0)
+            pads[f] = np.full((8, 5), 30.0 if (f != 'f3' and q >= self.touch - 1e-3) else 0.0)
+        return pads
+
+    def follow(self, targets, dt):
+        for name, q_cmd in targets.items():
+            q = self.joints.get(name, 0.0)
+            q += np.clip(q_cmd - q, -2.0 * dt, 2.0 * dt)
+            if name.endswith('_prox') and not name.startswith('f3'):
+                q = min(q, self.touch)
+            self.joints[name] = q
+
+    def inputs(self, grasp_link=None, task_phase='idle', wrench=True, tactile=True):
+        return GraspInputs(self.world_M_ee, WORLD_M_O, dict(self.joints),
+                           self.tactile() if tactile else None,
+                           self.wrench() if wrench else None, grasp_link, task_phase)
+
+
+def run(ctrl, hand, t_end, until=None):
+    t, log = 0.0, []
+    while t < t_end:
+        out = ctrl.step(hand.inputs(), t)
+        hand.world_M_ee = integrate(hand.world_M_ee, out.twist_ee, DT)
+        hand.follow(out.finger_targets, DT)
+        log.append((t, out, hand.world_M_hand))
+        t += DT
+        if until is not None and until(out):
+            break
+    return log
+
+
+def start_pose():
+    return pin.SE3(rot([1, 0, 0], 180.0) @ rot([0, 0, 1], 30.0) @ rot([1, 1, 0], 10.0),
+                   np.array([0.35, 0.25, 1.35]))
+
+
+def test_two_step_reach_preshape_close_and_interact(barrett):
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett)
+    hand = KinematicHand(plan, start_pose(), surface_z=1.0)
+    log = run(ctrl, hand, 20.0, until=lambda o: o.phase == 'interacting')
+    phases = [o.phase for _, o, _ in log]
+    stages = [o.stage for _, o, _ in log]
+    assert phases[-1] == 'interacting', (phases[-1], log[-1][1].reason)
+    assert stages.index('approach') < stages.index('closing')
+    # preshape commanded from the start
+    assert log[0][1].finger_targets == plan.hand_joint_targets
+    # the approach runs on the approach axis (the grasp frame's Z) toward the grasp
+    o_M_g = plan.grasp_frame.to_se3()
+    approach = [w.translation for _, o, w in log if o.stage == 'approach']
+    lateral = [np.linalg.norm((p - o_M_g.translation)[:2]) for p in approach]
+    assert max(lateral) < 0.004
+    assert np.linalg.norm(approach[0] - plan.pregrasp_frame.to_se3().translation) < 0.005
+    # the hand ends on the part with the fingers stopped on it by tactile contact
+    assert abs(hand.world_M_hand.translation[2] - 1.0) < 0.003
+    assert ctrl.finger_states == {'f1': 'contact', 'f2': 'contact'}
+    assert log[-1][1].finger_targets['f1_prox'] == pytest.approx(1.0 + 0.08, abs=1e-6)
+    # velocity and acceleration limits hold on every output (hand frame twist)
+    v = np.array([np.linalg.norm(o.twist_hand[:3]) for _, o, _ in log])
+    assert v.max() <= ctrl.params['v_max'] + 1e-9
+    assert np.diff(v).max() <= ctrl.params['a_max'] * DT + 1e-9
+
+
+def test_guarded_overtravel_finds_a_lower_part(barrett):
+    """The part is 1 cm lower than believed: the hook approach keeps going until contact."""
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett)
+    hand = KinematicHand(plan, start_pose(), surface_z=0.99)
+    log = run(ctrl, hand, 25.0, until=lambda o: o.phase == 'grasping')
+    assert log[-1][1].phase == 'grasping' and 'contact' in log[-1][1].reason
+    assert 'guarded' in [o.stage for _, o, _ in log]
+    assert hand.world_M_hand.translation[2] == pytest.approx(0.99, abs=0.002)
+
+
+def test_early_contact_stops_the_approach(barrett):
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett)
+    hand = KinematicHand(plan, start_pose(), surface_z=1.01)
+    log = run(ctrl, hand, 25.0, until=lambda o: o.phase == 'grasping')
+    assert log[-1][1].reason == 'contact on approach'
+    np.testing.assert_array_equal(log[-1][1].twist_ee, 0.0)
+    assert hand.world_M_hand.translation[2] > 1.008
+
+
+@pytest.mark.parametrize('offset_deg', [(5.0, 10.0, -4.0), (-3.0, -20.0, 6.0)])
+def test_interacting_converges_on_constrained_dofs_and_leaves_the_free_one(barrett,
+                                                                           offset_deg):
+    """Integrate the twist on a kinematic hand: HMG -> HMG* on Sc, the Y rotation kept."""
+    plan = make_plan(Sc=(1, 1, 1, 1, 0, 1))
+    ctrl = GraspController(plan, barrett)
+    ctrl.phase, ctrl.stage = 'interacting', 'holding'
+    world_M_g = WORLD_M_O * plan.grasp_frame.to_se3()
+    rx, ry, rz = offset_deg
+    h0_M_g = pin.SE3(rot([1, 0, 0], rx) @ rot([0, 1, 0], ry) @ rot([0, 0, 1], rz),
+                     np.array([0.006, -0.004, 0.003]))
+    e_M_h = plan.hand_frame.to_se3()
+    world_M_ee = world_M_g * h0_M_g.inverse() * e_M_h.inverse()
+    ry0 = pose_vector(h0_M_g)[4]
+    t = 0.0
+    for _ in range(int(6.0 / DT)):
+        h_M_g = (world_M_ee * e_M_h).actInv(world_M_g)
+        est = GraspLinkState(h_M_g, 1.0, ['test'], 'aligned')
+        out = ctrl.step(GraspInputs(world_M_ee, WORLD_M_O, {}, None, np.zeros(6), est,
+                                    'interacting'), t)
+        assert out.phase == 'interacting'
+        world_M_ee = integrate(world_M_ee, out.twist_ee, DT)
+        t += DT
+    h = pose_vector((world_M_ee * e_M_h).actInv(world_M_g))
+    np.testing.assert_allclose(h[[0, 1, 2]], 0.0, atol=2e-4)
+    np.testing.assert_allclose(h[[3, 5]], 0.0, atol=np.radians(0.2))
+    assert h[4] == pytest.approx(ry0, abs=np.radians(1.5))       # free DOF kept
+
+
+def test_stale_wrench_and_missing_tactile_give_zero_twist(barrett):
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett)
+    hand = KinematicHand(plan, start_pose())
+    for k in range(50):
+        out = ctrl.step(hand.inputs(), k * DT)
+    assert np.linalg.norm(out.twist_ee) > 0
+    out = ctrl.step(hand.inputs(wrench=False), 50 * DT)
+    np.testing.assert_array_equal(out.twist_ee, 0.0)
+    assert 'stale' in out.reason and out.phase == 'reaching'
+    # closing without tactile: hold still, fingers frozen
+    log = run(ctrl, hand, 25.0, until=lambda o: o.phase == 'grasping')
+    targets = dict(log[-1][1].finger_targets)
+    t = log[-1][0]
+    for k in range(20):
+        out = ctrl.step(hand.inputs(tactile=False), t + (k + 1) * DT)
+        np.testing.assert_array_equal(out.twist_ee, 0.0)
+        assert 'tactile' in out.reason
+    assert out.finger_targets == targets
+
+
+def test_stall_stops_a_finger_without_tactile(barrett):
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett, use_tactile=False)
+    hand = KinematicHand(plan, start_pose())
+    run(ctrl, hand, 30.0, until=lambda o: o.phase == 'interacting')
+    assert ctrl.phase == 'interacting'
+    assert ctrl.finger_states == {'f1': 'stalled', 'f2': 'stalled'}
+
+
+def test_task_done_and_failed_end_the_grasp(barrett):
+    for task_phase, phase in (('done', 'done'), ('failed', 'failed')):
+        ctrl = GraspController(make_plan(), barrett)
+        ctrl.phase = 'interacting'
+        est = GraspLinkState(pin.SE3.Identity(), 1.0, [], 'aligned')
+        out = ctrl.step(GraspInputs(pin.SE3(G_DOWN, np.array([0.6, 0, 1.11])), WORLD_M_O, {},
+                                    None, np.zeros(6), est, task_phase), 0.0)
+        assert out.phase == phase
+        np.testing.assert_array_equal(out.twist_ee, 0.0)
+
+
+def test_reach_timeout_fails(barrett):
+    ctrl = GraspController(make_plan(), barrett, reach_timeout_s=0.1)
+    hand = KinematicHand(make_plan(), start_pose())
+    log = run(ctrl, hand, 0.3)
+    assert log[-1][1].phase == 'failed' and 'timeout' in log[-1][1].reason
+
+
+def test_unknown_posture_and_params_are_rejected(barrett):
+    with pytest.raises(ValueError, match='posture'):
+        GraspController(make_plan(posture='no_such'), barrett)
+    with pytest.raises(ValueError, match='unknown parameters'):
+        GraspController(make_plan(), barrett, gian=1.0)

@@ -1,0 +1,216 @@
+"""Task controller: eq. 6 signs, eq. 7 against pinocchio, compliance, termination."""
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from control_plans import make_plan, random_se3, rot
+from physint_ros.core.control.task_controller import TaskController, TaskInputs
+from physint_ros.core.estimation.grasp_link import GraspLinkState
+
+EE_M_S = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.03]))
+WORLD_M_EE = pin.SE3(np.diag([1.0, -1.0, -1.0]), np.array([0.6, 0.0, 1.11]))
+
+
+def link(hMg=None):
+    return GraspLinkState(hMg if hMg is not None else pin.SE3.Identity(), 1.0, ['test'],
+                          'aligned')
+
+
+def sensor_wrench_from_hand_on_object_in_t(ctrl, f_t, hMg=None):
+    """The compensated sensor wrench (environment on hand, sensor frame) that gives f_t."""
+    hMg = hMg if hMg is not None else pin.SE3.Identity()
+    s_M_t = EE_M_S.actInv(ctrl.ee_M_task(hMg))
+    return s_M_t.dualAction @ (-np.asarray(f_t, dtype=float))
+
+
+def step(ctrl, f_t, t, hMg=None, phase='interacting', world_M_ee=WORLD_M_EE):
+    w = None if f_t is None else sensor_wrench_from_hand_on_object_in_t(ctrl, f_t, hMg)
+    return ctrl.step(TaskInputs(w, link(hMg), phase, world_M_ee), t)
+
+
+def test_eq6_force_above_reference_moves_away():
+    plan = make_plan(Sf=(0, 0, 1, 0, 0, 0), f_ref=(0, 0, 10.0, 0, 0, 0),
+                     v_ref=(0.01, 0, 0, 0, 0, 0))
+    ctrl = TaskController(plan, EE_M_S, lateral_gain=0.0, rot_gain=0.0)
+    K = plan.stiffness[2]
+    v_hard = ctrl.task_twist(np.array([0, 0, 15.0, 0, 0, 0]))
+    v_soft = ctrl.task_twist(np.array([0, 0, 5.0, 0, 0, 0]))
+    assert v_hard[2] == pytest.approx(-5.0 / K)        # pushing too hard: back off (-Z_T)
+    assert v_soft[2] == pytest.approx(+5.0 / K)        # too soft: press on (+Z_T)
+    assert v_hard[0] == pytest.approx(0.01)            # velocity axis keeps v*
+    np.testing.assert_allclose(ctrl.task_twist(np.array([0, 0, 10.0, 0, 0, 0]))[[1, 2]], 0.0)
+
+
+def test_eq6_sign_through_the_sensor_wrench():
+    """The environment pushing the hand back harder than f* makes the flange retreat."""
+    plan = make_plan(Sf=(0, 0, 1, 0, 0, 0), f_ref=(0, 0, 10.0, 0, 0, 0),
+                     v_ref=(0, 0, 0, 0, 0, 0), force_cap=50.0)
+    ctrl = TaskController(plan, EE_M_S, a_max=100.0)
+    out = None
+    for k in range(5):
+        out = step(ctrl, [0, 0, 20.0, 0, 0, 0], 0.01 * k)
+    v_world = WORLD_M_EE.rotation @ out.twist_ee[:3]
+    # T's Z points down in the world (G_DOWN): retreating means moving up
+    assert v_world[2] > 0
+    assert out.force_along_task == pytest.approx(20.0)
+
+
+@pytest.mark.parametrize('seed', range(5))
+def test_eq7_chain_against_pinocchio_motion_of_the_task_frame(seed):
+    rng = np.random.default_rng(seed)
+    e_M_h, h_M_g, g_M_t = random_se3(rng), random_se3(rng), random_se3(rng)
+    plan = make_plan(e_M_h=e_M_h, g_M_t=g_M_t)
+    ctrl = TaskController(plan, EE_M_S)
+    v_t = rng.normal(size=6) * 0.1
+    e_M_t = ctrl.ee_M_task(h_M_g)
+    np.testing.assert_allclose(e_M_t.homogeneous, (e_M_h * h_M_g * g_M_t).homogeneous,
+                               atol=1e-12)
+    v_e = e_M_h.action @ h_M_g.action @ g_M_t.action @ v_t     # eq. 7
+    # Move the flange by v_e for a short time and look at the task frame's own motion.
+    dt = 1e-6
+    e0_M_e1 = pin.exp6(pin.Motion(v_e * dt))
+    t0_M_t1 = e_M_t.inverse() * e0_M_e1 * e_M_t
+    np.testing.assert_allclose(pin.log6(t0_M_t1).vector / dt, v_t, atol=1e-6)
+    # ... and the velocity of T's origin, as a point carried by the flange (ee axes).
+    r = e_M_t.translation
+    v_point_e = v_e[:3] + np.cross(v_e[3:], r)
+    np.testing.assert_allclose(v_point_e, e_M_t.rotation @ v_t[:3], atol=1e-12)
+    np.testing.assert_allclose(v_e[3:], e_M_t.rotation @ v_t[3:], atol=1e-12)
+
+
+def test_controller_output_follows_eq7_through_the_estimated_link():
+    rng = np.random.default_rng(7)
+    h_M_g = pin.SE3(rot([1, 0, 0], 8.0), np.array([0.003, -0.002, 0.001]))
+    plan = make_plan(g_M_t=random_se3(rng, 0.05))
+    ctrl = TaskController(plan, EE_M_S, a_max=1e3, alpha_max=1e3, cap_gain=1.0)
+    out = step(ctrl, [0, 0, 1.0, 0, 0, 0], 0.0, hMg=h_M_g)
+    out = step(ctrl, [0, 0, 1.0, 0, 0, 0], 0.001, hMg=h_M_g)
+    e_M_t = ctrl.ee_M_task(h_M_g)
+    expected = e_M_t.action @ np.array([0, 0, 0.02, 0, 0, 0])
+    np.testing.assert_allclose(out.twist_ee, expected, atol=1e-9)
+
+
+def test_lateral_compliance_yields_to_tangential_force():
+    plan = make_plan()
+    ctrl = TaskController(plan, EE_M_S, lateral_gain=0.004, lateral_deadband_N=0.5)
+    v = ctrl.task_twist(np.array([3.0, -2.0, 5.0, 0.0, 0.0, 0.0]))
+    # hand pushes the object +X_T: the object pushes back, the hand gives way along -X_T
+    assert v[0] < 0 and v[1] > 0
+    lateral = np.array([3.0, -2.0])
+    expected = -0.004 * lateral * (np.linalg.norm(lateral) - 0.5) / np.linalg.norm(lateral)
+    np.testing.assert_allclose(v[:2], expected)
+    # rotational compliance: a torque makes the hand turn with it
+    v = ctrl.task_twist(np.array([0, 0, 5.0, 0.5, 0.0, -0.2]))
+    assert v[3] < 0 and v[5] > 0
+    # inside the deadband nothing moves sideways
+    np.testing.assert_allclose(ctrl.task_twist(np.array([0.3, 0.2, 5.0, 0, 0, 0]))[:2], 0.0)
+
+
+def test_speed_along_task_decreases_toward_the_cap():
+    plan = make_plan(force_cap=15.0)
+    ctrl = TaskController(plan, EE_M_S, cap_gain=0.002, cap_margin=1.1)
+    speeds = [ctrl.task_twist(np.array([0, 0, f, 0, 0, 0]))[2] for f in (0, 5, 10, 14, 16.4)]
+    assert speeds[0] == pytest.approx(0.02) and speeds[1] == pytest.approx(0.02)
+    assert all(a >= b for a, b in zip(speeds, speeds[1:]))
+    assert speeds[3] == pytest.approx(0.002 * (16.5 - 14))
+    assert speeds[4] > 0.0      # still moving at the cap, so the cap is reached
+
+
+def test_done_on_force_cap_with_zero_twist():
+    ctrl = TaskController(make_plan(force_cap=15.0), EE_M_S)
+    t = 0.0
+    for f in np.linspace(0.0, 14.9, 50):
+        out = step(ctrl, [0, 0, f, 0, 0, 0], t)
+        t += 0.002
+        assert out.status.phase == 'interacting'
+    out = step(ctrl, [0, 0, 15.2, 0, 0, 0], t)
+    assert out.status.phase == 'done' and 'force cap' in out.status.reason
+    np.testing.assert_array_equal(out.twist_ee, 0.0)
+    out = step(ctrl, [0, 0, 1.0, 0, 0, 0], t + 0.002)
+    assert out.status.phase == 'done'
+    np.testing.assert_array_equal(out.twist_ee, 0.0)
+    assert ctrl.peak_force_along_task == pytest.approx(15.2)
+
+
+def test_stale_wrench_gives_zero_twist_then_resumes():
+    ctrl = TaskController(make_plan(), EE_M_S)
+    out = None
+    for k in range(20):
+        out = step(ctrl, [0, 0, 2.0, 0, 0, 0], 0.002 * k)
+    assert np.linalg.norm(out.twist_ee) > 0
+    out = step(ctrl, None, 0.05)
+    np.testing.assert_array_equal(out.twist_ee, 0.0)
+    assert out.status.phase == 'interacting' and 'stale' in out.status.reason
+    out = step(ctrl, [0, 0, 2.0, 0, 0, 0], 0.052)
+    assert 0 < np.linalg.norm(out.twist_ee) < 0.02     # ramps up again from rest
+
+
+def test_missing_grasp_link_stops():
+    ctrl = TaskController(make_plan(), EE_M_S)
+    out = ctrl.step(TaskInputs(np.zeros(6), None, 'interacting', WORLD_M_EE), 0.0)
+    np.testing.assert_array_equal(out.twist_ee, 0.0)
+    assert 'grasp link' in out.status.reason
+
+
+def test_phases_mirror_the_grasp_controller_and_fail_with_it():
+    ctrl = TaskController(make_plan(), EE_M_S)
+    for phase in ('idle', 'reaching', 'grasping'):
+        out = step(ctrl, [0, 0, 0, 0, 0, 0], 0.0, phase=phase)
+        assert out.status.phase == phase
+        np.testing.assert_array_equal(out.twist_ee, 0.0)
+    out = step(ctrl, [0, 0, 0, 0, 0, 0], 0.0, phase='failed')
+    assert out.status.phase == 'failed' and 'grasp' in out.status.reason
+
+
+def test_travel_done_from_hand_motion():
+    plan = make_plan(travel=0.03, force_cap=15.0)
+    ctrl = TaskController(plan, EE_M_S)
+    world_M_ee = WORLD_M_EE
+    out = None
+    for k in range(40):
+        # T's Z is world -Z: move the flange down 1 mm per step
+        world_M_ee = pin.SE3(world_M_ee.rotation,
+                             world_M_ee.translation - np.array([0, 0, 0.001]))
+        out = step(ctrl, [0, 0, 3.0, 0, 0, 0], 0.01 * k, world_M_ee=world_M_ee)
+        if out.status.phase != 'interacting':
+            break
+    assert out.status.phase == 'done' and 'travel' in out.status.reason
+    assert out.travel == pytest.approx(0.03, abs=1.5e-3)
+
+
+def test_timeout_lost_contact_and_safety_fail():
+    ctrl = TaskController(make_plan(timeout=1.0), EE_M_S)
+    step(ctrl, [0, 0, 1.0, 0, 0, 0], 0.0)
+    out = step(ctrl, [0, 0, 1.0, 0, 0, 0], 1.01)
+    assert out.status.phase == 'failed' and 'timeout' in out.status.reason
+
+    ctrl = TaskController(make_plan(), EE_M_S, lost_time_s=0.5)
+    step(ctrl, [0, 0, 5.0, 0, 0, 0], 0.0)
+    out = None
+    for k in range(1, 40):
+        out = step(ctrl, [0, 0, 0.0, 0, 0, 0], 0.02 * k)
+        if out.status.phase != 'interacting':
+            break
+    assert out.status.phase == 'failed' and out.status.reason == 'lost contact'
+
+    ctrl = TaskController(make_plan(force_cap=15.0), EE_M_S)
+    out = step(ctrl, [60.0, 0, 0, 0, 0, 0], 0.0)
+    assert out.status.phase == 'failed' and 'safety' in out.status.reason
+
+
+def test_twist_is_rate_limited():
+    ctrl = TaskController(make_plan(v_ref=(0, 0, 0.5, 0, 0, 0)), EE_M_S, v_max=0.05,
+                          a_max=0.3, cap_gain=1.0)
+    speeds = []
+    for k in range(400):
+        out = step(ctrl, [0, 0, 1.0, 0, 0, 0], 0.001 * k)
+        speeds.append(np.linalg.norm(out.twist_ee[:3]))
+    assert max(speeds) <= 0.05 + 1e-12
+    assert np.max(np.diff(speeds)) <= 0.3 * 0.001 + 1e-12
+
+
+def test_bad_plan_and_params_are_rejected():
+    with pytest.raises(ValueError, match='stiffness'):
+        TaskController(make_plan(Sf=(0, 0, 1, 0, 0, 0), stiffness=(1, 1, 0, 1, 1, 1)))
+    with pytest.raises(ValueError, match='unknown parameters'):
+        TaskController(make_plan(), lateral_gian=0.1)
