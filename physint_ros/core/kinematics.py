@@ -1,0 +1,263 @@
+"""Arm kinematics with pinocchio, loaded from the emulator's MJCF model (DESIGN.md, Emulator).
+
+The same file `physint_ros/models/panda_barrett.xml` is loaded by MuJoCo for physics and here
+by `pin.buildModelFromMJCF` for kinematics, so the two cannot disagree. Joints that are not
+arm joints (the hand's) are locked at a reference configuration with
+`pin.buildReducedModel`, so every frame of the file (`ee`, `ft_sensor`, `palm`, the pads
+`f1_pad`...) has a forward kinematics in the arm's joint space.
+
+Frames: pinocchio's universe is the arm base `base` (Panda `link0`); `ee` is the flange.
+Twists are [v; w] (m/s, rad/s). Two reference frames for a twist of frame F, both about F's
+origin (docs/conventions.md, Twists):
+  'local' — expressed in F's axes (pinocchio LOCAL; the `ee` frame_id of the twist topics),
+  'base'  — expressed in the base axes (pinocchio LOCAL_WORLD_ALIGNED; frame_id `base`).
+
+No MuJoCo here (DESIGN.md, Architecture: core never imports the simulator).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+import pinocchio as pin
+
+MODEL_FILE = Path(__file__).resolve().parent.parent / 'models' / 'panda_barrett.xml'
+ARM_JOINTS = tuple(f'panda_joint{i}' for i in range(1, 8))
+# Franka Emika Panda datasheet: maximum joint velocities (rad/s); pinocchio's MJCF parser
+# does not read them (the model file carries them as the velocity actuators' ctrlrange).
+PANDA_VELOCITY_LIMITS = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
+# A comfortable posture (Panda "ready" pose, elbow up, flange pointing down).
+PANDA_READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+REFERENCES = ('local', 'base')
+_PIN_REFERENCE = {'local': pin.LOCAL, 'base': pin.LOCAL_WORLD_ALIGNED}
+
+
+class ArmKinematics:
+    """Forward kinematics and Jacobians of any frame of the model, in the arm joint space.
+
+    `model_path`: the MJCF file (default: the package's panda_barrett.xml).
+    `arm_joints`: joint names kept as the configuration (order of q); every other joint is
+    locked at `locked_q` (by name, rad; missing ones at 0 = fingers straight).
+    `velocity_limits`: rad/s per arm joint (default: the Panda datasheet values).
+    """
+
+    def __init__(self, model_path: str | Path | None = None,
+                 arm_joints: Sequence[str] = ARM_JOINTS,
+                 locked_q: Mapping[str, float] | None = None,
+                 velocity_limits: Sequence[float] | None = None):
+        path = Path(model_path) if model_path is not None else MODEL_FILE
+        if not path.is_file():
+            raise FileNotFoundError(f'ArmKinematics: no model file {path}')
+        full = pin.buildModelFromMJCF(str(path))
+        names = list(full.names)
+        unknown = [j for j in arm_joints if j not in names]
+        if unknown:
+            raise ValueError(f'ArmKinematics: joints {unknown} not in {path.name} '
+                             f'(joints: {names[1:]})')
+        locked_q = dict(locked_q or {})
+        bad = sorted(set(locked_q) - set(names))
+        if bad:
+            raise ValueError(f'ArmKinematics: locked_q names {bad} are not joints of {path.name}')
+        q_ref = pin.neutral(full)
+        lock_ids = []
+        for jid in range(1, full.njoints):
+            name = names[jid]
+            if name in arm_joints:
+                continue
+            lock_ids.append(jid)
+            if name in locked_q:
+                if full.joints[jid].nq != 1:
+                    raise ValueError(f'ArmKinematics: joint {name!r} is not one-DOF')
+                q_ref[full.joints[jid].idx_q] = float(locked_q[name])
+        self.model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full
+        self.data = self.model.createData()
+        self.model_path = path
+        self.joint_names = tuple(self.model.names[1:])
+        if list(self.joint_names) != list(arm_joints):
+            # The reduced model keeps the file's order; report it rather than reorder silently.
+            raise ValueError(f'ArmKinematics: arm_joints {list(arm_joints)} must follow the '
+                             f'order of the model file, got {list(self.joint_names)}')
+        self.nq = self.model.nq
+        self.lower = np.array(self.model.lowerPositionLimit, dtype=float)
+        self.upper = np.array(self.model.upperPositionLimit, dtype=float)
+        if velocity_limits is None:
+            if self.nq != len(PANDA_VELOCITY_LIMITS):
+                raise ValueError('ArmKinematics: velocity_limits required for a non-Panda arm')
+            velocity_limits = PANDA_VELOCITY_LIMITS
+        self.velocity_limits = _vector(velocity_limits, self.nq, 'velocity_limits')
+        if np.any(self.velocity_limits <= 0):
+            raise ValueError(f'ArmKinematics: velocity limits must be > 0, got '
+                             f'{self.velocity_limits.tolist()}')
+
+    # --- frames -----------------------------------------------------------------------
+    def has_frame(self, name: str) -> bool:
+        return self.model.existFrame(name)
+
+    def frame_id(self, name: str) -> int:
+        if not self.model.existFrame(name):
+            frames = sorted({f.name for f in self.model.frames})
+            raise ValueError(f'ArmKinematics: no frame {name!r} (frames: {", ".join(frames)})')
+        return self.model.getFrameId(name)
+
+    def check_q(self, q: Sequence[float]) -> np.ndarray:
+        return _vector(q, self.nq, 'q')
+
+    def fk(self, q: Sequence[float], frame: str = 'ee') -> pin.SE3:
+        """base_M_frame at joint angles q (rad)."""
+        q = self.check_q(q)
+        fid = self.frame_id(frame)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return pin.SE3(self.data.oMf[fid])
+
+    def flange_pose(self, q: Sequence[float]) -> pin.SE3:
+        """base_M_ee: the flange (Panda link8) pose."""
+        return self.fk(q, 'ee')
+
+    def jacobian(self, q: Sequence[float], frame: str = 'ee',
+                 reference: str = 'local') -> np.ndarray:
+        """6 x nq Jacobian mapping dq (rad/s) to the frame's twist [v; w] about its origin,
+        expressed in the frame ('local') or in the base axes ('base')."""
+        q = self.check_q(q)
+        if reference not in REFERENCES:
+            raise ValueError(f'jacobian: reference must be one of {REFERENCES}, got {reference!r}')
+        fid = self.frame_id(frame)
+        pin.computeJointJacobians(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        return np.array(pin.getFrameJacobian(self.model, self.data, fid,
+                                             _PIN_REFERENCE[reference]))
+
+    def within_limits(self, q: Sequence[float], tol: float = 1e-9) -> bool:
+        q = self.check_q(q)
+        return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
+
+
+@dataclass
+class IKResult:
+    """One differential-IK step: joint velocities dq (rad/s) held for dt, the next joint
+    vector q_next = q + dq dt (rad), the twist actually produced J dq (same reference as the
+    request), and the joints whose velocity ended on a bound (limit or velocity cap)."""
+
+    dq: np.ndarray
+    q_next: np.ndarray
+    twist_achieved: np.ndarray
+    saturated: np.ndarray
+
+
+class DifferentialIK:
+    """Damped-least-squares differential IK with joint position and velocity limits and a
+    null-space posture term.
+
+    dq = J#(v) + (I - J# J) k_p (q_posture - q), with J# the damped pseudo-inverse
+    V diag(s / (s^2 + lambda^2)) U^T; lambda grows near singularities
+    (lambda^2 = lambda_0^2 + lambda_max^2 (1 - (s_min / eps)^2) when s_min < eps).
+    Joint bounds for one step: |dq_i| <= velocity limit and q_i + dq_i dt inside
+    [lower + margin, upper - margin] (a joint already inside the margin may only move back).
+    A violated bound saturates that joint and the task is re-solved with the others
+    (saturation in the null space, Flacco et al. 2012); if nothing is left, the result is
+    clipped into the bounds.
+
+    `frame`: the controlled frame (default the flange `ee`).
+    `posture`: comfortable joint vector (rad; default the Panda ready pose).
+    `posture_gain`: 1/s, `posture_speed_max`: rad/s cap of the posture term.
+    `margin`: rad kept from the position limits. `velocity_scale`: fraction of the joint
+    velocity limits used.
+    """
+
+    def __init__(self, kinematics: ArmKinematics, frame: str = 'ee',
+                 damping: float = 1e-3, damping_max: float = 0.05,
+                 singular_threshold: float = 0.05,
+                 posture: Sequence[float] | None = None, posture_gain: float = 1.0,
+                 posture_speed_max: float = 0.5, margin: float = 0.02,
+                 velocity_scale: float = 1.0):
+        self.kin = kinematics
+        kinematics.frame_id(frame)
+        self.frame = frame
+        for name, value in (('damping', damping), ('damping_max', damping_max),
+                            ('singular_threshold', singular_threshold),
+                            ('posture_gain', posture_gain),
+                            ('posture_speed_max', posture_speed_max), ('margin', margin)):
+            if not np.isfinite(value) or value < 0:
+                raise ValueError(f'DifferentialIK: {name} must be finite and >= 0, got {value!r}')
+        if not 0 < velocity_scale <= 1:
+            raise ValueError(f'DifferentialIK: velocity_scale must be in (0, 1], '
+                             f'got {velocity_scale!r}')
+        self.damping = float(damping)
+        self.damping_max = float(damping_max)
+        self.singular_threshold = float(singular_threshold)
+        default = PANDA_READY if kinematics.nq == len(PANDA_READY) else \
+            (kinematics.lower + kinematics.upper) / 2
+        self.posture = _vector(default if posture is None else posture, kinematics.nq,
+                               'posture')
+        self.posture_gain = float(posture_gain)
+        self.posture_speed_max = float(posture_speed_max)
+        self.margin = float(margin)
+        self.velocity_max = kinematics.velocity_limits * float(velocity_scale)
+
+    def bounds(self, q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Per-joint dq bounds (rad/s) for one step of dt seconds; lo <= 0 <= hi."""
+        lo = (self.kin.lower + self.margin - q) / dt
+        hi = (self.kin.upper - self.margin - q) / dt
+        lo = np.minimum(np.maximum(lo, -self.velocity_max), 0.0)
+        hi = np.maximum(np.minimum(hi, self.velocity_max), 0.0)
+        return lo, hi
+
+    def pinv(self, J: np.ndarray) -> np.ndarray:
+        """Damped pseudo-inverse of J with singularity-adaptive damping."""
+        U, s, Vt = np.linalg.svd(J, full_matrices=False)
+        lam2 = self.damping ** 2
+        s_min = s[-1] if s.size else 0.0
+        if s_min < self.singular_threshold and self.singular_threshold > 0:
+            lam2 += self.damping_max ** 2 * (1.0 - (s_min / self.singular_threshold) ** 2)
+        return (Vt.T * (s / (s ** 2 + lam2))) @ U.T
+
+    def step(self, q: Sequence[float], twist: Sequence[float], dt: float,
+             reference: str = 'local') -> IKResult:
+        """Joint velocities that produce `twist` ([v; w], m/s and rad/s, of `self.frame`
+        about its origin, in 'local' or 'base' axes) for one step of `dt` seconds."""
+        q = self.kin.check_q(q)
+        v = _vector(twist, 6, 'twist')
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f'DifferentialIK.step: dt must be > 0, got {dt!r}')
+        J = self.kin.jacobian(q, self.frame, reference)
+        lo, hi = self.bounds(q, dt)
+        dq_posture = self.posture_gain * (self.posture - q)
+        peak = float(np.max(np.abs(dq_posture))) if dq_posture.size else 0.0
+        if peak > self.posture_speed_max > 0:
+            dq_posture *= self.posture_speed_max / peak
+        n = self.kin.nq
+        free = np.ones(n, dtype=bool)
+        dq_fixed = np.zeros(n)
+        dq = np.zeros(n)
+        tol = 1e-9
+        for _ in range(n):
+            Jf = J[:, free]
+            Jp = self.pinv(Jf)
+            dq = dq_fixed.copy()
+            dq_free = Jp @ (v - J @ dq_fixed)
+            dq_free += (np.eye(Jf.shape[1]) - Jp @ Jf) @ dq_posture[free]
+            dq[free] = dq_free
+            excess = np.maximum(lo - dq, dq - hi)
+            excess[~free] = 0.0
+            if np.all(excess <= tol):
+                break
+            j = int(np.argmax(excess))
+            dq_fixed[j] = np.clip(dq[j], lo[j], hi[j])
+            free[j] = False
+            if not free.any():
+                dq = dq_fixed.copy()
+                break
+        dq = np.clip(dq, lo, hi)
+        saturated = (dq <= lo + tol) & (lo < 0) | (dq >= hi - tol) & (hi > 0) | \
+            ((lo == 0) & (hi == 0))
+        return IKResult(dq=dq, q_next=q + dq * dt, twist_achieved=J @ dq, saturated=saturated)
+
+
+def _vector(values: Sequence[float], n: int, what: str) -> np.ndarray:
+    out = np.asarray(values, dtype=float).reshape(-1) if np.ndim(values) else None
+    if out is None or out.shape != (n,):
+        raise ValueError(f'{what}: expected {n} values, got {values!r}')
+    if not np.all(np.isfinite(out)):
+        raise ValueError(f'{what}: non-finite value in {out.tolist()}')
+    return out

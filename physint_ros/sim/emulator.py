@@ -1,0 +1,473 @@
+"""The hardware emulator's stepping logic, usable without ROS (DESIGN.md, Emulator).
+
+`Emulator.step(commands) -> Sensors` advances the physics by one control period, so
+controllers can run against it in-process, in lockstep:
+
+    emu = Emulator.from_objects(['office_door'])
+    cmd = Commands(twists={'task': TwistCommand([0, 0, 0.02, 0, 0, 0], 'base', emu.t)})
+    sensors = emu.step(cmd)
+
+Per control period (dm_control composer style, one immutable MjModel, one MjData):
+  1. merge the commands into the latched state (a twist stays until replaced; finger
+     targets stay until changed),
+  2. sum the twists of the live channels (a channel silent for longer than its watchdog
+     timeout contributes zero), unless the safety stop is latched,
+  3. differential IK (core.kinematics.DifferentialIK) from the reference joints q_des,
+  4. before_step hooks, `n_substeps` physics steps with the servo references interpolated,
+     after_step hooks,
+  5. read the sensors: joints, flange pose, raw F/T with seeded noise, tactile pressure,
+     object joints; trip the safety stop when the external wrench exceeds the cap.
+
+Units: SI (m, rad, s, N, N m); tactile in kPa. Frames: docs/conventions.md.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+from pathlib import Path
+import time
+from typing import Callable, Mapping, Sequence
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from physint_ros.core.kinematics import ArmKinematics, DifferentialIK
+from physint_ros.core.object_model import ObjectModel
+from physint_ros.sim.scene import build_scene, FINGERS, HAND_JOINTS, Scene
+
+CHANNELS = ('grasp', 'task')
+TWIST_FRAMES = ('ee', 'base')
+GRAVITY = 9.81
+
+
+class CommandError(ValueError):
+    """A command that is dropped: wrong length, NaN/inf, unknown frame, channel or joint."""
+
+
+class ConfigError(ValueError):
+    """An emulator configuration that is refused at start."""
+
+
+@dataclass(frozen=True)
+class TwistCommand:
+    """A flange twist [v; w] (m/s, rad/s) about the flange origin, in `frame` axes ('ee' or
+    'base'), received at simulation time `t` (s): the watchdog counts from `t`."""
+
+    twist: np.ndarray
+    frame: str
+    t: float
+
+    def __post_init__(self):
+        twist = np.asarray(self.twist, dtype=float).reshape(-1) \
+            if np.ndim(self.twist) else np.zeros(0)
+        if twist.shape != (6,):
+            raise CommandError(f'twist: expected 6 values [v; w], got {np.size(self.twist)}')
+        if not np.all(np.isfinite(twist)):
+            raise CommandError(f'twist: non-finite value in {twist.tolist()}')
+        if self.frame not in TWIST_FRAMES:
+            raise CommandError(f"twist frame must be 'ee' or 'base', got {self.frame!r}")
+        if not math.isfinite(self.t):
+            raise CommandError(f'twist time must be finite, got {self.t!r}')
+        object.__setattr__(self, 'twist', twist)
+
+
+@dataclass
+class Commands:
+    """What arrives in one control period: the latest twist per channel (`grasp`, `task`)
+    and finger position targets (rad) by hand joint name (any subset of HAND_JOINTS)."""
+
+    twists: dict[str, TwistCommand] = field(default_factory=dict)
+    hand: dict[str, float] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """Everything the emulator measures after a step.
+
+    arm_q (rad), arm_dq (rad/s), arm_effort (N m: servo torques) in ARM_JOINTS order;
+    hand_q, hand_dq, hand_effort in HAND_JOINTS order; world_M_ee the flange pose;
+    ee_twist the flange twist [v; w] in `ee` axes; wrench the raw F/T [f; m] (N, N m: the
+    wrench the hand exerts on the sensor, at the sensor origin, in sensor axes, with noise);
+    wrench_clean the same without noise; wrench_external the measured wrench minus the
+    hand's weight (what the safety cap watches); tactile[finger] an (8, 5) pressure image
+    (kPa); object_joints / object_velocities ground truth by `<object>/<part>` (rad or m).
+    """
+
+    t: float
+    arm_q: np.ndarray
+    arm_dq: np.ndarray
+    arm_effort: np.ndarray
+    hand_q: np.ndarray
+    hand_dq: np.ndarray
+    hand_effort: np.ndarray
+    world_M_ee: pin.SE3
+    ee_twist: np.ndarray
+    wrench: np.ndarray
+    wrench_clean: np.ndarray
+    wrench_external: np.ndarray
+    tactile: dict[str, np.ndarray]
+    object_joints: dict[str, float]
+    object_velocities: dict[str, float]
+    active_channels: tuple[str, ...]
+    stopped: bool
+    stop_reason: str
+
+    def hand_dict(self) -> dict[str, float]:
+        return {n: float(v) for n, v in zip(HAND_JOINTS, self.hand_q)}
+
+
+@dataclass
+class EmulatorConfig:
+    """Start-up configuration (checked once, at construction).
+
+    control_period: s per step() (a whole multiple of the physics timestep);
+    watchdog: per-channel timeout (s); safety_force_cap (N) / safety_torque_cap (N m) on
+    the external wrench; ft_force_noise (N) / ft_torque_noise (N m): standard deviations
+    of the white noise on the raw F/T; ft_bias: constant offset [f; m];
+    tactile_noise (kPa std); seed of the numpy Generator; IK settings; max_following_error
+    (rad) bounds how far the servo reference may lead the measured joints.
+    """
+
+    control_period: float = 0.002
+    watchdog: dict[str, float] = field(default_factory=lambda: {c: 0.05 for c in CHANNELS})
+    safety_force_cap: float = 80.0
+    safety_torque_cap: float = 12.0
+    ft_force_noise: float = 0.05
+    ft_torque_noise: float = 0.002
+    ft_bias: Sequence[float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    tactile_noise: float = 0.0
+    seed: int = 0
+    ik_damping: float = 1e-3
+    ik_damping_max: float = 0.05
+    posture: Sequence[float] | None = None
+    posture_gain: float = 0.5
+    joint_margin: float = 0.02
+    max_following_error: float = 0.05
+
+    def check(self, timestep: float) -> int:
+        """Validate; return the number of physics steps per control period."""
+        if not (math.isfinite(self.control_period) and self.control_period > 0):
+            raise ConfigError(f'control_period must be > 0 s, got {self.control_period!r}')
+        ratio = self.control_period / timestep
+        n = int(round(ratio))
+        if n < 1 or abs(ratio - n) > 1e-6 * max(1.0, ratio):
+            raise ConfigError(f'the control period ({self.control_period} s) must be a whole '
+                              f'multiple of the physics timestep ({timestep} s), got '
+                              f'{ratio:.6g} steps')
+        unknown = sorted(set(self.watchdog) - set(CHANNELS))
+        if unknown:
+            raise ConfigError(f'watchdog: unknown channels {unknown} (known: {CHANNELS})')
+        for name in ('safety_force_cap', 'safety_torque_cap', 'ft_force_noise',
+                     'ft_torque_noise', 'tactile_noise', 'max_following_error'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConfigError(f'{name} must be finite and >= 0, got {value!r}')
+        for channel, timeout in self.watchdog.items():
+            if not (math.isfinite(timeout) and timeout > 0):
+                raise ConfigError(f'watchdog.{channel} must be > 0 s, got {timeout!r}')
+        if len(self.ft_bias) != 6 or not np.all(np.isfinite(self.ft_bias)):
+            raise ConfigError(f'ft_bias: expected 6 finite values, got {list(self.ft_bias)}')
+        return n
+
+
+Hook = Callable[[mujoco.MjModel, mujoco.MjData], None]
+
+
+class Emulator:
+    """The stepping class. `scene` from physint_ros.sim.scene.build_scene (or use
+    `Emulator.from_objects`); `config` checked at start; `rng` the noise source (default:
+    numpy Generator seeded with config.seed)."""
+
+    def __init__(self, scene: Scene, config: EmulatorConfig | None = None,
+                 rng: np.random.Generator | None = None,
+                 kinematics: ArmKinematics | None = None):
+        self.scene = scene
+        self.config = config or EmulatorConfig()
+        self.n_substeps = self.config.check(scene.timestep)
+        self.model = scene.model
+        self.data = scene.new_data()
+        self.rng = rng if rng is not None else np.random.default_rng(self.config.seed)
+        self.kinematics = kinematics or ArmKinematics()
+        self.ik = DifferentialIK(self.kinematics, 'ee', damping=self.config.ik_damping,
+                                 damping_max=self.config.ik_damping_max,
+                                 posture=self.config.posture,
+                                 posture_gain=self.config.posture_gain,
+                                 margin=self.config.joint_margin)
+        self.watchdog = {c: float(self.config.watchdog.get(c, 0.05)) for c in CHANNELS}
+        self.before_step: list[Hook] = []
+        self.after_step: list[Hook] = []
+        self._twists: dict[str, TwistCommand] = {}
+        self._hand_targets = {n: float(scene.hand0.get(n, 0.0)) for n in HAND_JOINTS}
+        self._q_des = np.array(scene.q_arm0, dtype=float)
+        self._dq_des = np.zeros(7)
+        self._stopped = False
+        self._stop_reason = ''
+        self._active: tuple[str, ...] = ()
+        self._bias = np.asarray(self.config.ft_bias, dtype=float)
+        self._palm = scene.body_id('palm')
+        self._sensors = self._read()
+
+    @classmethod
+    def from_objects(cls, objects: Sequence[str | Path | ObjectModel] = (),
+                     world_M_base: pin.SE3 | None = None,
+                     q_arm0: Sequence[float] | None = None,
+                     hand0: Mapping[str, float] | None = None, timestep: float = 0.001,
+                     config: EmulatorConfig | None = None,
+                     rng: np.random.Generator | None = None) -> 'Emulator':
+        """Build the scene from object names (config/objects/), paths or models and a robot
+        base pose (default the 0.5 m pedestal), then the emulator."""
+        scene = build_scene(objects, world_M_base=world_M_base, q_arm0=q_arm0, hand0=hand0,
+                            timestep=timestep)
+        return cls(scene, config, rng)
+
+    # --- state ------------------------------------------------------------------------
+    @property
+    def t(self) -> float:
+        """Simulation time (s)."""
+        return float(self.data.time)
+
+    @property
+    def control_period(self) -> float:
+        return self.n_substeps * self.scene.timestep
+
+    @property
+    def stopped(self) -> bool:
+        return self._stopped
+
+    @property
+    def stop_reason(self) -> str:
+        return self._stop_reason
+
+    @property
+    def sensors(self) -> Sensors:
+        """The sensors read at the end of the last step (or at start)."""
+        return self._sensors
+
+    @property
+    def hand_targets(self) -> dict[str, float]:
+        return dict(self._hand_targets)
+
+    def clear_stop(self) -> None:
+        """Release a latched safety stop (the arm holds where it is)."""
+        self._stopped = False
+        self._stop_reason = ''
+        self._q_des = self.data.qpos[self.scene.arm_qpos].copy()
+
+    def object_joint_positions(self) -> dict[str, float]:
+        """Ground truth: every moving object joint by `<object>/<part>` (rad or m)."""
+        return {j.name: float(self.data.qpos[j.qpos_adr]) for j in self.scene.object_joints}
+
+    def set_object_joint(self, name: str, value: float) -> None:
+        """Place an object joint (test set-up); velocities of that joint are zeroed."""
+        for j in self.scene.object_joints:
+            if j.name == name:
+                self.data.qpos[j.qpos_adr] = float(value)
+                self.data.qvel[j.dof_adr] = 0.0
+                mujoco.mj_forward(self.model, self.data)
+                self._sensors = self._read()
+                return
+        raise KeyError(f'no object joint {name!r} (joints: '
+                       f'{[j.name for j in self.scene.object_joints]})')
+
+    def body_pose(self, name: str) -> pin.SE3:
+        """world_M_body of any body (object parts are `<object>/<part>`)."""
+        bid = self.scene.body_id(name)
+        return pin.SE3(self.data.xmat[bid].reshape(3, 3).copy(), self.data.xpos[bid].copy())
+
+    def site_pose(self, name: str) -> pin.SE3:
+        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, name)
+        if sid < 0:
+            raise KeyError(f'no site {name!r}')
+        return pin.SE3(self.data.site_xmat[sid].reshape(3, 3).copy(),
+                       self.data.site_xpos[sid].copy())
+
+    # --- commands -------------------------------------------------------------------------
+    def _merge(self, commands: Commands | None) -> None:
+        if commands is None:
+            return
+        for channel, cmd in commands.twists.items():
+            if channel not in CHANNELS:
+                raise CommandError(f'unknown twist channel {channel!r} (channels: {CHANNELS})')
+            if not isinstance(cmd, TwistCommand):
+                raise CommandError(f'twists[{channel!r}]: expected a TwistCommand, '
+                                   f'got {type(cmd).__name__}')
+        targets = {}
+        for name, value in commands.hand.items():
+            if name not in HAND_JOINTS:
+                raise CommandError(f'unknown hand joint {name!r} (joints: {HAND_JOINTS})')
+            value = float(value)
+            if not math.isfinite(value):
+                raise CommandError(f'hand target {name}: non-finite value {value!r}')
+            targets[name] = value
+        self._twists.update(commands.twists)
+        self._hand_targets.update(targets)
+
+    def _twist_base(self, R_base_ee: np.ndarray) -> np.ndarray:
+        """Sum of the live channels, in base axes about the flange origin."""
+        total = np.zeros(6)
+        active = []
+        for channel, cmd in self._twists.items():
+            if self.t - cmd.t > self.watchdog[channel]:
+                continue
+            active.append(channel)
+            if cmd.frame == 'ee':
+                total[:3] += R_base_ee @ cmd.twist[:3]
+                total[3:] += R_base_ee @ cmd.twist[3:]
+            else:
+                total += cmd.twist
+        self._active = tuple(sorted(active))
+        return total
+
+    # --- stepping -------------------------------------------------------------------------
+    def step(self, commands: Commands | None = None) -> Sensors:
+        """Advance one control period; raises CommandError (state unchanged) on a bad
+        command."""
+        self._merge(commands)
+        sc, data, dt = self.scene, self.data, self.control_period
+        q_meas = data.qpos[sc.arm_qpos]
+        if self._stopped:
+            twist = np.zeros(6)
+            self._active = ()
+        else:
+            R_base_ee = self.kinematics.fk(self._q_des, 'ee').rotation
+            twist = self._twist_base(R_base_ee)
+        if self._stopped:
+            dq = np.zeros(7)
+        else:
+            dq = self.ik.step(self._q_des, twist, dt, reference='base').dq
+        q_start = self._q_des
+        q_end = q_start + dq * dt
+        lead = self.config.max_following_error
+        q_end = np.clip(q_end, q_meas - lead, q_meas + lead)
+        dq = (q_end - q_start) / dt
+        for name, value in self._hand_targets.items():
+            for act in sc.hand_act[name]:
+                data.ctrl[act] = value
+        data.ctrl[sc.arm_vel_act] = dq
+        for hook in self.before_step:
+            hook(self.model, data)
+        for k in range(self.n_substeps):
+            data.ctrl[sc.arm_pos_act] = q_start + dq * ((k + 1) * self.scene.timestep)
+            mujoco.mj_step(self.model, data)
+        for hook in self.after_step:
+            hook(self.model, data)
+        self._q_des = q_end
+        self._dq_des = dq
+        self._sensors = self._read()
+        self._check_safety(self._sensors)
+        return self._sensors
+
+    def _check_safety(self, s: Sensors) -> None:
+        if self._stopped:
+            return
+        f = float(np.linalg.norm(s.wrench_external[:3]))
+        m = float(np.linalg.norm(s.wrench_external[3:]))
+        reason = ''
+        if f > self.config.safety_force_cap:
+            reason = (f'safety stop: external force {f:.1f} N exceeds the cap '
+                      f'{self.config.safety_force_cap:.1f} N')
+        elif m > self.config.safety_torque_cap:
+            reason = (f'safety stop: external torque {m:.2f} N m exceeds the cap '
+                      f'{self.config.safety_torque_cap:.2f} N m')
+        if reason:
+            self._stopped = True
+            self._stop_reason = f'{reason} at t = {s.t:.3f} s'
+            self._q_des = s.arm_q.copy()
+            self._dq_des = np.zeros(7)
+            self._sensors = _replace(s, stopped=True, stop_reason=self._stop_reason,
+                                     active_channels=())
+
+    # --- sensors --------------------------------------------------------------------------
+    def hand_gravity_wrench(self, R_world_ft: np.ndarray) -> np.ndarray:
+        """[f; m] the hand's weight exerts on the sensor (sensor axes, at its origin), from
+        the hand configuration's mass and centre of mass (fingers straight)."""
+        hand = self.scene.hand
+        f = R_world_ft.T @ np.array([0.0, 0.0, -hand.mass * GRAVITY])
+        return np.concatenate([f, np.cross(hand.center_of_mass, f)])
+
+    def _read(self) -> Sensors:
+        sc, m, d, cfg = self.scene, self.model, self.data, self.config
+        q = d.qpos[sc.arm_qpos].copy()
+        dq = d.qvel[sc.arm_dof].copy()
+        effort = d.actuator_force[sc.arm_pos_act] + d.actuator_force[sc.arm_vel_act]
+        hand_q = np.array([d.qpos[sc.hand_qpos[n]] for n in HAND_JOINTS])
+        hand_dq = np.array([d.qvel[sc.hand_dof[n]] for n in HAND_JOINTS])
+        hand_eff = np.array([d.actuator_force[sc.hand_act[n][0]] for n in HAND_JOINTS])
+        world_M_ee = pin.SE3(d.site_xmat[sc.ee_site].reshape(3, 3).copy(),
+                             d.site_xpos[sc.ee_site].copy())
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, sc.ee_site, vel, 1)
+        ee_twist = np.concatenate([vel[3:], vel[:3]])       # MuJoCo is [w; v]
+        # MuJoCo's force/torque sensors give what link8 exerts on the palm; the convention
+        # is the wrench the hand exerts on the sensor: the opposite.
+        clean = -np.concatenate([d.sensordata[sc.ft_force_adr:sc.ft_force_adr + 3],
+                                 d.sensordata[sc.ft_torque_adr:sc.ft_torque_adr + 3]])
+        noise = np.concatenate([self.rng.normal(0.0, cfg.ft_force_noise, 3),
+                                self.rng.normal(0.0, cfg.ft_torque_noise, 3)])
+        wrench = clean + self._bias + noise
+        R_world_ft = d.site_xmat[sc.ft_site].reshape(3, 3)
+        external = wrench - self.hand_gravity_wrench(R_world_ft)
+        tactile = {}
+        k_pad = sc.hand.pad.stiffness_kpa_per_mm * 1e3     # kPa per m
+        for finger in FINGERS:
+            pad = sc.pads[finger]
+            depth = d.sensordata[pad.sensor_adr:pad.sensor_adr + pad.nvert]
+            image = k_pad * depth[pad.index]
+            if cfg.tactile_noise > 0:
+                image = np.maximum(image + self.rng.normal(0.0, cfg.tactile_noise,
+                                                           image.shape), 0.0)
+            tactile[finger] = image.astype(np.float32)
+        joints = {j.name: float(d.qpos[j.qpos_adr]) for j in sc.object_joints}
+        velocities = {j.name: float(d.qvel[j.dof_adr]) for j in sc.object_joints}
+        return Sensors(t=float(d.time), arm_q=q, arm_dq=dq, arm_effort=effort,
+                       hand_q=hand_q, hand_dq=hand_dq, hand_effort=hand_eff,
+                       world_M_ee=world_M_ee, ee_twist=ee_twist, wrench=wrench,
+                       wrench_clean=clean, wrench_external=external, tactile=tactile,
+                       object_joints=joints, object_velocities=velocities,
+                       active_channels=self._active, stopped=self._stopped,
+                       stop_reason=self._stop_reason)
+
+
+def _replace(s: Sensors, **changes) -> Sensors:
+    values = {k: getattr(s, k) for k in s.__dataclass_fields__}
+    values.update(changes)
+    return Sensors(**values)
+
+
+class RealTimePacer:
+    """Keeps simulation time at `rtf` times wall time (rtf <= 0: as fast as possible).
+
+    `wait(t_sim)` sleeps until the wall time at which t_sim is due and returns the lag (s of
+    wall time behind schedule, 0 when on time). After falling behind by more than
+    `max_lag` the schedule is re-anchored instead of racing to catch up.
+    """
+
+    def __init__(self, rtf: float = 1.0, max_lag: float = 0.2,
+                 clock: Callable[[], float] = time.perf_counter,
+                 sleep: Callable[[float], None] = time.sleep):
+        if not math.isfinite(rtf):
+            raise ConfigError(f'real-time factor must be finite, got {rtf!r}')
+        self.rtf = float(rtf)
+        self.max_lag = float(max_lag)
+        self._clock, self._sleep = clock, sleep
+        self._anchor_wall: float | None = None
+        self._anchor_sim = 0.0
+        self.resets = 0
+
+    def wait(self, t_sim: float) -> float:
+        now = self._clock()
+        if self._anchor_wall is None:
+            self._anchor_wall, self._anchor_sim = now, t_sim
+            return 0.0
+        if self.rtf <= 0:
+            return 0.0
+        due = self._anchor_wall + (t_sim - self._anchor_sim) / self.rtf
+        if due > now:
+            self._sleep(due - now)
+            return 0.0
+        lag = now - due
+        if lag > self.max_lag:
+            self._anchor_wall, self._anchor_sim = now, t_sim
+            self.resets += 1
+        return lag
