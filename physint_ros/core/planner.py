@@ -1,0 +1,600 @@
+"""The physical-interaction planner (001 §5.3–5.4; 000 §IV-B; DESIGN.md, Planner contract).
+
+`plan(model, request)` turns an object action on a part (001 Table 1) into a
+`PhysicalInteractionTask`: the grasp {P, H, G, HMG* = I, Sc} of 001 eq. 2 and the task
+{T, v*, f*, Sf} of eq. 3, with limits and a pre-grasp. Every frame is in the object frame O
+(the root part, joints at zero) except EMH (flange frame). Steps:
+
+1. Class of the part (declared, else classify.py) and its allowed actions (Table 1).
+2. Task direction t in O, in DESIGN.md's order: the request's `direction` (sense known);
+   its `sense` ('+'/'-' of the coordinate of the DOF joint: the part's own for turn, move
+   and button push, the nearest jointed ancestor for handle push); the joint itself (sense
+   known when joint zero sits at one end of its range). `sense_unknown` keeps the axis
+   only. A revolute DOF becomes a translational t by 000 §IV-B (geometry.py). Fallbacks:
+   a button is pressed into its parent face; a door handle push without any jointed
+   ancestor goes along the parent face normal, sense unknown; lift goes along world +Z.
+3. Gap, size class and direction relation (geometry.py), preshape from Table 2.
+4. Grasp frame OMG (001 §5.4.1): origin at the box centre for prehensile preshapes, at the
+   centre of the box face whose outward normal is most opposed to t for hook / one-finger
+   preshapes. Z_G = approach direction: t for non-prehensile grasps (and for a button
+   push); for other prehensile grasps toward the parent (minus the support-face normal),
+   or world-down for a part without a parent. Axis rule, so that HMG* = I: Y_G is the box
+   axis of largest extent among those at least 30° away from Z_G, projected
+   perpendicular to Z_G (a handle's long axis: what power grasps may rotate about and what
+   a hook curls around); X_G = Y_G × Z_G, its sign chosen so that X_G points toward the
+   parent face (the hook fingers wrap the far side), else up in the world, else along
+   the box axis taken for Y_G (Y_G = +that axis).
+5. Sc from the preshape kind (power: wy free; precision: wx; one-finger: wz).
+6. Task frame OMT: `grasp_frame` (T = G; v* in G), or `joint_axis`: origin at the foot of
+   the perpendicular from G's origin to the DOF joint axis, Z_T = the joint axis in the task
+   sense (so v* is +wz for a revolute joint, +vz for a prismatic one), X_T toward G's
+   origin (revolute; X_G projected when G is on the axis, and for prismatic joints).
+7. v* (velocity references; 0 on every other axis), or for button push f* = +F along Z_T
+   with Sf = [0,0,1,0,0,0]; stiffness K; limits (force cap 15 N as 000 §VI, torque cap,
+   travel in T's units from the joint range, joint travel, timeout).
+8. Pre-grasp OMP: G moved `pregrasp_offset_m` (0.10 m, 000 §V-A) back along −Z_G. When
+   that segment enters another box of the object (a hook behind a pull handle), the
+   pre-grasp goes to a free side of G instead: one of ±X_G, ±Y_G whose segment enters no
+   other box and which clears the grasped box (the pre-grasp is out of its shadow),
+   preferring the side most upward in the world (then the order +X, −X, +Y, −Y). The side
+   is recorded in `approach` and `notes`; no free side at all is a PlanningError.
+
+`planner='barrett4'` runs 000 §IV-B instead (four Barrett preshapes, three cases) for
+turn / push / move; both agree on the door handle (hook power, G on the middle of the
+handle's upper face, Z_G down).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+import os
+
+import numpy as np
+import pinocchio as pin
+
+from physint_msgs_py.records import Frame, PhysicalInteractionTask, TaskRequest
+from physint_ros.core import geometry as geo
+from physint_ros.core.classify import classify
+from physint_ros.core.hands import HandAdaptor, load_hand
+from physint_ros.core.object_model import ObjectModel
+from physint_ros.core.preshapes import IDEAL_PRESHAPES
+
+# 001 Table 1: object class -> object actions.
+ACTIONS: dict[str, tuple[str, ...]] = {
+    'door_handle': ('turn', 'push'),
+    'fixed_handle': ('push',),
+    'button': ('push',),
+    'knob': ('turn',),
+    'slider': ('move',),
+    'liftable': ('lift',),
+    'door': (),
+    'fixed': (),
+}
+ALL_ACTIONS = ('turn', 'push', 'move', 'lift')
+PLANNERS = ('full', 'barrett4')
+_IDENTITY = Frame([0.0, 0.0, 0.0], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+_SIDES = (('+X_G', 0, 1.0), ('-X_G', 0, -1.0), ('+Y_G', 1, 1.0), ('-Y_G', 1, -1.0))
+
+
+class PlanningError(ValueError):
+    """A request the planner cannot serve; the message names object, part and action."""
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """Numbers the papers set by hand (001 §6.1: "manually set"); SI units."""
+
+    linear_speed: float = 0.03             # m/s, v* along a translational task DOF
+    angular_speed: float = 0.3             # rad/s, v* about a rotational task DOF
+    lift_speed: float = 0.05               # m/s
+    force_cap_N: float = 15.0              # 000 §VI: 15 N for the Barrett hand
+    torque_cap_Nm: float = 1.5             # cap on torques about the task axes
+    button_force_N: float = 5.0            # f* of button push, along +Z_T
+    pregrasp_offset_m: float = 0.10        # 000 §V-A: 100 mm back along the approach
+    stiffness: tuple[float, ...] = (500.0, 500.0, 500.0, 20.0, 20.0, 20.0)  # K of eq. 5-6
+    lift_height_m: float = 0.10
+    default_travel_m: float = 0.30         # a prismatic DOF without a range
+    default_travel_rad: float = math.pi / 2  # a revolute DOF without a range
+    timeout_base_s: float = 10.0
+    timeout_factor: float = 3.0            # timeout = base + factor * travel / speed
+
+
+DEFAULT_PARAMS = PlannerParams()
+
+
+@dataclass
+class _Task:
+    """The resolved task DOF (internal)."""
+
+    t: np.ndarray                 # translational task direction in O (or rotation axis)
+    sense_known: bool
+    dof: str | None = None        # part carrying the DOF joint
+    dof_type: str | None = None   # 'revolute' | 'prismatic'
+    sign: float = 1.0             # task sense relative to the joint coordinate
+    joint_sense: bool = False     # is `sign` known (the task moves the joint one way)?
+    rotation: bool = False        # the task DOF itself is a rotation (knob turn)
+    notes: list[str] = field(default_factory=list)
+
+
+def allowed_actions(part_class: str) -> tuple[str, ...]:
+    """Object actions of a class (001 Table 1)."""
+    return ACTIONS[part_class]
+
+
+def plan(model: ObjectModel, request: TaskRequest, hands_dir: str | os.PathLike | None = None,
+         *, planner: str = 'full', params: PlannerParams = DEFAULT_PARAMS
+         ) -> PhysicalInteractionTask:
+    """Plan the physical interaction task of `request` on `model` (001 §5.4).
+
+    Raises PlanningError (a ValueError) for an unknown part or action, an action the part's
+    class does not allow, or a task the geometry cannot support; HandConfigError for a bad
+    hand; RecordError for an invalid request.
+    """
+    request.validate('TaskRequest')
+    where = f'{model.name}/{request.part}: action {request.action!r}'
+    if planner not in PLANNERS:
+        raise PlanningError(f'{where}: unknown planner {planner!r} '
+                            f'(known: {", ".join(PLANNERS)})')
+    if request.object and request.object != model.name:
+        raise PlanningError(f'{where}: the request is for object {request.object!r} but the '
+                            f'model is {model.name!r}')
+    if request.part not in model:
+        raise PlanningError(f'{model.name}: no part {request.part!r} for action '
+                            f'{request.action!r} (parts: {", ".join(model.part_names)})')
+    hand = load_hand(request.hand, hands_dir)
+    cls = classify(model, request.part, hand.thresholds)
+    _check_action(model, request, cls, hand, where)
+    if request.sense is not None and request.sense_unknown:
+        raise PlanningError(f'{where}: sense {request.sense!r} and sense_unknown contradict '
+                            f'each other; give one of them')
+    if planner == 'barrett4':
+        return _plan_barrett4(model, request, cls, hand, params, where)
+    return _plan_full(model, request, cls, hand, params, where)
+
+
+def _check_action(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdaptor,
+                  where: str) -> None:
+    action = request.action
+    if action in ACTIONS[cls]:
+        return
+    if action not in ALL_ACTIONS:
+        raise PlanningError(f'{where}: unknown action (known actions: '
+                            f'{", ".join(ALL_ACTIONS)}; part {request.part!r} is a {cls}, '
+                            f'which allows: {", ".join(ACTIONS[cls]) or "no actions"})')
+    capable = [f'{n} ({c})' for n in model.part_names
+               if action in ACTIONS[(c := classify(model, n, hand.thresholds))]]
+    allows = f'allows only {", ".join(ACTIONS[cls])}' if ACTIONS[cls] else 'has no actions'
+    raise PlanningError(f'{where}: class {cls!r} {allows} (001 Table 1); parts of '
+                        f'{model.name!r} that allow {action!r}: '
+                        f'{", ".join(capable) or "none"}')
+
+
+# --- task direction -------------------------------------------------------------------------
+def _unit(v, where: str) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    n = float(math.sqrt(float(v @ v)))
+    if not math.isfinite(n) or n < 1e-9:
+        raise PlanningError(f'{where}: direction must be a finite non-zero vector, got '
+                            f'{list(map(float, v))}')
+    return v / n
+
+
+def _joint_sign_from_range(joint) -> float | None:
+    if joint.range is None:
+        return None
+    lo, hi = joint.range
+    if abs(lo) <= 1e-9:
+        return 1.0
+    if abs(hi) <= 1e-9:
+        return -1.0
+    return None
+
+
+def _resolve_task(model: ObjectModel, request: TaskRequest, cls: str, grasped: str,
+                  where: str) -> _Task:
+    """The task DOF and direction t in O (DESIGN.md precedence; 000 §IV-B rotation rule)."""
+    part = model.part(grasped)
+    action = request.action
+    g = geo.part_geometry(model, grasped)
+    if action == 'lift':
+        task = _Task(geo.world_up(model).copy(), True)
+        task.notes.append('lift: task direction = world +Z')
+        if request.direction is not None:
+            task.t = _unit(request.direction, where)
+            task.notes[-1] = 'task direction from the request'
+        if request.sense_unknown:
+            task.sense_known = False
+        return task
+
+    # The DOF joint.
+    if action in ('turn', 'move'):
+        own = part.joint if part.joint is not None and part.joint.moves else None
+        wanted = 'revolute' if action == 'turn' else 'prismatic'
+        if own is not None and own.type != wanted:
+            raise PlanningError(f'{where}: needs a {wanted} joint on {grasped!r}, which has a '
+                                f'{own.type} joint')
+        dof = grasped if own is not None else None
+        if dof is None and not (cls == 'knob' or request.direction is not None):
+            raise PlanningError(f'{where}: {grasped!r} has no {wanted} joint of its own; '
+                                f'give a direction')
+    elif cls == 'door_handle':           # push: the door the handle belongs to
+        anc = model.jointed_ancestor(part.parent) if part.parent is not None else None
+        dof = None if anc is None else anc.name
+    else:                                 # fixed handle / button push
+        anc = model.jointed_ancestor(grasped)
+        dof = None if anc is None else anc.name
+
+    dof_type = None if dof is None else model.part(dof).joint.type
+    rotation = cls == 'knob'
+    t_plus, face_label = None, None
+    if dof is not None:
+        if dof_type == 'prismatic' or rotation:
+            t_plus = geo.joint_axis(model, dof)[1]
+        else:
+            try:
+                t_plus, face, _ = geo.rotational_task_direction(model, dof, grasped)
+                face_label = face.label
+            except ValueError as err:
+                raise PlanningError(f'{where}: {err}') from None
+    elif rotation and g.support is not None:   # a knob without a joint: turn about the normal
+        t_plus = g.support.normal.copy()
+
+    task = _Task(np.zeros(3), False, dof=dof, dof_type=dof_type, rotation=rotation)
+    if request.direction is not None:
+        task.t = _unit(request.direction, where)
+        task.sense_known = True
+        task.notes.append('task direction from the request')
+        if t_plus is not None:
+            along = float(task.t @ t_plus)
+            if rotation and abs(along) < 1e-6:
+                raise PlanningError(f'{where}: the direction of a turn is the rotation axis; '
+                                    f'{list(map(float, task.t))} is perpendicular to it')
+            task.sign = 1.0 if along >= 0 else -1.0
+            task.joint_sense = abs(along) > 1e-6
+            if not task.joint_sense:
+                task.notes.append(f'the direction is perpendicular to the motion of the joint '
+                                  f'of {dof!r}')
+            if rotation:
+                task.t = task.sign * t_plus
+    elif request.sense is not None:
+        if t_plus is None:
+            raise PlanningError(f'{where}: sense {request.sense!r} needs a joint to refer to, '
+                                f'and {grasped!r} has no jointed ancestor; give a direction')
+        task.sign = 1.0 if request.sense == '+' else -1.0
+        task.t = task.sign * t_plus
+        task.sense_known = task.joint_sense = True
+        task.notes.append(f'sense {request.sense} of the joint of {dof!r}')
+    else:
+        sign = None if dof is None else _joint_sign_from_range(model.part(dof).joint)
+        if sign is not None:
+            task.sign, task.t, task.sense_known = sign, sign * t_plus, True
+            task.joint_sense = True
+            end = 'lower' if sign > 0 else 'upper'
+            task.notes.append(f'sense {"+" if sign > 0 else "-"} from the joint of {dof!r}: '
+                              f'zero is its {end} limit')
+        elif cls == 'button' and action == 'push' and g.support is not None:
+            task.t = -g.support.normal
+            task.sense_known = True
+            if t_plus is not None:
+                along = float(task.t @ t_plus)
+                task.sign, task.joint_sense = (1.0 if along >= 0 else -1.0), abs(along) > 1e-6
+            task.notes.append('button push: into the parent face')
+        elif t_plus is not None:
+            task.t = t_plus.copy()
+            task.notes.append(f'sense unknown: the joint of {dof!r} allows both; v_ref follows '
+                              f'its + sense')
+        elif cls == 'door_handle' and g.support is not None:
+            task.t = -g.support.normal
+            task.notes.append('no jointed ancestor: along the parent face normal, sense '
+                              'unknown; v_ref pushes into the face')
+        else:
+            raise PlanningError(f'{where}: {grasped!r} has no jointed ancestor to take the '
+                                f'task direction from; give a direction')
+    if request.sense_unknown and task.sense_known:
+        task.sense_known = False
+        task.notes.append('sense_unknown: only the axis is kept')
+    if face_label is not None and request.direction is None:
+        task.notes.append(f'rotation of {dof!r} as a translation along the normal of its face '
+                          f'{face_label} (000 §IV-B)')
+    return task
+
+
+# --- Table 2 ----------------------------------------------------------------------------------
+def _preshape_full(cls: str, action: str, gap: bool, known: bool, relation: str | None,
+                   size: str, notes: list[str]) -> str:
+    """001 Table 2 with DESIGN.md's button rows."""
+    if cls == 'door_handle' and action == 'turn':
+        if gap:
+            return 'hook_power' if known else 'cylindrical_power'
+        return 'hook_precision' if known else 'cylindrical_precision'
+    if action == 'push' and cls in ('fixed_handle', 'door_handle'):
+        if cls == 'door_handle':
+            notes.append('Table 2 has no door handle push rows: the fixed handle push rows')
+        if gap:
+            return 'hook_power' if known else 'cylindrical_power'
+        if not known or relation == 'perpendicular':
+            return 'cylindrical_precision'
+        return 'hook_precision'
+    if cls == 'button':
+        return 'lateral' if gap and size == 'compact' else 'one_finger_frontal'
+    if cls == 'knob':
+        return 'lateral'
+    if cls == 'slider':
+        return 'one_finger_precision' if known else 'lateral'
+    if cls == 'liftable':
+        return 'cylindrical_power' if size == 'large' else 'cylindrical_precision'
+    raise AssertionError(f'no Table 2 row for {cls} {action}')  # unreachable: Table 1 first
+
+
+# --- grasp frame ------------------------------------------------------------------------------
+def _grasp_rotation(g: geo.PartGeometry, z: np.ndarray, support: geo.Face | None,
+                    up: np.ndarray) -> np.ndarray:
+    """oRg with Z_G = z (unit) and the X/Y rule of the module docstring (plain floats: this
+    runs on every plan and numpy's per-call overhead dominates 3-vectors)."""
+    rows = g.R.tolist()
+    size = g.size.tolist()
+    z0, z1, z2 = (float(v) for v in z)
+    y, best_ext = None, -1.0
+    for k in range(3):
+        a0, a1, a2 = rows[0][k], rows[1][k], rows[2][k]
+        d = a0 * z0 + a1 * z1 + a2 * z2
+        p0, p1, p2 = a0 - d * z0, a1 - d * z1, a2 - d * z2
+        n = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+        if n >= 0.5 and size[k] > best_ext + 1e-9:
+            y, best_ext = (p0 / n, p1 / n, p2 / n), size[k]
+    y0, y1, y2 = y
+    x0, x1, x2 = y1 * z2 - y2 * z1, y2 * z0 - y0 * z2, y0 * z1 - y1 * z0
+    s = 0.0
+    if support is not None:
+        n0, n1, n2 = support.normal.tolist()
+        s = -(x0 * n0 + x1 * n1 + x2 * n2)
+    if abs(s) <= 1e-6:
+        u0, u1, u2 = up.tolist()
+        s = x0 * u0 + x1 * u1 + x2 * u2
+    if s < -1e-6:
+        x0, x1, x2, y0, y1, y2 = -x0, -x1, -x2, -y0, -y1, -y2
+    return np.array([[x0, y0, z0], [x1, y1, z1], [x2, y2, z2]])
+
+
+def _opposed_face(g: geo.PartGeometry, t: np.ndarray) -> geo.Face:
+    """The face whose outward normal is most opposed to t (ties: lower face index)."""
+    best, best_dot = None, math.inf
+    for face in g.faces:
+        d = float(face.normal @ t)
+        if d < best_dot - 1e-9:
+            best, best_dot = face, d
+    return best
+
+
+def _reach_along(g: geo.PartGeometry, origin: np.ndarray, u: np.ndarray) -> float:
+    """How far the box reaches beyond `origin` along u (m)."""
+    return float((g.center - origin) @ u) + float(np.abs(g.R.T @ u) @ g.half)
+
+
+def _pregrasp(model: ObjectModel, g: geo.PartGeometry, oRg: np.ndarray, origin: np.ndarray,
+              offset: float, notes: list[str], where: str) -> tuple[str, np.ndarray]:
+    """(approach label, pre-grasp origin in O): −Z_G, else the free side rule."""
+    back = -oRg[:, 2]
+    hits = geo.segment_hits(model, origin, origin + offset * back, exclude=(g.name,))
+    if not hits:
+        return '-Z_G', origin + offset * back
+    up = geo.world_up(model)
+    best, best_up = None, -math.inf
+    for label, col, sign in _SIDES:
+        u = sign * oRg[:, col]
+        if _reach_along(g, origin, u) >= offset - 1e-9:
+            continue
+        if geo.segment_hits(model, origin, origin + offset * u, exclude=(g.name,)):
+            continue
+        h = float(u @ up)
+        if h > best_up + 1e-6:
+            best, best_up = (label, u), h
+    if best is None:
+        raise PlanningError(f'{where}: no free pre-grasp side: -Z_G runs into '
+                            f'{", ".join(hits)} and every side of the grasp frame is blocked '
+                            f'or within the part')
+    notes.append(f'pre-grasp on {best[0]}: -Z_G runs into {", ".join(hits)}')
+    return best[0], origin + offset * best[1]
+
+
+# --- task frame, references, limits -----------------------------------------------------------
+def _task_frame(model: ObjectModel, request: TaskRequest, task: _Task, oRg: np.ndarray,
+                g_origin: np.ndarray, where: str) -> tuple[np.ndarray, np.ndarray, bool]:
+    """(oRt, origin of T in O, rotational?) for the requested placement (001 §5.4.2)."""
+    if request.task_frame == 'grasp_frame':
+        return oRg, g_origin, task.rotation
+    if task.dof is None:
+        raise PlanningError(f'{where}: task_frame joint_axis needs a joint, and '
+                            f'{request.part!r} has no jointed ancestor; use grasp_frame')
+    point, axis = geo.joint_axis(model, task.dof)
+    z = task.sign * axis
+    origin = point + float((g_origin - point) @ axis) * axis
+    radial = g_origin - origin
+    r = math.sqrt(float(radial @ radial))
+    if task.dof_type == 'revolute' and r > 1e-6:
+        x = radial / r
+    else:
+        x = None
+        for col in (0, 1):
+            c = oRg[:, col] - float(oRg[:, col] @ z) * z
+            n = math.sqrt(float(c @ c))
+            if n > 1e-6:
+                x = c / n
+                break
+    R = np.empty((3, 3))
+    R[:, 0], R[:, 1], R[:, 2] = x, geo.cross(z, x), z
+    return R, origin, task.dof_type == 'revolute'
+
+
+def _travel(model: ObjectModel, task: _Task, params: PlannerParams, action: str,
+            where: str) -> float:
+    """Travel of the DOF joint in the task sense (rad or m)."""
+    if action == 'lift':
+        return params.lift_height_m
+    if task.dof is None:
+        return params.default_travel_rad if task.rotation else params.default_travel_m
+    joint = model.part(task.dof).joint
+    if joint.range is None:
+        return params.default_travel_rad if joint.type == 'revolute' else \
+            params.default_travel_m
+    lo, hi = joint.range
+    if not (task.sense_known and task.joint_sense):
+        return max(hi, -lo)
+    travel = hi if task.sign > 0 else -lo
+    if travel <= 1e-12:
+        raise PlanningError(f'{where}: the joint of {task.dof!r} cannot move in the '
+                            f'{"+" if task.sign > 0 else "-"} sense (range [{lo:g}, {hi:g}])')
+    return travel
+
+
+def _frame(M_R: np.ndarray, M_t: np.ndarray) -> Frame:
+    return Frame(M_t.tolist(), M_R.tolist())
+
+
+def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdaptor,
+            params: PlannerParams, where: str, task: _Task, grasped: str, preshape: str,
+            origin: np.ndarray, oRg: np.ndarray, gap: bool, size: str, planner: str
+            ) -> PhysicalInteractionTask:
+    """Steps 5-8 shared by both planners: Sc, task frame, references, limits, pre-grasp."""
+    g = geo.part_geometry(model, grasped)
+    notes = task.notes
+    oRt, ot, rotational = _task_frame(model, request, task, oRg, origin, where)
+    v_ref = [0.0] * 6
+    f_ref = [0.0] * 6
+    Sf = [0] * 6
+    button = cls == 'button' and request.action == 'push'
+    speed = params.lift_speed if request.action == 'lift' else params.linear_speed
+    if button:
+        f_ref[2] = params.button_force_N
+        Sf[2] = 1
+    elif request.task_frame == 'joint_axis':
+        if rotational:
+            v_ref[5] = params.angular_speed
+        else:
+            v_ref[2] = speed
+    elif rotational:
+        w = params.angular_speed * (oRt.T @ task.t)
+        v_ref[3:] = w.tolist()
+    else:
+        v_ref[:3] = (speed * (oRt.T @ task.t)).tolist()
+
+    travel_joint = _travel(model, task, params, request.action, where)
+    if rotational or request.action == 'lift' or task.dof is None or \
+            task.dof_type == 'prismatic':
+        travel = travel_joint
+    else:  # a revolute DOF driven as a translation at G: arc length at G's origin
+        point, axis = geo.joint_axis(model, task.dof)
+        radial = origin - point - float((origin - point) @ axis) * axis
+        travel = travel_joint * math.sqrt(float(radial @ radial))
+    rate = params.angular_speed if rotational else speed
+    limits = {'force_cap_N': params.force_cap_N, 'torque_cap_Nm': params.torque_cap_Nm,
+              'travel': float(travel), 'travel_joint': float(travel_joint),
+              'timeout_s': params.timeout_base_s + params.timeout_factor * travel / rate}
+    approach, p_origin = _pregrasp(model, g, oRg, origin, params.pregrasp_offset_m, notes,
+                                   where)
+    posture = hand.posture(preshape)
+    eMh = posture.eMh
+    hand_frame = Frame(eMh.translation.tolist(), eMh.rotation.tolist())
+    return PhysicalInteractionTask(
+        object=model.name, part=grasped, part_class=cls, action=request.action,
+        preshape=preshape, hand=request.hand, hand_posture=posture.name,
+        hand_joint_targets=dict(posture.joints),
+        hand_frame=hand_frame,
+        grasp_frame=_frame(oRg, origin), HMG_star=Frame(_IDENTITY.xyz, _IDENTITY.R),
+        Sc=list(IDEAL_PRESHAPES[preshape].Sc), task_frame=_frame(oRt, ot),
+        v_ref=v_ref, f_ref=f_ref, Sf=Sf, stiffness=list(params.stiffness), limits=limits,
+        pregrasp_offset_m=params.pregrasp_offset_m, pregrasp_frame=_frame(oRg, p_origin),
+        approach=approach, direction=task.t.tolist(), sense_known=task.sense_known, gap=gap,
+        size_class=size, planner=planner, task_frame_placement=request.task_frame,
+        request_id=request.request_id, notes=notes)
+
+
+# --- the full planner (001 §5.4) ----------------------------------------------------------------
+def _plan_full(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdaptor,
+               params: PlannerParams, where: str) -> PhysicalInteractionTask:
+    name = request.part
+    g = geo.part_geometry(model, name)
+    task = _resolve_task(model, request, cls, name, where)
+    gap = g.clearance >= hand.finger_thickness - 1e-12
+    size = geo.size_class(g.size, hand.thresholds, liftable=cls == 'liftable')
+    relation = geo.direction_relation(task.t, g.support)
+    preshape = _preshape_full(cls, request.action, gap, task.sense_known, relation, size,
+                              task.notes)
+    up = geo.world_up(model)
+    if IDEAL_PRESHAPES[preshape].prehensile:
+        origin = g.center
+        if cls == 'button':
+            z = task.t
+        elif g.support is not None:
+            z = -g.support.normal
+        else:
+            z = -up
+    else:
+        origin = _opposed_face(g, task.t).center
+        z = task.t
+    oRg = _grasp_rotation(g, z, g.support, up)
+    return _finish(model, request, cls, hand, params, where, task, name, preshape,
+                   np.array(origin), oRg, gap, size, 'full')
+
+
+# --- the four-preshape Barrett planner (000 §IV-B) ----------------------------------------------
+def _plan_barrett4(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdaptor,
+                   params: PlannerParams, where: str) -> PhysicalInteractionTask:
+    """000 §IV-B: search for a handle, transform the task, select the grasp (three cases).
+
+    Preshapes: hook power, hook precision, precision (-> cylindrical_precision), cylindrical
+    (-> cylindrical_power). Case 1 (the line along t through the grasped box meets its
+    parent): hook power on the face perpendicular to t most upward in the world, else
+    precision at the centre. Case 2 (parallel, sense known): hook power / hook precision on
+    the face opposed to t (the face the force is applied to). Case 3 (parallel, unknown):
+    cylindrical / precision at the centre.
+    """
+    if request.action not in ('turn', 'push', 'move') or cls == 'knob':
+        raise PlanningError(f'{where}: planner barrett4 (000 §IV-B) plans translational tasks '
+                            f'on articulated parts (door handle turn/push, handle and button '
+                            f'push, slider move); use planner full for a {cls} {request.action}')
+    thresholds = hand.thresholds
+    name = request.part
+    notes: list[str] = []
+    if not geo.is_elongated(model.part(name).size, thresholds):
+        for child in model.descendants(name):
+            if geo.is_elongated(child.size, thresholds):
+                notes.append(f'search for handles: grasping {child.name!r} under {name!r}')
+                name = child.name
+                break
+    g = geo.part_geometry(model, name)
+    task = _resolve_task(model, request, cls, name, where)
+    task.notes[:0] = notes
+    gap = g.clearance >= hand.finger_thickness - 1e-12
+    size = geo.size_class(g.size, thresholds)
+    up = geo.world_up(model)
+    parent = model.part(name).parent
+    meets_parent = parent is not None and parent in geo.segment_hits(
+        model, g.center - 100.0 * task.t, g.center + 100.0 * task.t, exclude=(name,))
+    z_centre = -g.support.normal if g.support is not None else -up
+    if meets_parent:
+        task.notes.append('000 case 1: the task line meets the parent')
+        if gap:
+            preshape = 'hook_power'
+            faces = [f for f in g.faces if abs(float(f.normal @ task.t)) < 1e-6]
+            if not faces:
+                faces = sorted(g.faces, key=lambda f: abs(float(f.normal @ task.t)))[:4]
+            face = max(faces, key=lambda f: (float(f.normal @ up), -f.index))
+            origin, z = face.center, -face.normal
+        else:
+            preshape, origin, z = 'cylindrical_precision', g.center, z_centre
+    elif task.sense_known:
+        task.notes.append('000 case 2: parallel to the parent, sense known')
+        preshape = 'hook_power' if gap else 'hook_precision'
+        origin, z = _opposed_face(g, task.t).center, task.t
+    else:
+        task.notes.append('000 case 3: parallel to the parent, sense unknown')
+        preshape = 'cylindrical_power' if gap else 'cylindrical_precision'
+        origin, z = g.center, z_centre
+    oRg = _grasp_rotation(g, z, g.support, up)
+    return _finish(model, request, cls, hand, params, where, task, name, preshape,
+                   np.array(origin), oRg, gap, size, 'barrett4')
+
+
+__all__ = ['ACTIONS', 'ALL_ACTIONS', 'DEFAULT_PARAMS', 'PLANNERS', 'PlannerParams',
+           'PlanningError', 'allowed_actions', 'plan']
