@@ -1,0 +1,430 @@
+"""Scenario files (DESIGN.md, Scenario files; Scenarios and success).
+
+A scenario names the objects of the scene (object-model names in config/objects/ or
+paths relative to the scenario file, each with an optional world-pose override), the
+robot set-up, what to do (exactly one of `request`, `task` or `object_task`), the
+believed-pose error bound, the ground-truth success criterion and a timeout.
+
+Pure Python (numpy, pinocchio, yaml): no rclpy, so the orchestrator, the benchmark, the
+emulator and the tests share one loader. Errors are `ScenarioError` naming the file and
+the field (`door_handle_turn.yaml: success.at_least: expected a finite number, got 'x'`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import math
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import pinocchio as pin
+import yaml
+
+from physint_msgs_py.records import PhysicalInteractionTask, TaskRequest
+from physint_msgs_py.strict import RecordError
+from physint_ros.core.object_model import load_object_model, ObjectModel, ObjectModelError
+from physint_ros.core.se3 import se3_from_xyz_rpy
+from physint_ros.resources import resolve_named
+
+DEFAULT_ROBOT_BASE = ((0.0, 0.0, 0.5), (0.0, 0.0, 0.0))   # docs/conventions.md: pedestal
+DEFAULT_TIMEOUT_S = 60.0
+
+_SCENARIO_KEYS = {'name', 'description', 'objects', 'robot', 'request', 'task', 'object_task',
+                  'perception_error', 'success', 'timeout_s', 'hand', 'sensor_set'}
+_OBJECT_KEYS = {'model', 'pose'}
+_POSE_KEYS = {'xyz', 'rpy'}
+_ROBOT_KEYS = {'base', 'joints'}
+_PERCEPTION_KEYS = {'rotation_deg', 'translation_m', 'seed'}
+_SUCCESS_KEYS = {'joint', 'at_least', 'force_cap', 'pose_goal'}
+_FORCE_CAP_KEYS = {'reach_fraction', 'max_overshoot'}
+_POSE_GOAL_KEYS = {'object', 'xyz', 'rpy', 'position_tol_m', 'rotation_tol_deg'}
+_OBJECT_TASK_KEYS = {'name', 'object'}
+_SENSOR_SETS = ('ft', 'ft_tactile')
+
+# Object tasks (001 §5.3): a name for a sequence of object actions. Each step is a partial
+# TaskRequest; the object is the scenario's (or the one named with the object task).
+OBJECT_TASKS: dict[str, tuple[dict[str, Any], ...]] = {
+    'turn_handle': ({'part': 'handle', 'action': 'turn', 'sense': '-'},),
+    'press_button': ({'part': 'button', 'action': 'push'},),
+    'increase_volume': ({'part': 'knob', 'action': 'turn', 'sense': '+'},),
+}
+
+
+class ScenarioError(ValueError):
+    """An invalid scenario file; the message names the file and the field."""
+
+
+@dataclass(frozen=True)
+class ScenarioObject:
+    """One object of the scene: the model reference as written, the file it resolved to,
+    and the model placed at its scenario world pose (the override, else the model's)."""
+
+    ref: str
+    path: Path
+    model: ObjectModel
+    pose_overridden: bool
+
+    @property
+    def name(self) -> str:
+        return self.model.name
+
+
+@dataclass(frozen=True)
+class RobotSetup:
+    """Pose of the arm base `world_M_base` and the optional initial arm joints (rad)."""
+
+    world_M_base: pin.SE3
+    joints: tuple[float, ...] | None = None
+    base_xyz: tuple[float, float, float] = DEFAULT_ROBOT_BASE[0]
+    base_rpy: tuple[float, float, float] = DEFAULT_ROBOT_BASE[1]
+
+
+@dataclass(frozen=True)
+class PerceptionError:
+    """Bound of the believed-pose error of every object: rotation (deg) and translation
+    (m); `seed` of the random draw (None: the consumer's default)."""
+
+    rotation_deg: float = 0.0
+    translation_m: float = 0.0
+    seed: int | None = None
+
+
+@dataclass(frozen=True)
+class ForceCapCriterion:
+    """The plan's force cap must be reached (peak force along the task direction at least
+    `reach_fraction` of the cap) and never exceeded by more than `max_overshoot` of it."""
+
+    reach_fraction: float = 0.9
+    max_overshoot: float = 0.2
+
+
+@dataclass(frozen=True)
+class PoseGoal:
+    """A ground-truth pose goal for an object's root (pick and place), in the world."""
+
+    object: str
+    world_M_goal: pin.SE3
+    position_tol_m: float = 0.02
+    rotation_tol_deg: float = 10.0
+
+
+@dataclass(frozen=True)
+class SuccessCriterion:
+    """Ground-truth success: joint `<object>/<part>` travelled at least `at_least` (rad or
+    m, absolute, from its value when the task starts), optional force-cap check, optional
+    pose goal."""
+
+    joint: str | None = None
+    at_least: float | None = None
+    force_cap: ForceCapCriterion | None = None
+    pose_goal: PoseGoal | None = None
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario. Exactly one of `request`, `task`, `object_task` is set;
+    `steps()` turns any of them into the sequence the orchestrator sends."""
+
+    name: str
+    source: Path
+    objects: tuple[ScenarioObject, ...]
+    robot: RobotSetup
+    request: TaskRequest | None
+    task: PhysicalInteractionTask | None
+    object_task: str | None
+    object_task_object: str | None
+    perception_error: PerceptionError
+    success: SuccessCriterion
+    timeout_s: float
+    description: str = ''
+    sensor_set: str = 'ft_tactile'
+    raw: Mapping[str, Any] = field(default_factory=dict, repr=False)
+
+    def object(self, name: str) -> ScenarioObject:
+        for obj in self.objects:
+            if obj.name == name:
+                return obj
+        raise ScenarioError(f'{self.source}: no object {name!r} in the scenario '
+                            f'(objects: {", ".join(o.name for o in self.objects)})')
+
+    @property
+    def models(self) -> list[ObjectModel]:
+        return [o.model for o in self.objects]
+
+    def steps(self) -> list[TaskRequest | PhysicalInteractionTask]:
+        """What to execute, in order: requests to plan, or hand-written tasks."""
+        if self.request is not None:
+            return [self.request]
+        if self.task is not None:
+            return [self.task]
+        obj = self.object_task_object or self.objects[0].name
+        out = []
+        for i, step in enumerate(OBJECT_TASKS[self.object_task]):
+            out.append(TaskRequest.from_dict({'version': TaskRequest.VERSION, 'object': obj,
+                                              'request_id': f'{self.name}/{i}', **step}))
+        return out
+
+
+# --- loading ---------------------------------------------------------------------------------
+class _Check:
+    def __init__(self, source: Path | str):
+        self.source = source
+
+    def fail(self, where: str, message: str):
+        raise ScenarioError(f'{self.source}: {where}: {message}')
+
+    def mapping(self, data: Any, allowed: set, where: str) -> Mapping:
+        if not isinstance(data, Mapping):
+            self.fail(where, f'expected a mapping, got {type(data).__name__} {data!r}')
+        unknown = sorted(map(str, set(data) - allowed))
+        if unknown:
+            self.fail(where, f'unknown field(s) {", ".join(unknown)} '
+                             f'(allowed: {", ".join(sorted(allowed))})')
+        return data
+
+    def number(self, data: Any, where: str, minimum: float | None = None,
+               positive: bool = False) -> float:
+        if isinstance(data, bool) or not isinstance(data, (int, float)) or \
+                not math.isfinite(data):
+            self.fail(where, f'expected a finite number, got {data!r}')
+        if positive and data <= 0:
+            self.fail(where, f'must be > 0, got {data!r}')
+        if minimum is not None and data < minimum:
+            self.fail(where, f'must be >= {minimum}, got {data!r}')
+        return float(data)
+
+    def vector(self, data: Any, n: int, where: str) -> tuple[float, ...]:
+        if isinstance(data, (str, bytes)) or not isinstance(data, Sequence) or len(data) != n:
+            self.fail(where, f'expected a list of {n} numbers, got {data!r}')
+        return tuple(self.number(v, f'{where}[{i}]') for i, v in enumerate(data))
+
+    def text(self, data: Any, where: str) -> str:
+        if not isinstance(data, str) or not data:
+            self.fail(where, f'expected a non-empty string, got {data!r}')
+        return data
+
+    def pose(self, data: Any, where: str) -> tuple[tuple, tuple]:
+        data = self.mapping(data, _POSE_KEYS, where)
+        return (self.vector(data.get('xyz', [0, 0, 0]), 3, f'{where}.xyz'),
+                self.vector(data.get('rpy', [0, 0, 0]), 3, f'{where}.rpy'))
+
+
+def _load_objects(check: _Check, data: Any, base: Path) -> tuple[ScenarioObject, ...]:
+    if not isinstance(data, list) or not data:
+        check.fail('objects', f'expected a non-empty list of {{model, pose}}, got {data!r}')
+    out: list[ScenarioObject] = []
+    for i, entry in enumerate(data):
+        where = f'objects[{i}]'
+        if isinstance(entry, str):
+            entry = {'model': entry}
+        entry = check.mapping(entry, _OBJECT_KEYS, where)
+        ref = check.text(entry.get('model'), f'{where}.model')
+        try:
+            path = resolve_named('objects', ref, base)
+        except FileNotFoundError as err:
+            check.fail(f'{where}.model', str(err))
+        try:
+            model = load_object_model(path)
+        except ObjectModelError as err:
+            check.fail(f'{where}.model', f'invalid object model: {err}')
+        overridden = 'pose' in entry
+        if overridden:
+            xyz, rpy = check.pose(entry['pose'], f'{where}.pose')
+            model = model.with_world_pose(se3_from_xyz_rpy(xyz, rpy))
+        if any(o.name == model.name for o in out):
+            check.fail(f'{where}.model', f'object name {model.name!r} appears twice')
+        out.append(ScenarioObject(ref, path, model, overridden))
+    return tuple(out)
+
+
+def _load_robot(check: _Check, data: Any) -> RobotSetup:
+    if data is None:
+        return RobotSetup(se3_from_xyz_rpy(*DEFAULT_ROBOT_BASE))
+    data = check.mapping(data, _ROBOT_KEYS, 'robot')
+    xyz, rpy = DEFAULT_ROBOT_BASE
+    if 'base' in data:
+        xyz, rpy = check.pose(data['base'], 'robot.base')
+    joints = None
+    if data.get('joints') is not None:
+        joints = check.vector(data['joints'], 7, 'robot.joints')
+    return RobotSetup(se3_from_xyz_rpy(xyz, rpy), joints, tuple(xyz), tuple(rpy))
+
+
+def _load_request(check: _Check, data: Any, objects) -> TaskRequest:
+    if not isinstance(data, Mapping):
+        check.fail('request', f'expected a mapping {{object, part, action, ...}}, got {data!r}')
+    try:
+        request = TaskRequest.from_dict({'version': TaskRequest.VERSION, **data}, 'request')
+    except RecordError as err:  # the record's message already names request.<field>
+        raise ScenarioError(f'{check.source}: {err}') from None
+    names = [o.name for o in objects]
+    if request.object not in names:
+        check.fail('request.object', f'{request.object!r} is not an object of the scenario '
+                                     f'(objects: {", ".join(names)})')
+    model = objects[names.index(request.object)].model
+    if request.part not in model:
+        check.fail('request.part', f'object {request.object!r} has no part {request.part!r} '
+                                   f'(parts: {", ".join(model.part_names)})')
+    return request
+
+
+def _load_task(check: _Check, data: Any, base: Path) -> PhysicalInteractionTask:
+    if isinstance(data, str):  # a file next to the scenario (YAML or JSON)
+        path = Path(data) if Path(data).is_absolute() else base / data
+        try:
+            data = yaml.safe_load(path.read_text())
+        except OSError as err:
+            check.fail('task', f'cannot read {path} ({err.strerror})')
+        except yaml.YAMLError as err:
+            check.fail('task', f'{path} is not valid YAML/JSON ({err})')
+    if not isinstance(data, Mapping):
+        check.fail('task', f'expected a PhysicalInteractionTask mapping, got {data!r}')
+    data = dict(data)
+    data.setdefault('version', PhysicalInteractionTask.VERSION)
+    try:
+        return PhysicalInteractionTask.from_dict(data, 'task')
+    except RecordError as err:  # names task.<field>
+        raise ScenarioError(f'{check.source}: {err}') from None
+
+
+def _load_success(check: _Check, data: Any, objects) -> SuccessCriterion:
+    data = check.mapping(data, _SUCCESS_KEYS, 'success')
+    joint = at_least = force_cap = pose_goal = None
+    if 'joint' in data:
+        joint = check.text(data['joint'], 'success.joint')
+        obj, _, part = joint.partition('/')
+        models = {o.name: o.model for o in objects}
+        if obj not in models or not part:
+            check.fail('success.joint', f'expected "<object>/<part>" with an object of the '
+                                        f'scenario ({", ".join(models)}), got {joint!r}')
+        if part not in models[obj]:
+            check.fail('success.joint', f'object {obj!r} has no part {part!r}')
+        jp = models[obj].part(part)
+        if jp.joint is None or not jp.joint.moves:
+            check.fail('success.joint', f'part {joint!r} has no moving joint')
+        if 'at_least' not in data:
+            check.fail('success.at_least', 'required with success.joint (travel, rad or m)')
+        at_least = check.number(data['at_least'], 'success.at_least', positive=True)
+    elif 'at_least' in data:
+        check.fail('success.at_least', 'needs success.joint')
+    if 'force_cap' in data:
+        fc = data['force_cap']
+        if fc is True:
+            fc = {}
+        fc = check.mapping(fc, _FORCE_CAP_KEYS, 'success.force_cap')
+        force_cap = ForceCapCriterion(
+            check.number(fc.get('reach_fraction', 0.9), 'success.force_cap.reach_fraction',
+                         positive=True),
+            check.number(fc.get('max_overshoot', 0.2), 'success.force_cap.max_overshoot',
+                         minimum=0.0))
+    if 'pose_goal' in data:
+        pg = check.mapping(data['pose_goal'], _POSE_GOAL_KEYS, 'success.pose_goal')
+        obj = check.text(pg.get('object'), 'success.pose_goal.object')
+        if obj not in [o.name for o in objects]:
+            check.fail('success.pose_goal.object', f'{obj!r} is not an object of the scenario')
+        xyz, rpy = check.pose({k: pg[k] for k in ('xyz', 'rpy') if k in pg},
+                              'success.pose_goal')
+        pose_goal = PoseGoal(obj, se3_from_xyz_rpy(xyz, rpy),
+                             check.number(pg.get('position_tol_m', 0.02),
+                                          'success.pose_goal.position_tol_m', positive=True),
+                             check.number(pg.get('rotation_tol_deg', 10.0),
+                                          'success.pose_goal.rotation_tol_deg', positive=True))
+    if joint is None and pose_goal is None:
+        check.fail('success', 'expected a joint goal {joint, at_least} or a pose_goal')
+    return SuccessCriterion(joint, at_least, force_cap, pose_goal)
+
+
+def scenario_from_dict(data: Any, source: Path | str = '<dict>',
+                       base: Path | None = None) -> Scenario:
+    """Validate a scenario mapping; object references resolve against `base` (the
+    scenario file's folder) and then config/objects/."""
+    check = _Check(source)
+    base = Path(base) if base is not None else Path.cwd()
+    data = check.mapping(data, _SCENARIO_KEYS, 'scenario')
+    name = check.text(data.get('name'), 'name')
+    objects = _load_objects(check, data.get('objects'), base)
+    robot = _load_robot(check, data.get('robot'))
+    given = [k for k in ('request', 'task', 'object_task') if data.get(k) is not None]
+    if len(given) != 1:
+        check.fail('request', f'expected exactly one of request, task, object_task; '
+                              f'got {", ".join(given) if given else "none"}')
+    request = task = object_task = object_task_object = None
+    if given[0] == 'request':
+        request = _load_request(check, data['request'], objects)
+    elif given[0] == 'task':
+        task = _load_task(check, data['task'], base)
+        if task.object not in [o.name for o in objects]:
+            check.fail('task.object', f'{task.object!r} is not an object of the scenario')
+    else:
+        ot = data['object_task']
+        if isinstance(ot, str):
+            ot = {'name': ot}
+        ot = check.mapping(ot, _OBJECT_TASK_KEYS, 'object_task')
+        object_task = check.text(ot.get('name'), 'object_task.name')
+        if object_task not in OBJECT_TASKS:
+            check.fail('object_task', f'unknown object task {object_task!r} '
+                                      f'(known: {", ".join(sorted(OBJECT_TASKS))})')
+        if 'object' in ot:
+            object_task_object = check.text(ot['object'], 'object_task.object')
+            if object_task_object not in [o.name for o in objects]:
+                check.fail('object_task.object',
+                           f'{object_task_object!r} is not an object of the scenario')
+    pe = check.mapping(data.get('perception_error') or {}, _PERCEPTION_KEYS,
+                       'perception_error')
+    seed = pe.get('seed')
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int)):
+        check.fail('perception_error.seed', f'expected an integer, got {seed!r}')
+    perception = PerceptionError(
+        check.number(pe.get('rotation_deg', 0.0), 'perception_error.rotation_deg', 0.0),
+        check.number(pe.get('translation_m', 0.0), 'perception_error.translation_m', 0.0),
+        seed)
+    if 'success' not in data:
+        check.fail('success', 'required (a ground-truth joint travel or a pose goal)')
+    success = _load_success(check, data['success'], objects)
+    timeout_s = check.number(data.get('timeout_s', DEFAULT_TIMEOUT_S), 'timeout_s',
+                             positive=True)
+    sensor_set = data.get('sensor_set', 'ft_tactile')
+    if sensor_set not in _SENSOR_SETS:
+        check.fail('sensor_set', f'expected one of {", ".join(_SENSOR_SETS)}, '
+                                 f'got {sensor_set!r}')
+    if request is not None and 'hand' in data:
+        check.fail('hand', 'give the hand inside request')
+    return Scenario(name, Path(source), objects, robot, request, task, object_task,
+                    object_task_object, perception, success, timeout_s,
+                    str(data.get('description', '')), sensor_set, dict(data))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a scenario by name (config/scenarios/<name>.yaml) or path; errors name the
+    file and the field."""
+    try:
+        path = resolve_named('scenarios', name_or_path)
+    except FileNotFoundError as err:
+        raise ScenarioError(str(err)) from None
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as err:
+        raise ScenarioError(f'{path}: cannot read scenario ({err.strerror})') from None
+    except yaml.YAMLError as err:
+        raise ScenarioError(f'{path}: not valid YAML ({err})') from None
+    return scenario_from_dict(data, path, path.parent)
+
+
+# --- believed poses ---------------------------------------------------------------------------
+def perturb_pose(world_M_object: pin.SE3, rotation_deg: float, translation_m: float,
+                 rng: np.random.Generator) -> pin.SE3:
+    """A believed pose: the true `world_M_object` composed with a random error whose
+    rotation angle (about a uniformly random axis through O) is at most `rotation_deg`
+    and whose translation (uniformly random direction, world axes) is at most
+    `translation_m` long. Zero bounds return the true pose; `rng` is the caller's."""
+    if rotation_deg < 0 or translation_m < 0:
+        raise ValueError(f'perturb_pose: bounds must be >= 0, got {rotation_deg}, '
+                         f'{translation_m}')
+    axis = rng.normal(size=3)
+    axis /= max(np.linalg.norm(axis), 1e-12)
+    angle = math.radians(rotation_deg) * rng.uniform(-1.0, 1.0)
+    direction = rng.normal(size=3)
+    direction /= max(np.linalg.norm(direction), 1e-12)
+    offset = direction * translation_m * rng.uniform(0.0, 1.0)
+    world_R = pin.exp3(axis * angle) @ world_M_object.rotation
+    return pin.SE3(world_R, world_M_object.translation + offset)
