@@ -21,7 +21,7 @@ geometry:
   proximal_length: 0.070
   distal_length: 0.056
   finger_width: 0.022
-  pad: {rows: 8, cols: 5, pitch: 0.0045, stiffness_kpa_per_mm: 40.0}
+  pad: {rows: 8, cols: 5, pitch: 0.0045, stiffness_kpa_per_mm: 68.0}   # emulator-calibrated
 joint_limits:
   spread: [0.0, 3.1416]
   prox: [0.0, 2.44]

@@ -194,20 +194,20 @@
 
   <actuator>
     <!-- arm: position servo + velocity servo per joint (tau = kp e + kv de) -->
-    <position name="panda_joint1_pos" joint="panda_joint1" kp="6000" ctrlrange="-2.8973 2.8973"/>
-    <position name="panda_joint2_pos" joint="panda_joint2" kp="6000" ctrlrange="-1.7628 1.7628"/>
-    <position name="panda_joint3_pos" joint="panda_joint3" kp="6000" ctrlrange="-2.8973 2.8973"/>
-    <position name="panda_joint4_pos" joint="panda_joint4" kp="6000" ctrlrange="-3.0718 -0.0698"/>
-    <position name="panda_joint5_pos" joint="panda_joint5" kp="1500" ctrlrange="-2.8973 2.8973"/>
-    <position name="panda_joint6_pos" joint="panda_joint6" kp="1500" ctrlrange="-0.0175 3.7525"/>
-    <position name="panda_joint7_pos" joint="panda_joint7" kp="1500" ctrlrange="-2.8973 2.8973"/>
-    <velocity name="panda_joint1_vel" joint="panda_joint1" kv="200" ctrlrange="-2.175 2.175"/>
-    <velocity name="panda_joint2_vel" joint="panda_joint2" kv="200" ctrlrange="-2.175 2.175"/>
-    <velocity name="panda_joint3_vel" joint="panda_joint3" kv="150" ctrlrange="-2.175 2.175"/>
-    <velocity name="panda_joint4_vel" joint="panda_joint4" kv="150" ctrlrange="-2.175 2.175"/>
-    <velocity name="panda_joint5_vel" joint="panda_joint5" kv="30" ctrlrange="-2.61 2.61"/>
-    <velocity name="panda_joint6_vel" joint="panda_joint6" kv="30" ctrlrange="-2.61 2.61"/>
-    <velocity name="panda_joint7_vel" joint="panda_joint7" kv="30" ctrlrange="-2.61 2.61"/>
+    <position name="panda_joint1_pos" joint="panda_joint1" kp="20000" ctrlrange="-2.8973 2.8973"/>
+    <position name="panda_joint2_pos" joint="panda_joint2" kp="20000" ctrlrange="-1.7628 1.7628"/>
+    <position name="panda_joint3_pos" joint="panda_joint3" kp="20000" ctrlrange="-2.8973 2.8973"/>
+    <position name="panda_joint4_pos" joint="panda_joint4" kp="20000" ctrlrange="-3.0718 -0.0698"/>
+    <position name="panda_joint5_pos" joint="panda_joint5" kp="4000" ctrlrange="-2.8973 2.8973"/>
+    <position name="panda_joint6_pos" joint="panda_joint6" kp="4000" ctrlrange="-0.0175 3.7525"/>
+    <position name="panda_joint7_pos" joint="panda_joint7" kp="4000" ctrlrange="-2.8973 2.8973"/>
+    <velocity name="panda_joint1_vel" joint="panda_joint1" kv="250" ctrlrange="-2.175 2.175"/>
+    <velocity name="panda_joint2_vel" joint="panda_joint2" kv="300" ctrlrange="-2.175 2.175"/>
+    <velocity name="panda_joint3_vel" joint="panda_joint3" kv="250" ctrlrange="-2.175 2.175"/>
+    <velocity name="panda_joint4_vel" joint="panda_joint4" kv="250" ctrlrange="-2.175 2.175"/>
+    <velocity name="panda_joint5_vel" joint="panda_joint5" kv="40" ctrlrange="-2.61 2.61"/>
+    <velocity name="panda_joint6_vel" joint="panda_joint6" kv="40" ctrlrange="-2.61 2.61"/>
+    <velocity name="panda_joint7_vel" joint="panda_joint7" kv="25" ctrlrange="-2.61 2.61"/>
     <!-- hand: position servos; f1_spread and f2_spread both follow the `spread` command -->
     <position name="f1_spread" joint="f1_spread" kp="20" kv="0.3" ctrlrange="0 3.1416"
               forcerange="-2 2"/>

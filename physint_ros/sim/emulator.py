@@ -91,7 +91,8 @@ class Sensors:
     wrench the hand exerts on the sensor, at the sensor origin, in sensor axes, with noise);
     wrench_clean the same without noise; wrench_external the measured wrench minus the
     hand's weight (what the safety cap watches); tactile[finger] an (8, 5) pressure image
-    (kPa); object_joints / object_velocities ground truth by `<object>/<part>` (rad or m).
+    (kPa); object_joints / object_velocities ground truth by `<object>/<part>` (rad or m);
+    arm_q_command / arm_dq_command the joint servo reference the IK produced.
     """
 
     t: float
@@ -112,6 +113,8 @@ class Sensors:
     active_channels: tuple[str, ...]
     stopped: bool
     stop_reason: str
+    arm_q_command: np.ndarray | None = None      # servo reference at the end of the step
+    arm_dq_command: np.ndarray | None = None     # its velocity over the step (rad/s)
 
     def hand_dict(self) -> dict[str, float]:
         return {n: float(v) for n, v in zip(HAND_JOINTS, self.hand_q)}
@@ -376,7 +379,8 @@ class Emulator:
             self._q_des = s.arm_q.copy()
             self._dq_des = np.zeros(7)
             self._sensors = _replace(s, stopped=True, stop_reason=self._stop_reason,
-                                     active_channels=())
+                                     active_channels=(), arm_q_command=self._q_des.copy(),
+                                     arm_dq_command=self._dq_des.copy())
 
     # --- sensors --------------------------------------------------------------------------
     def hand_gravity_wrench(self, R_world_ft: np.ndarray) -> np.ndarray:
@@ -426,7 +430,8 @@ class Emulator:
                        wrench_clean=clean, wrench_external=external, tactile=tactile,
                        object_joints=joints, object_velocities=velocities,
                        active_channels=self._active, stopped=self._stopped,
-                       stop_reason=self._stop_reason)
+                       stop_reason=self._stop_reason, arm_q_command=self._q_des.copy(),
+                       arm_dq_command=self._dq_des.copy())
 
 
 def _replace(s: Sensors, **changes) -> Sensors:
