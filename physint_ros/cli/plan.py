@@ -18,7 +18,7 @@ from typing import Sequence
 
 from physint_msgs_py.records import HANDS, TASK_FRAME_PLACEMENTS, TaskRequest
 from physint_ros.core.object_model import load_object_model
-from physint_ros.core.planner import PLANNERS, plan
+from physint_ros.core.planner import plan, PLANNERS
 from physint_ros.resources import resolve_named
 
 PROG = 'physint-plan'

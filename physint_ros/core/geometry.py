@@ -318,15 +318,15 @@ def _boxes(model: ObjectModel) -> tuple:
     cache = _cache(model)
     if cache.boxes is None:
         names = model.part_names
-        geos = [part_geometry(model, n) for n in names]
-        scalar = [(g.name, tuple(tuple(float(v) for v in row) for row in g.R.T),
-                   tuple(float(v) for v in g.center), tuple(float(v) for v in g.half))
-                  for g in geos]
-        cache.boxes = (names,
-                       np.concatenate([g.R.T for g in geos]),                  # (3n, 3) pRo
-                       np.concatenate([g.R.T @ g.center for g in geos]),       # (3n,)
-                       np.concatenate([g.half for g in geos]),                 # (3n,)
-                       scalar)
+        poses = [model.object_M_part(n) for n in names]     # no faces / support needed here
+        pRo = np.concatenate([M.rotation.T for M in poses])                    # (3n, 3)
+        pRo_c = np.concatenate([M.rotation.T @ M.translation for M in poses])  # (3n,)
+        halves = np.concatenate([model.part(n).half for n in names])           # (3n,)
+        scalar = None
+        if len(names) <= _SMALL:
+            scalar = [(n, tuple(map(tuple, M.rotation.T.tolist())), tuple(M.translation.tolist()),
+                       tuple(model.part(n).half.tolist())) for n, M in zip(names, poses)]
+        cache.boxes = (names, pRo, pRo_c, halves, scalar)
     return cache.boxes
 
 

@@ -50,7 +50,6 @@ import math
 import os
 
 import numpy as np
-import pinocchio as pin
 
 from physint_msgs_py.records import Frame, PhysicalInteractionTask, TaskRequest
 from physint_ros.core import geometry as geo
@@ -112,6 +111,7 @@ class _Task:
     dof_type: str | None = None   # 'revolute' | 'prismatic'
     sign: float = 1.0             # task sense relative to the joint coordinate
     joint_sense: bool = False     # is `sign` known (the task moves the joint one way)?
+    requested: bool = False       # t came from the request's direction
     rotation: bool = False        # the task DOF itself is a rotation (knob turn)
     notes: list[str] = field(default_factory=list)
 
@@ -197,6 +197,9 @@ def _resolve_task(model: ObjectModel, request: TaskRequest, cls: str, grasped: s
     action = request.action
     g = geo.part_geometry(model, grasped)
     if action == 'lift':
+        if request.sense is not None:
+            raise PlanningError(f'{where}: sense {request.sense!r} needs a joint to refer to, '
+                                f'and a liftable has none; give a direction')
         task = _Task(geo.world_up(model).copy(), True)
         task.notes.append('lift: task direction = world +Z')
         if request.direction is not None:
@@ -242,7 +245,7 @@ def _resolve_task(model: ObjectModel, request: TaskRequest, cls: str, grasped: s
     task = _Task(np.zeros(3), False, dof=dof, dof_type=dof_type, rotation=rotation)
     if request.direction is not None:
         task.t = _unit(request.direction, where)
-        task.sense_known = True
+        task.sense_known = task.requested = True
         task.notes.append('task direction from the request')
         if t_plus is not None:
             along = float(task.t @ t_plus)
@@ -323,7 +326,7 @@ def _preshape_full(cls: str, action: str, gap: bool, known: bool, relation: str 
         return 'one_finger_precision' if known else 'lateral'
     if cls == 'liftable':
         return 'cylindrical_power' if size == 'large' else 'cylindrical_precision'
-    raise AssertionError(f'no Table 2 row for {cls} {action}')  # unreachable: Table 1 first
+    raise PlanningError(f'no Table 2 row for a {cls} {action}')  # Table 1 is checked first
 
 
 # --- grasp frame ------------------------------------------------------------------------------
@@ -379,16 +382,16 @@ def _pregrasp(model: ObjectModel, g: geo.PartGeometry, oRg: np.ndarray, origin: 
     if not hits:
         return '-Z_G', origin + offset * back
     up = geo.world_up(model)
-    best, best_up = None, -math.inf
-    for label, col, sign in _SIDES:
-        u = sign * oRg[:, col]
+    # most upward first (ties keep the +X, -X, +Y, -Y order); the first free side wins
+    sides = sorted(((-round(float(sign * oRg[:, col] @ up), 6), i, label, sign * oRg[:, col])
+                    for i, (label, col, sign) in enumerate(_SIDES)), key=lambda c: c[:2])
+    best = None
+    for _, _, label, u in sides:
         if _reach_along(g, origin, u) >= offset - 1e-9:
             continue
-        if geo.segment_hits(model, origin, origin + offset * u, exclude=(g.name,)):
-            continue
-        h = float(u @ up)
-        if h > best_up + 1e-6:
-            best, best_up = (label, u), h
+        if not geo.segment_hits(model, origin, origin + offset * u, exclude=(g.name,)):
+            best = (label, u)
+            break
     if best is None:
         raise PlanningError(f'{where}: no free pre-grasp side: -Z_G runs into '
                             f'{", ".join(hits)} and every side of the grasp frame is blocked '
@@ -428,7 +431,12 @@ def _task_frame(model: ObjectModel, request: TaskRequest, task: _Task, oRg: np.n
 
 def _travel(model: ObjectModel, task: _Task, params: PlannerParams, action: str,
             where: str) -> float:
-    """Travel of the DOF joint in the task sense (rad or m)."""
+    """Travel of the DOF joint in the task sense (rad or m).
+
+    A sense the joint range forbids is a PlanningError, unless the request gave the direction
+    explicitly: that overrides the model (001 §6.2.1 opens doors without a hinge model), so
+    it only earns a note and the travel of the range's larger side.
+    """
     if action == 'lift':
         return params.lift_height_m
     if task.dof is None:
@@ -441,6 +449,10 @@ def _travel(model: ObjectModel, task: _Task, params: PlannerParams, action: str,
     if not (task.sense_known and task.joint_sense):
         return max(hi, -lo)
     travel = hi if task.sign > 0 else -lo
+    if travel <= 1e-12 and task.requested:
+        task.notes.append(f'the requested direction moves the joint of {task.dof!r} out of its '
+                          f'range [{lo:g}, {hi:g}]: the request overrides the model')
+        return max(hi, -lo)
     if travel <= 1e-12:
         raise PlanningError(f'{where}: the joint of {task.dof!r} cannot move in the '
                             f'{"+" if task.sign > 0 else "-"} sense (range [{lo:g}, {hi:g}])')
