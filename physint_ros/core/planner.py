@@ -460,7 +460,7 @@ def _travel(model: ObjectModel, task: _Task, params: PlannerParams, action: str,
 
 
 def _frame(M_R: np.ndarray, M_t: np.ndarray) -> Frame:
-    return Frame(M_t.tolist(), M_R.tolist())
+    return Frame((M_t + 0.0).tolist(), (M_R + 0.0).tolist())   # + 0.0: no -0.0 in the JSON
 
 
 def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdaptor,
