@@ -428,3 +428,37 @@ def perturb_pose(world_M_object: pin.SE3, rotation_deg: float, translation_m: fl
     offset = direction * translation_m * rng.uniform(0.0, 1.0)
     world_R = pin.exp3(axis * angle) @ world_M_object.rotation
     return pin.SE3(world_R, world_M_object.translation + offset)
+
+
+# --- judging ---------------------------------------------------------------------------------
+def success_checks(success: SuccessCriterion, *, task_done: bool,
+                   joint_travel: float | None = None, peak_force_along_task: float = 0.0,
+                   force_cap: float | None = None,
+                   world_M_object_final: pin.SE3 | None = None) -> dict[str, bool]:
+    """The named checks of a scenario's success block on ground truth (all must hold):
+    task_done; joint_travel >= at_least; force cap reached (peak force along the task
+    direction >= reach_fraction * cap) and not exceeded (<= (1 + max_overshoot) * cap);
+    the pose goal within its tolerances."""
+    checks = {'task_done': bool(task_done)}
+    if success.joint is not None:
+        checks['joint_travel'] = joint_travel is not None and \
+            joint_travel >= float(success.at_least)
+    if success.force_cap is not None:
+        fc = success.force_cap
+        if force_cap is None or force_cap <= 0:
+            checks['force_cap_reached'] = False
+        else:
+            checks['force_cap_reached'] = peak_force_along_task >= fc.reach_fraction * force_cap
+            checks['force_cap_not_exceeded'] = \
+                peak_force_along_task <= (1.0 + fc.max_overshoot) * force_cap
+    if success.pose_goal is not None:
+        goal = success.pose_goal
+        if world_M_object_final is None:
+            checks['pose_goal'] = False
+        else:
+            error = goal.world_M_goal.actInv(world_M_object_final)
+            checks['pose_goal'] = bool(
+                np.linalg.norm(error.translation) <= goal.position_tol_m and
+                math.degrees(np.linalg.norm(pin.log3(error.rotation))) <=
+                goal.rotation_tol_deg)
+    return checks

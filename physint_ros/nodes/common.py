@@ -183,16 +183,16 @@ def make_executor(kind: str = 'events'):
     return SingleThreadedExecutor()
 
 
-def spin(node: Node, executor) -> None:
-    """rclpy.spin(node, executor) that also ends on an external shutdown (SIGINT/SIGTERM).
+def spin(node: Node, executor, stop: Callable[[], bool] = lambda: False) -> None:
+    """rclpy.spin(node, executor) that also ends on an external shutdown or when `stop()`.
 
     rclpy 7.1's EventsExecutor.spin() does not notice that the signal handler shut the
     context down (measured here: it keeps running, at 100 % CPU with a timer), so spin
-    in slices and check rclpy.ok() between them.
+    in slices and check between them.
     """
     executor.add_node(node)
     try:
-        while rclpy.ok(context=node.context):
+        while rclpy.ok(context=node.context) and not stop():
             executor.spin_once(timeout_sec=0.1)
     finally:
         executor.remove_node(node)
@@ -201,10 +201,26 @@ def spin(node: Node, executor) -> None:
 def run_node(node_class: Callable[[], Node], args: list[str] | None = None,
              executor: str = 'events') -> int:
     """The Jazzy main idiom for one node: localhost DDS defaults, init, spin until
-    Ctrl-C / SIGTERM / external shutdown, destroy, try_shutdown. A configuration error in
-    the constructor is printed on one line and gives exit status 2."""
+    Ctrl-C / SIGTERM / external shutdown, destroy, try_shutdown.
+
+    SIGINT and SIGTERM only set a flag that ends the spin loop between callbacks, so the
+    node is destroyed before the context goes down (rclpy's own handler shuts the context
+    while a timer callback may be publishing). A configuration error in the constructor
+    is printed on one line and gives exit status 2.
+    """
+    import signal
+    from rclpy.signals import SignalHandlerOptions
+
     apply_localhost_defaults()
-    rclpy.init(args=sys.argv if args is None else args)
+    rclpy.init(args=sys.argv if args is None else args,
+               signal_handler_options=SignalHandlerOptions.NO)
+    stopping = []
+
+    def on_signal(signum, _frame):
+        stopping.append(signum)
+
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, on_signal)
     node = None
     try:
         try:
@@ -212,7 +228,7 @@ def run_node(node_class: Callable[[], Node], args: list[str] | None = None,
         except ValueError as err:   # configuration error: one line, exit status 2
             print(f'error: {err}', file=sys.stderr)
             return 2
-        spin(node, make_executor(executor))
+        spin(node, make_executor(executor), stop=lambda: bool(stopping))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -230,3 +246,67 @@ def decode_or_log(node: Node, cls: type[R], msg: String, what: str) -> R | None:
         node.get_logger().error(f'ignoring malformed {what}: {err}',
                                 throttle_duration_sec=1.0)
         return None
+
+
+# --- message conversions not in physint_msgs_py.convert ------------------------------------
+def stamp_s(msg) -> float:
+    """Header stamp of a stamped message in seconds."""
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
+def joint_positions(msg) -> dict[str, float]:
+    """name -> position of a sensor_msgs/JointState; ValueError when the lengths differ or
+    a value is not finite."""
+    if len(msg.position) != len(msg.name):
+        raise ValueError(f'JointState: {len(msg.name)} names but {len(msg.position)} '
+                         f'positions')
+    out = {str(n): float(p) for n, p in zip(msg.name, msg.position)}
+    bad = [n for n, p in out.items() if not math.isfinite(p)]
+    if bad:
+        raise ValueError(f'JointState: non-finite position of {", ".join(bad)}')
+    return out
+
+
+def joint_state_msg(positions: dict[str, float], t: float, frame_id: str = ''):
+    from sensor_msgs.msg import JointState
+    from physint_msgs_py.convert import header
+    return JointState(header=header(frame_id, t), name=list(positions),
+                      position=[float(v) for v in positions.values()])
+
+
+def tactile_from_image(msg, rows: int = 8, cols: int = 5):
+    """(rows, cols) pressure array (kPa) of a `tactile/<finger>` sensor_msgs/Image
+    (32FC1, docs/conventions.md); ValueError on another encoding, size or NaN."""
+    import numpy as np
+    if msg.encoding != '32FC1':
+        raise ValueError(f'tactile image: expected encoding 32FC1, got {msg.encoding!r}')
+    if (msg.height, msg.width) != (rows, cols):
+        raise ValueError(f'tactile image: expected {rows}x{cols}, got '
+                         f'{msg.height}x{msg.width}')
+    if msg.step and msg.step != 4 * cols:
+        raise ValueError(f'tactile image: expected step {4 * cols}, got {msg.step}')
+    data = np.frombuffer(bytes(msg.data), dtype='>f4' if msg.is_bigendian else '<f4')
+    if data.size != rows * cols:
+        raise ValueError(f'tactile image: expected {rows * cols} floats, got {data.size}')
+    pressure = data.reshape(rows, cols).astype(float)
+    if not np.all(np.isfinite(pressure)):
+        raise ValueError('tactile image: non-finite pressure')
+    return pressure
+
+
+def declare_core_params(node: Node, prefix: str, defaults: dict,
+                        exclude: Iterable[str] = ()) -> dict:
+    """Declare `<prefix>.<key>` for every number / bool default of a core class's
+    DEFAULTS (None-valued ones keep the core's own rule; `exclude`d ones are set by the
+    node) and return the values."""
+    out = {}
+    exclude = set(exclude)
+    for key, value in defaults.items():
+        if key in exclude or value is None or isinstance(value, (str, list, tuple, dict)):
+            continue
+        value = float(value) if isinstance(value, int) and not isinstance(value, bool) \
+            else value
+        out[key] = declare(node, f'{prefix}.{key}', value,
+                           f'{prefix} parameter {key} (core default {defaults[key]!r}); '
+                           f'applies from the next plan')
+    return out

@@ -1,0 +1,10 @@
+# Parameters of the interaction_planner node (physint_ros/nodes/interaction_planner.py).
+#   ros2 run physint_ros interaction_planner --ros-args --params-file config/params/interaction_planner.yaml
+interaction_planner:
+  ros__parameters:
+    planner: full                 # full (001 §5.4) or barrett4 (000 §IV-B)
+    hands_dir: ""                 # folder of hand configs; "": config/hands
+    force_cap_N: 15.0             # cap on the force along the task direction (000 §VI)
+    linear_speed: 0.03            # m/s, v* along a translational task DOF
+    angular_speed: 0.3            # rad/s, v* about a rotational task DOF
+    pregrasp_offset_m: 0.10       # pre-grasp back along the approach (000 §V-A)

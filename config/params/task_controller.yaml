@@ -1,0 +1,13 @@
+# Parameters of the task_controller node (physint_ros/nodes/task_controller.py).
+#   ros2 run physint_ros task_controller --ros-args --params-file config/params/task_controller.yaml
+# The core's gains keep their defaults (physint_ros/core/control/task_controller.py
+# DEFAULTS); override one with `task.<key>`, e.g. `task.lateral_gain: 0.006`.
+task_controller:
+  ros__parameters:
+    rate_hz: 500.0                # control rate (Hz)
+    wrench_timeout_s: 0.05        # stale after (s): the core gets None, holds still
+    pose_timeout_s: 0.05          # ee_pose stale after (s): zero twist
+    grasp_link_timeout_s: 0.1
+    grasp_status_timeout_s: 1.0   # grasp/status stale after (s): zero twist
+    status_rate_hz: 10.0          # task/status republish rate; phase changes at once
+    hand: barrett                 # F/T sensor pose when the plan's hand is `ideal`

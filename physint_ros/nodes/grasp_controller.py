@@ -1,0 +1,305 @@
+"""grasp_controller: F/T conditioning, grasp-link estimation and the grasp law (001 eq. 4).
+
+Owns three core objects (docs/control_api.md):
+
+- FTConditioner: every raw `physint/ft/wrench` sample (hand on sensor) becomes
+  `physint/ft/wrench_compensated` (environment on hand, sensor origin and axes, same
+  stamp); tared at start and again when a new plan arrives (the hand is free then);
+- GraspLinkEstimator: `physint/grasp_link` (PoseStamped HMG, frame `hand`) and
+  `physint/grasp_link/estimate` (GraspLinkEstimate JSON);
+- GraspController: `physint/grasp/twist` (TwistStamped, frame `ee`), `physint/hand/command`
+  (JointState targets) and `physint/grasp/status` (TaskStatus JSON),
+
+stepped by a timer at `rate_hz` once a plan is latched on `physint/plan`. Inputs:
+`ee_pose`, `hand/joint_states`, `tactile/<finger>`, the believed `objects/<name>/pose`
+and the task controller's `task/status`. A stale ee pose or object pose gives a zero
+twist; a stale wrench reaches the core as None (it holds still); malformed messages are
+logged and dropped.
+
+The twist's header stamp is the stamp of the newest wrench sample the step used (the
+sensor time it answers; `now` when the wrench is stale), so the sensor-to-command latency
+can be measured downstream (bench/loop_bench.py).
+"""
+from __future__ import annotations
+
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
+import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import Image, JointState
+from std_msgs.msg import String
+
+from physint_msgs_py.convert import (pose_stamped_msg, se3_from_pose_msg, twist_stamped_msg,
+                                     wrench_from_msg, wrench_stamped_msg)
+from physint_msgs_py.records import PhysicalInteractionTask, SENSOR_SETS, TaskStatus
+from physint_ros.core.control.ft import FTConditioner
+from physint_ros.core.control.grasp_controller import GraspController, GraspInputs
+from physint_ros.core.estimation.grasp_link import GraspLinkEstimator, GraspLinkInputs
+from physint_ros.core.hands import load_hand
+from physint_ros.core.pad_frames import FINGERS, PadFrames
+from physint_ros.nodes.common import (check_startup_parameters, declare, declare_core_params,
+                                      decode_or_log, joint_positions, joint_state_msg, Latest,
+                                      now_s, one_of, positive, QOS_COMMAND, QOS_LATCHED,
+                                      QOS_SENSOR, QOS_STATE, QOS_STATUS, run_node, stamp_s,
+                                      string_msg, tactile_from_image, topic,
+                                      validate_parameters)
+
+NODE_NAME = 'grasp_controller'
+ZERO6 = np.zeros(6)
+
+
+class GraspControllerNode(Node):
+
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        declare(self, 'rate_hz', 500.0, 'control rate (Hz)', minimum=1.0, maximum=5000.0)
+        declare(self, 'sensor_set', 'ft_tactile', 'ft (F/T only) or ft_tactile',
+                choices=SENSOR_SETS)
+        declare(self, 'hand', 'barrett', 'hand config (config/hands) used for the F/T '
+                'compensation before a plan names one', read_only=True)
+        declare(self, 'ft_cutoff_hz', 30.0, 'low-pass cutoff of the compensated wrench (Hz)',
+                minimum=0.0)
+        declare(self, 'tare_samples', 50, 'raw samples averaged by a tare', minimum=1,
+                maximum=100000)
+        declare(self, 'tare_on_plan', True, 'tare again when a new plan arrives')
+        declare(self, 'wrench_timeout_s', 0.05, 'a wrench older than this is stale (s)',
+                minimum=0.0)
+        declare(self, 'pose_timeout_s', 0.05, 'an ee pose older than this is stale (s)',
+                minimum=0.0)
+        declare(self, 'tactile_timeout_s', 0.1, 'a tactile image older than this is stale (s)',
+                minimum=0.0)
+        declare(self, 'object_pose_timeout_s', 1.0, 'a believed object pose older than this '
+                'is stale (s)', minimum=0.0)
+        declare(self, 'status_rate_hz', 10.0, 'grasp/status republish rate (Hz); phase '
+                'changes are sent at once', minimum=0.1)
+        declare(self, 'hand_command_rate_hz', 10.0, 'hand/command republish rate (Hz); '
+                'changed targets are sent at once', minimum=0.1)
+        self._grasp_params = declare_core_params(self, 'grasp', GraspController.DEFAULTS,
+                                                 exclude=('use_tactile',))
+        self._estimator_params = declare_core_params(self, 'estimator',
+                                                     GraspLinkEstimator.DEFAULTS)
+        self._rules = {name: positive for name in ('rate_hz', 'status_rate_hz',
+                                                   'hand_command_rate_hz', 'wrench_timeout_s',
+                                                   'pose_timeout_s', 'tactile_timeout_s',
+                                                   'object_pose_timeout_s')}
+        self._rules['sensor_set'] = one_of(*SENSOR_SETS)
+        check_startup_parameters(self, self._rules)
+        self.add_on_set_parameters_callback(
+            lambda params: validate_parameters(self._rules, params))
+        self.add_post_set_parameters_callback(self._after_set)
+        self._p = {name: self.get_parameter(name).value for name in self._rules}
+
+        try:
+            hand = load_hand(self.get_parameter('hand').value)
+        except (ValueError, FileNotFoundError) as err:
+            raise ValueError(f'{NODE_NAME}: parameter hand: {err}') from None
+        self._hand = hand
+        self._ft = self._make_conditioner(hand)
+        self._ee_M_sensor = hand.ft_sensor
+
+        # state of the streams (converted values, receipt times on the node clock)
+        self._ee = Latest()
+        self._wrench = Latest()
+        self._joints: dict[str, float] = {}
+        self._tactile = {f: Latest() for f in FINGERS}
+        self._object = Latest()
+        self._task_status: TaskStatus | None = None
+        # core objects of the current plan
+        self._plan: PhysicalInteractionTask | None = None
+        self._grasp: GraspController | None = None
+        self._estimator: GraspLinkEstimator | None = None
+        self._grasp_phase = 'idle'
+        self._object_sub = None
+        self._last_status = ''
+        self._last_status_t = -1e9
+        self._last_targets: dict[str, float] = {}
+        self._last_targets_t = -1e9
+
+        self._twist_pub = self.create_publisher(TwistStamped, topic('grasp/twist'),
+                                                QOS_COMMAND)
+        self._hand_pub = self.create_publisher(JointState, topic('hand/command'), QOS_COMMAND)
+        self._status_pub = self.create_publisher(String, topic('grasp/status'), QOS_STATUS)
+        self._link_pub = self.create_publisher(PoseStamped, topic('grasp_link'), QOS_COMMAND)
+        self._estimate_pub = self.create_publisher(String, topic('grasp_link/estimate'),
+                                                   QOS_COMMAND)
+        self._wrench_pub = self.create_publisher(WrenchStamped, topic('ft/wrench_compensated'),
+                                                 QOS_SENSOR)
+        self.create_subscription(String, topic('plan'), self._on_plan, QOS_LATCHED)
+        self.create_subscription(WrenchStamped, topic('ft/wrench'), self._on_wrench,
+                                 QOS_SENSOR)
+        self.create_subscription(PoseStamped, topic('ee_pose'), self._on_ee_pose, QOS_SENSOR)
+        self.create_subscription(JointState, topic('hand/joint_states'), self._on_hand_joints,
+                                 QOS_SENSOR)
+        for finger in FINGERS:
+            self.create_subscription(Image, topic(f'tactile/{finger}'),
+                                     lambda msg, f=finger: self._on_tactile(f, msg),
+                                     QOS_SENSOR)
+        self.create_subscription(String, topic('task/status'), self._on_task_status,
+                                 QOS_STATUS)
+        self._timer = self.create_timer(1.0 / self._p['rate_hz'], self._on_timer)
+        self.get_logger().info(f'waiting for a plan (rate {self._p["rate_hz"]:g} Hz, '
+                               f'sensor set {self.get_parameter("sensor_set").value})')
+
+    # --- configuration ---------------------------------------------------------------------
+    def _make_conditioner(self, hand) -> FTConditioner:
+        ft = FTConditioner.from_hand_config(hand,
+                                            cutoff_hz=self.get_parameter('ft_cutoff_hz').value)
+        ft.tare(self.get_parameter('tare_samples').value)
+        return ft
+
+    def _after_set(self, params) -> None:
+        for param in params:
+            if param.name in self._p:
+                self._p[param.name] = param.value
+            if param.name == 'rate_hz':
+                self._timer.timer_period_ns = int(1e9 / param.value)
+                self._timer.reset()
+            if param.name == 'ft_cutoff_hz':
+                self._ft.cutoff_hz = float(param.value)
+
+    # --- subscriptions: convert and keep ----------------------------------------------------
+    def _on_plan(self, msg: String) -> None:
+        plan = decode_or_log(self, PhysicalInteractionTask, msg, 'plan')
+        if plan is None or (self._plan is not None and plan.to_json() == self._plan.to_json()):
+            return
+        try:
+            hand = load_hand(plan.hand) if plan.hand != self._hand.name else self._hand
+            sensor_set = self.get_parameter('sensor_set').value
+            grasp = GraspController(plan, hand, **{'use_tactile': sensor_set == 'ft_tactile',
+                                                   **self._grasp_params})
+            estimator = GraspLinkEstimator(plan, sensor_set=sensor_set,
+                                           ee_M_sensor=hand.ft_sensor,
+                                           pad_frames=PadFrames(plan.hand_frame.to_se3()),
+                                           **self._estimator_params)
+        except (ValueError, FileNotFoundError) as err:
+            self.get_logger().error(f'cannot execute plan {plan.request_id!r}: {err}')
+            self._publish_status(TaskStatus(phase='failed', reason=f'bad plan: {err}',
+                                            request_id=plan.request_id, stamp=now_s(self)))
+            return
+        if hand is not self._hand:
+            self._hand = hand
+            self._ee_M_sensor = hand.ft_sensor
+            self._ft = self._make_conditioner(hand)
+        elif self.get_parameter('tare_on_plan').value:
+            self._ft.tare(self.get_parameter('tare_samples').value)
+        self._plan, self._grasp, self._estimator = plan, grasp, estimator
+        self._grasp_phase = 'idle'
+        self._task_status = None
+        if self._object_sub is not None:
+            self.destroy_subscription(self._object_sub)
+        self._object = Latest()
+        self._object_sub = self.create_subscription(
+            PoseStamped, topic(f'objects/{plan.object}/pose'), self._on_object_pose, QOS_STATE)
+        self.get_logger().info(f'plan {plan.request_id!r}: {plan.object}/{plan.part} '
+                               f'{plan.action} with {plan.preshape} ({plan.hand_posture})')
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        world_M_ee = self._ee.value
+        if world_M_ee is None:
+            return
+        try:
+            raw = wrench_from_msg(msg.wrench)
+        except ValueError as err:
+            self.get_logger().error(f'ignoring ft/wrench: {err}', throttle_duration_sec=1.0)
+            return
+        stamp = stamp_s(msg)
+        world_R_sensor = (world_M_ee * self._ee_M_sensor).rotation
+        compensated = self._ft.step(raw, world_R_sensor, stamp)
+        if self._ft.taring:
+            return
+        self._wrench.set(compensated, now_s(self), stamp)
+        out = wrench_stamped_msg(compensated, msg.header.frame_id or 'ft_sensor', stamp)
+        out.header.stamp = msg.header.stamp
+        self._wrench_pub.publish(out)
+
+    def _on_ee_pose(self, msg: PoseStamped) -> None:
+        try:
+            self._ee.set(se3_from_pose_msg(msg.pose), now_s(self), stamp_s(msg))
+        except ValueError as err:
+            self.get_logger().error(f'ignoring ee_pose: {err}', throttle_duration_sec=1.0)
+
+    def _on_hand_joints(self, msg: JointState) -> None:
+        try:
+            self._joints.update(joint_positions(msg))
+        except ValueError as err:
+            self.get_logger().error(f'ignoring hand/joint_states: {err}',
+                                    throttle_duration_sec=1.0)
+
+    def _on_tactile(self, finger: str, msg: Image) -> None:
+        try:
+            self._tactile[finger].set(tactile_from_image(msg), now_s(self), stamp_s(msg))
+        except ValueError as err:
+            self.get_logger().error(f'ignoring tactile/{finger}: {err}',
+                                    throttle_duration_sec=1.0)
+
+    def _on_object_pose(self, msg: PoseStamped) -> None:
+        try:
+            self._object.set(se3_from_pose_msg(msg.pose), now_s(self), stamp_s(msg))
+        except ValueError as err:
+            self.get_logger().error(f'ignoring object pose: {err}', throttle_duration_sec=1.0)
+
+    def _on_task_status(self, msg: String) -> None:
+        status = decode_or_log(self, TaskStatus, msg, 'task/status')
+        if status is not None and self._plan is not None and \
+                status.request_id == self._plan.request_id:
+            self._task_status = status
+
+    # --- the control step --------------------------------------------------------------------
+    def _on_timer(self) -> None:
+        if self._plan is None:
+            return
+        t = now_s(self)
+        p = self._p
+        world_M_ee = self._ee.fresh(t, p['pose_timeout_s'])
+        world_M_object = self._object.fresh(t, p['object_pose_timeout_s'])
+        if world_M_ee is None or world_M_object is None:
+            what = 'ee_pose' if world_M_ee is None else f'objects/{self._plan.object}/pose'
+            self._twist_pub.publish(twist_stamped_msg(ZERO6, 'ee', t))
+            self._publish_status(TaskStatus(
+                phase=self._grasp_phase, reason=f'{what} stale: holding still',
+                request_id=self._plan.request_id, stamp=t), t)
+            return
+        wrench = self._wrench.fresh(t, p['wrench_timeout_s'])
+        tactile = None
+        if self.get_parameter('sensor_set').value == 'ft_tactile':
+            pads = {f: s.fresh(t, p['tactile_timeout_s']) for f, s in self._tactile.items()}
+            tactile = pads if all(v is not None for v in pads.values()) else None
+        joints = dict(self._joints)
+        task_phase = self._task_status.phase if self._task_status is not None else 'idle'
+        state = self._estimator.step(GraspLinkInputs(
+            world_M_ee, wrench, tactile, joints,
+            hMg_model=self._grasp.model_hMg(world_M_ee, world_M_object),
+            grasp_phase=self._grasp_phase), t)
+        out = self._grasp.step(GraspInputs(world_M_ee, world_M_object, joints, tactile, wrench,
+                                           state if state.engaged else None, task_phase), t)
+        self._grasp_phase = out.phase
+        stamp = self._wrench.stamp if wrench is not None else t
+        self._twist_pub.publish(twist_stamped_msg(out.twist_ee, 'ee', stamp))
+        self._link_pub.publish(pose_stamped_msg(state.hMg, 'hand', t))
+        self._estimate_pub.publish(string_msg(state.to_record(t)))
+        self._publish_targets(out.finger_targets, t)
+        self._publish_status(TaskStatus(phase=out.phase, reason=out.reason,
+                                        request_id=self._plan.request_id, stamp=t), t)
+
+    def _publish_targets(self, targets: dict[str, float], t: float) -> None:
+        if not targets:
+            return
+        if targets != self._last_targets or \
+                t - self._last_targets_t >= 1.0 / self._p['hand_command_rate_hz']:
+            self._hand_pub.publish(joint_state_msg(targets, t))
+            self._last_targets, self._last_targets_t = dict(targets), t
+
+    def _publish_status(self, status: TaskStatus, t: float | None = None) -> None:
+        key = status.phase          # a new phase goes out at once, reasons at the rate
+        t = status.stamp if t is None else t
+        if key != self._last_status or \
+                t - self._last_status_t >= 1.0 / self._p['status_rate_hz']:
+            self._status_pub.publish(string_msg(status))
+            self._last_status, self._last_status_t = key, t
+
+
+def main(args=None):
+    return run_node(GraspControllerNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,135 @@
+"""interaction_planner: object action -> PhysicalInteractionTask (DESIGN.md, Planner
+contract; 001 §5.4).
+
+Subscribes `physint/objects/models` (ObjectModels JSON, latched) and
+`physint/task_request` (TaskRequest JSON); publishes `physint/plan`
+(PhysicalInteractionTask JSON, latched) and `physint/planner/status` (TaskStatus JSON:
+`done` with the planning time, or `failed` with the reason). A malformed or impossible
+request is logged and answered with a failed status; the node stays up. A request that
+arrives before the models is kept and planned when they come.
+"""
+from __future__ import annotations
+
+import time
+
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from physint_msgs_py.records import ObjectModels, TaskRequest, TaskStatus
+from physint_msgs_py.strict import RecordError
+from physint_ros.core.object_model import object_model_from_dict, ObjectModelError
+from physint_ros.core.planner import PLANNERS, plan, PlannerParams
+from physint_ros.nodes.common import (check_startup_parameters, declare, non_negative, now_s,
+                                      one_of, positive, QOS_LATCHED, QOS_STATUS, run_node,
+                                      string_msg, topic, validate_parameters)
+
+NODE_NAME = 'interaction_planner'
+MAX_PENDING = 8
+
+
+class InteractionPlanner(Node):
+
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        defaults = PlannerParams()
+        declare(self, 'planner', 'full', 'full (001 §5.4) or barrett4 (000 §IV-B)',
+                choices=PLANNERS)
+        declare(self, 'hands_dir', '', 'folder of hand configs (empty: config/hands)')
+        declare(self, 'force_cap_N', defaults.force_cap_N,
+                'force cap along the task direction (N)', minimum=0.0)
+        declare(self, 'linear_speed', defaults.linear_speed,
+                'v* along a translational task DOF (m/s)', minimum=0.0)
+        declare(self, 'angular_speed', defaults.angular_speed,
+                'v* about a rotational task DOF (rad/s)', minimum=0.0)
+        declare(self, 'pregrasp_offset_m', defaults.pregrasp_offset_m,
+                'pre-grasp distance back along the approach (m)', minimum=0.0)
+        self._rules = {'planner': one_of(*PLANNERS), 'force_cap_N': positive,
+                       'linear_speed': positive, 'angular_speed': positive,
+                       'pregrasp_offset_m': non_negative}
+        check_startup_parameters(self, self._rules)
+        self.add_on_set_parameters_callback(
+            lambda params: validate_parameters(self._rules, params))
+
+        self._models: dict = {}
+        self._pending: list[TaskRequest] = []
+        self._plan_pub = self.create_publisher(String, topic('plan'), QOS_LATCHED)
+        self._status_pub = self.create_publisher(String, topic('planner/status'), QOS_STATUS)
+        self.create_subscription(String, topic('objects/models'), self._on_models,
+                                 QOS_LATCHED)
+        self.create_subscription(String, topic('task_request'), self._on_request, QOS_STATUS)
+        self.get_logger().info('waiting for object models and task requests')
+
+    def _params(self) -> PlannerParams:
+        return PlannerParams(
+            linear_speed=self.get_parameter('linear_speed').value,
+            angular_speed=self.get_parameter('angular_speed').value,
+            force_cap_N=self.get_parameter('force_cap_N').value,
+            pregrasp_offset_m=self.get_parameter('pregrasp_offset_m').value)
+
+    # --- callbacks ---------------------------------------------------------------------------
+    def _on_models(self, msg: String) -> None:
+        try:
+            record = ObjectModels.from_json(msg.data)
+            sources = record.source_files + [''] * len(record.models)
+            models = {}
+            for data, source in zip(record.models, sources):
+                model = object_model_from_dict(data, source or 'objects/models')
+                models[model.name] = model
+        except (RecordError, ObjectModelError) as err:
+            self.get_logger().error(f'ignoring malformed objects/models: {err}')
+            return
+        self._models = models
+        self.get_logger().info(f'object models: {", ".join(models)}')
+        pending, self._pending = self._pending, []
+        for request in pending:
+            self._serve(request)
+
+    def _on_request(self, msg: String) -> None:
+        try:
+            request = TaskRequest.from_json(msg.data)
+        except RecordError as err:
+            self._fail('', f'malformed task_request: {err}')
+            return
+        if not self._models:
+            if len(self._pending) >= MAX_PENDING:
+                self._pending.pop(0)
+            self._pending.append(request)
+            self.get_logger().warn(f'request {request.request_id!r} waits for the object '
+                                   f'models')
+            return
+        self._serve(request)
+
+    def _serve(self, request: TaskRequest) -> None:
+        model = self._models.get(request.object)
+        if model is None:
+            self._fail(request.request_id, f'unknown object {request.object!r} (known: '
+                                           f'{", ".join(self._models)})')
+            return
+        hands_dir = self.get_parameter('hands_dir').value or None
+        start = time.perf_counter()
+        try:
+            task = plan(model, request, hands_dir, planner=self.get_parameter('planner').value,
+                        params=self._params())
+        except ValueError as err:   # PlanningError, HandConfigError, RecordError
+            self._fail(request.request_id, str(err))
+            return
+        elapsed_ms = (time.perf_counter() - start) * 1e3
+        self._plan_pub.publish(string_msg(task))
+        reason = (f'planned {task.object}/{task.part} {task.action}: {task.preshape} '
+                  f'({task.hand_posture}) in {elapsed_ms:.2f} ms')
+        self._status_pub.publish(string_msg(TaskStatus(
+            phase='done', reason=reason, request_id=request.request_id, stamp=now_s(self))))
+        self.get_logger().info(f'{request.request_id or "request"}: {reason}')
+
+    def _fail(self, request_id: str, reason: str) -> None:
+        self.get_logger().error(f'{request_id or "request"} failed: {reason}')
+        self._status_pub.publish(string_msg(TaskStatus(
+            phase='failed', reason=reason, request_id=request_id, stamp=now_s(self))))
+
+
+def main(args=None):
+    return run_node(InteractionPlanner, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,194 @@
+"""task_controller: compliant task execution (001 eq. 5-7; 000 §V-B, §VI).
+
+Steps the core TaskController by a timer at `rate_hz` once a plan is latched on
+`physint/plan`. Inputs: `ft/wrench_compensated` (from the grasp controller),
+`grasp_link/estimate` (GraspLinkEstimate JSON), `grasp/status` (the grasp controller's
+phase, TaskStatus JSON) and `ee_pose`. Outputs: `physint/task/twist` (TwistStamped, frame
+`ee`) and `physint/task/status` (TaskStatus JSON: phase, reason, travel; phase changes at
+once, otherwise at `status_rate_hz`).
+
+A stale ee pose or grasp status gives a zero twist without stepping the core; a stale
+wrench or grasp link reaches the core as None (it holds still, and its own timeouts
+decide a failure). The twist's header stamp is the stamp of the wrench sample the step
+used (`now` when stale), for latency measurement.
+"""
+from __future__ import annotations
+
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
+import numpy as np
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from physint_msgs_py.convert import se3_from_pose_msg, twist_stamped_msg, wrench_from_msg
+from physint_msgs_py.records import GraspLinkEstimate, PhysicalInteractionTask, TaskStatus
+from physint_ros.core.control.task_controller import TaskController, TaskInputs
+from physint_ros.core.estimation.grasp_link import GraspLinkState
+from physint_ros.core.hands import load_hand
+from physint_ros.nodes.common import (check_startup_parameters, declare, declare_core_params,
+                                      decode_or_log, Latest, now_s, positive, QOS_COMMAND,
+                                      QOS_LATCHED, QOS_SENSOR, QOS_STATUS, run_node, stamp_s,
+                                      string_msg, topic, validate_parameters)
+
+NODE_NAME = 'task_controller'
+ZERO6 = np.zeros(6)
+
+
+def grasp_link_state(record: GraspLinkEstimate) -> GraspLinkState:
+    """The core's GraspLinkState from its published record (engaged: the estimate is only
+    used while the grasp controller is interacting, i.e. after the grasp is locked)."""
+    return GraspLinkState(hMg=record.HMG.to_se3(), quality=record.quality,
+                          sources=list(record.sources), contact=record.contact, engaged=True)
+
+
+class TaskControllerNode(Node):
+
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        declare(self, 'rate_hz', 500.0, 'control rate (Hz)', minimum=1.0, maximum=5000.0)
+        declare(self, 'wrench_timeout_s', 0.05, 'a wrench older than this is stale (s)',
+                minimum=0.0)
+        declare(self, 'pose_timeout_s', 0.05, 'an ee pose older than this is stale (s)',
+                minimum=0.0)
+        declare(self, 'grasp_link_timeout_s', 0.1, 'a grasp-link estimate older than this is '
+                'stale (s)', minimum=0.0)
+        declare(self, 'grasp_status_timeout_s', 1.0, 'a grasp/status older than this is '
+                'stale: hold still (s)', minimum=0.0)
+        declare(self, 'status_rate_hz', 10.0, 'task/status republish rate (Hz); phase '
+                'changes are sent at once', minimum=0.1)
+        declare(self, 'hand', 'barrett', 'hand config (config/hands) giving the F/T sensor '
+                'pose when the plan does not name a hand', read_only=True)
+        self._task_params = declare_core_params(self, 'task', TaskController.DEFAULTS)
+        self._rules = {name: positive for name in ('rate_hz', 'wrench_timeout_s',
+                                                   'pose_timeout_s', 'grasp_link_timeout_s',
+                                                   'grasp_status_timeout_s', 'status_rate_hz')}
+        check_startup_parameters(self, self._rules)
+        self.add_on_set_parameters_callback(
+            lambda params: validate_parameters(self._rules, params))
+        self.add_post_set_parameters_callback(self._after_set)
+        self._p = {name: self.get_parameter(name).value for name in self._rules}
+
+        self._ee = Latest()
+        self._wrench = Latest()
+        self._link = Latest()
+        self._grasp_status = Latest()
+        self._plan: PhysicalInteractionTask | None = None
+        self._task: TaskController | None = None
+        self._last_phase = ''
+        self._last_status_t = -1e9
+
+        self._twist_pub = self.create_publisher(TwistStamped, topic('task/twist'), QOS_COMMAND)
+        self._status_pub = self.create_publisher(String, topic('task/status'), QOS_STATUS)
+        self.create_subscription(String, topic('plan'), self._on_plan, QOS_LATCHED)
+        self.create_subscription(WrenchStamped, topic('ft/wrench_compensated'),
+                                 self._on_wrench, QOS_SENSOR)
+        self.create_subscription(String, topic('grasp_link/estimate'), self._on_estimate,
+                                 QOS_COMMAND)
+        self.create_subscription(String, topic('grasp/status'), self._on_grasp_status,
+                                 QOS_STATUS)
+        self.create_subscription(PoseStamped, topic('ee_pose'), self._on_ee_pose, QOS_SENSOR)
+        self._timer = self.create_timer(1.0 / self._p['rate_hz'], self._on_timer)
+        self.get_logger().info(f'waiting for a plan (rate {self._p["rate_hz"]:g} Hz)')
+
+    def _after_set(self, params) -> None:
+        for param in params:
+            if param.name in self._p:
+                self._p[param.name] = param.value
+            if param.name == 'rate_hz':
+                self._timer.timer_period_ns = int(1e9 / param.value)
+                self._timer.reset()
+
+    # --- subscriptions -----------------------------------------------------------------------
+    def _on_plan(self, msg: String) -> None:
+        plan = decode_or_log(self, PhysicalInteractionTask, msg, 'plan')
+        if plan is None or (self._plan is not None and plan.to_json() == self._plan.to_json()):
+            return
+        try:
+            hand_name = plan.hand if plan.hand != 'ideal' else self.get_parameter('hand').value
+            ee_M_sensor = load_hand(hand_name).ft_sensor
+            task = TaskController(plan, ee_M_sensor, **self._task_params)
+        except (ValueError, FileNotFoundError) as err:
+            self.get_logger().error(f'cannot execute plan {plan.request_id!r}: {err}')
+            self._status_pub.publish(string_msg(TaskStatus(
+                phase='failed', reason=f'bad plan: {err}', request_id=plan.request_id,
+                stamp=now_s(self))))
+            return
+        self._plan, self._task = plan, task
+        self._grasp_status = Latest()
+        self._link = Latest()
+        self._last_phase = ''
+        self.get_logger().info(f'plan {plan.request_id!r}: {plan.object}/{plan.part} '
+                               f'{plan.action}, force cap {task.force_cap} N, travel '
+                               f'{task.travel_goal}')
+
+    def _on_wrench(self, msg: WrenchStamped) -> None:
+        try:
+            self._wrench.set(wrench_from_msg(msg.wrench), now_s(self), stamp_s(msg))
+        except ValueError as err:
+            self.get_logger().error(f'ignoring ft/wrench_compensated: {err}',
+                                    throttle_duration_sec=1.0)
+
+    def _on_estimate(self, msg: String) -> None:
+        record = decode_or_log(self, GraspLinkEstimate, msg, 'grasp_link/estimate')
+        if record is not None:
+            self._link.set(grasp_link_state(record), now_s(self), record.stamp)
+
+    def _on_grasp_status(self, msg: String) -> None:
+        status = decode_or_log(self, TaskStatus, msg, 'grasp/status')
+        if status is not None and self._plan is not None and \
+                status.request_id == self._plan.request_id:
+            self._grasp_status.set(status, now_s(self), status.stamp)
+
+    def _on_ee_pose(self, msg: PoseStamped) -> None:
+        try:
+            self._ee.set(se3_from_pose_msg(msg.pose), now_s(self), stamp_s(msg))
+        except ValueError as err:
+            self.get_logger().error(f'ignoring ee_pose: {err}', throttle_duration_sec=1.0)
+
+    # --- the control step --------------------------------------------------------------------
+    def _on_timer(self) -> None:
+        if self._plan is None:
+            return
+        t = now_s(self)
+        p = self._p
+        world_M_ee = self._ee.fresh(t, p['pose_timeout_s'])
+        grasp_status = self._grasp_status.fresh(t, p['grasp_status_timeout_s'])
+        if world_M_ee is None or grasp_status is None:
+            self._twist_pub.publish(twist_stamped_msg(ZERO6, 'ee', t))
+            if self._task.phase not in ('done', 'failed'):
+                what = 'ee_pose' if world_M_ee is None else 'grasp/status'
+                self._publish_status(TaskStatus(
+                    phase=self._task.phase, reason=f'{what} stale: holding still',
+                    request_id=self._plan.request_id, stamp=t, travel=self._task.travel), t)
+            else:
+                self._publish_status(self._final_status(t), t)
+            return
+        wrench = self._wrench.fresh(t, p['wrench_timeout_s'])
+        link = self._link.fresh(t, p['grasp_link_timeout_s']) \
+            if grasp_status.phase == 'interacting' else None
+        out = self._task.step(TaskInputs(wrench, link, grasp_status.phase, world_M_ee), t)
+        stamp = self._wrench.stamp if wrench is not None else t
+        self._twist_pub.publish(twist_stamped_msg(out.twist_ee, 'ee', stamp))
+        status = out.status
+        status.request_id = self._plan.request_id
+        status.stamp = t
+        status.travel = float(out.travel)
+        self._publish_status(status, t)
+
+    def _final_status(self, t: float) -> TaskStatus:
+        return TaskStatus(phase=self._task.phase, reason=self._task.reason,
+                          request_id=self._plan.request_id, stamp=t,
+                          travel=float(self._task.travel))
+
+    def _publish_status(self, status: TaskStatus, t: float) -> None:
+        if status.phase != self._last_phase or \
+                t - self._last_status_t >= 1.0 / self._p['status_rate_hz']:
+            self._status_pub.publish(string_msg(status))
+            self._last_phase, self._last_status_t = status.phase, t
+
+
+def main(args=None):
+    return run_node(TaskControllerNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
