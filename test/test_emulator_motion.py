@@ -101,7 +101,7 @@ def test_watchdog_stops_motion_within_its_timeout_plus_one_period():
         if t < t_last + timeout - 1e-9:
             assert active == ('task',) and dq_cmd > 0.01
         if t > deadline + 1e-9:
-            assert active == () and dq_cmd < 1e-3    # only the null-space posture term
+            assert active == () and dq_cmd == 0.0
     # the servo reference stops at the deadline; the arm brakes within ~10 ms of it
     speed_v = np.linalg.norm(v)
     assert max(sp for t, sp, *_ in speeds if t >= deadline + 0.01) < 0.25 * speed_v

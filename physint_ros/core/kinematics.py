@@ -73,6 +73,7 @@ class ArmKinematics:
                 q_ref[full.joints[jid].idx_q] = float(locked_q[name])
         self.model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full
         self.data = self.model.createData()
+        self._frame_ids: dict[str, int] = {}
         self.model_path = path
         self.joint_names = tuple(self.model.names[1:])
         if list(self.joint_names) != list(arm_joints):
@@ -96,10 +97,14 @@ class ArmKinematics:
         return self.model.existFrame(name)
 
     def frame_id(self, name: str) -> int:
+        fid = self._frame_ids.get(name)
+        if fid is not None:
+            return fid
         if not self.model.existFrame(name):
             frames = sorted({f.name for f in self.model.frames})
             raise ValueError(f'ArmKinematics: no frame {name!r} (frames: {", ".join(frames)})')
-        return self.model.getFrameId(name)
+        fid = self._frame_ids[name] = self.model.getFrameId(name)
+        return fid
 
     def check_q(self, q: Sequence[float]) -> np.ndarray:
         return _vector(q, self.nq, 'q')
@@ -236,7 +241,7 @@ class DifferentialIK:
             Jp = self.pinv(Jf)
             dq = dq_fixed.copy()
             dq_free = Jp @ (v - J @ dq_fixed)
-            dq_free += (np.eye(Jf.shape[1]) - Jp @ Jf) @ dq_posture[free]
+            dq_free += dq_posture[free] - Jp @ (Jf @ dq_posture[free])
             dq[free] = dq_free
             excess = np.maximum(lo - dq, dq - hi)
             excess[~free] = 0.0

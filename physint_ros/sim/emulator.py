@@ -12,7 +12,8 @@ Per control period (dm_control composer style, one immutable MjModel, one MjData
      targets stay until changed),
   2. sum the twists of the live channels (a channel silent for longer than its watchdog
      timeout contributes zero), unless the safety stop is latched,
-  3. differential IK (core.kinematics.DifferentialIK) from the reference joints q_des,
+  3. differential IK (core.kinematics.DifferentialIK) from the reference joints q_des
+     (with no live channel the arm holds its reference: no null-space drift),
   4. before_step hooks, `n_substeps` physics steps with the servo references interpolated,
      after_step hooks,
   5. read the sensors: joints, flange pose, raw F/T with seeded noise, tactile pressure,
@@ -209,6 +210,10 @@ class Emulator:
         self._active: tuple[str, ...] = ()
         self._bias = np.asarray(self.config.ft_bias, dtype=float)
         self._palm = scene.body_id('palm')
+        self._dt = scene.timestep
+        self._hand_qpos = np.array([scene.hand_qpos[n] for n in HAND_JOINTS])
+        self._hand_dof = np.array([scene.hand_dof[n] for n in HAND_JOINTS])
+        self._hand_act0 = np.array([scene.hand_act[n][0] for n in HAND_JOINTS])
         self._sensors = self._read()
 
     @classmethod
@@ -306,15 +311,18 @@ class Emulator:
         self._twists.update(commands.twists)
         self._hand_targets.update(targets)
 
-    def _twist_base(self, R_base_ee: np.ndarray) -> np.ndarray:
+    def _twist_base(self) -> np.ndarray:
         """Sum of the live channels, in base axes about the flange origin."""
         total = np.zeros(6)
         active = []
+        R_base_ee = None
         for channel, cmd in self._twists.items():
             if self.t - cmd.t > self.watchdog[channel]:
                 continue
             active.append(channel)
             if cmd.frame == 'ee':
+                if R_base_ee is None:
+                    R_base_ee = self.kinematics.fk(self._q_des, 'ee').rotation
                 total[:3] += R_base_ee @ cmd.twist[:3]
                 total[3:] += R_base_ee @ cmd.twist[3:]
             else:
@@ -333,10 +341,9 @@ class Emulator:
             twist = np.zeros(6)
             self._active = ()
         else:
-            R_base_ee = self.kinematics.fk(self._q_des, 'ee').rotation
-            twist = self._twist_base(R_base_ee)
-        if self._stopped:
-            dq = np.zeros(7)
+            twist = self._twist_base()
+        if self._stopped or not self._active:
+            dq = np.zeros(7)      # no live channel: hold (no null-space drift either)
         else:
             dq = self.ik.step(self._q_des, twist, dt, reference='base').dq
         q_start = self._q_des
@@ -351,7 +358,7 @@ class Emulator:
         for hook in self.before_step:
             hook(self.model, data)
         for k in range(self.n_substeps):
-            data.ctrl[sc.arm_pos_act] = q_start + dq * ((k + 1) * self.scene.timestep)
+            data.ctrl[sc.arm_pos_act] = q_start + dq * ((k + 1) * self._dt)
             mujoco.mj_step(self.model, data)
         for hook in self.after_step:
             hook(self.model, data)
@@ -387,17 +394,17 @@ class Emulator:
         """[f; m] the hand's weight exerts on the sensor (sensor axes, at its origin), from
         the hand configuration's mass and centre of mass (fingers straight)."""
         hand = self.scene.hand
-        f = R_world_ft.T @ np.array([0.0, 0.0, -hand.mass * GRAVITY])
-        return np.concatenate([f, np.cross(hand.center_of_mass, f)])
+        f = R_world_ft[2] * (-hand.mass * GRAVITY)          # R^T (0, 0, -m g)
+        return np.concatenate([f, _cross(hand.center_of_mass, f)])
 
     def _read(self) -> Sensors:
         sc, m, d, cfg = self.scene, self.model, self.data, self.config
         q = d.qpos[sc.arm_qpos].copy()
         dq = d.qvel[sc.arm_dof].copy()
         effort = d.actuator_force[sc.arm_pos_act] + d.actuator_force[sc.arm_vel_act]
-        hand_q = np.array([d.qpos[sc.hand_qpos[n]] for n in HAND_JOINTS])
-        hand_dq = np.array([d.qvel[sc.hand_dof[n]] for n in HAND_JOINTS])
-        hand_eff = np.array([d.actuator_force[sc.hand_act[n][0]] for n in HAND_JOINTS])
+        hand_q = d.qpos[self._hand_qpos]
+        hand_dq = d.qvel[self._hand_dof]
+        hand_eff = d.actuator_force[self._hand_act0]
         world_M_ee = pin.SE3(d.site_xmat[sc.ee_site].reshape(3, 3).copy(),
                              d.site_xpos[sc.ee_site].copy())
         vel = np.zeros(6)
@@ -432,6 +439,11 @@ class Emulator:
                        active_channels=self._active, stopped=self._stopped,
                        stop_reason=self._stop_reason, arm_q_command=self._q_des.copy(),
                        arm_dq_command=self._dq_des.copy())
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
 
 
 def _replace(s: Sensors, **changes) -> Sensors:

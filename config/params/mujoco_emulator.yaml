@@ -1,0 +1,36 @@
+# Parameters of the mujoco_emulator node (physint_ros/nodes/mujoco_emulator.py).
+#   ros2 run physint_ros mujoco_emulator --ros-args --params-file config/params/mujoco_emulator.yaml
+mujoco_emulator:
+  ros__parameters:
+    # scene: a scenario (name in config/scenarios/ or a path) wins over the object list
+    scenario: ""
+    objects: [office_door]            # names in config/objects/ or paths
+    object_poses: [0.0]               # 6 numbers (x y z roll pitch yaw) per object; [0.0]: the models'
+    robot_base: [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]     # x y z (m) roll pitch yaw (rad) in world
+    initial_joints: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]   # rad, Panda ready pose
+    initial_posture: ""               # a posture of config/hands/<hand>.yaml; "": fingers straight
+    hand: barrett
+    # physics and control: the control period must be a whole multiple of the timestep
+    timestep: 0.001                   # s
+    control_period: 0.002             # s (IK and commands at 500 Hz)
+    real_time_factor: 1.0             # sim s per wall s; 0.5 on a slow machine; <= 0: flat out
+    sim_time: false                   # true: publish /clock and stamp with simulation time
+    # publish rates (Hz of simulation time), at most the control rate
+    rate_joint_states: 100.0
+    rate_ee_pose: 100.0
+    rate_wrench: 250.0
+    rate_tactile: 50.0
+    rate_object_joints: 50.0
+    rate_clock: 100.0
+    rate_status: 2.0
+    # twist watchdogs (s): a channel silent for longer contributes zero
+    watchdog_grasp: 0.05
+    watchdog_task: 0.05
+    # safety: external wrench on the hand beyond these stops the arm (status says why)
+    safety_force_cap: 80.0            # N
+    safety_torque_cap: 12.0           # N m
+    # sensor noise (white, seeded numpy Generator)
+    ft_force_noise: 0.05              # N std
+    ft_torque_noise: 0.002            # N m std
+    tactile_noise: 0.0                # kPa std
+    seed: 0
