@@ -106,7 +106,7 @@ def test_pad_pose_maps_pad_axes_to_hand_axes():
 
 
 def test_ft_torque_cue_and_sensor_set_ablation():
-    plan = make_plan()
+    plan = make_plan(Sc=(1, 1, 1, 1, 1, 1))
     wrench_h = np.array([0.0, 0.0, -8.0, 0.35, -0.2, 0.0])    # environment on hand, at H
     h_M_s = plan.hand_frame.to_se3().actInv(EE_M_S)
     wrench_s = h_M_s.inverse().dualAction @ wrench_h
@@ -124,24 +124,64 @@ def test_ft_torque_cue_and_sensor_set_ablation():
             assert state.sources == ['tactile', 'ft_torque']
             assert state.contact == 'tilted_y'
             assert state.delta[1] > -0.15 / 3.0          # tactile pulls Y toward +
+    # about a free axis (power grasp: Sc wy = 0) a torque is a lever arm, not a misalignment
+    est = engaged_estimator(make_plan(Sc=(1, 1, 1, 1, 0, 1)), sensor_set='ft',
+                            filter_tau_s=0.0, use_trajectory=False)
+    state = est.step(GraspLinkInputs(world_M_ee_default(plan), wrench_s, None), 0.0)
+    np.testing.assert_allclose(state.delta, [0.3 / 3.0, 0.0, 0.0], atol=1e-9)
+
+
+def test_free_dof_hand_rotation_leaves_the_grasp_frame_in_place():
+    """Power grasp, Y free: the hand rolls 10 deg about Y; G does not roll with it."""
+    plan = make_plan(Sc=(1, 1, 1, 1, 0, 1))
+    est = engaged_estimator(plan, sensor_set='ft', filter_tau_s=0.0, use_trajectory=False)
+    world_M_ee = world_M_ee_default(plan)
+    e_M_h = plan.hand_frame.to_se3()
+    est.step(GraspLinkInputs(world_M_ee, np.zeros(6), None), 0.0)
+    world_M_hand = world_M_ee * e_M_h * pin.SE3(rot([0, 1, 0], 10.0) @ rot([1, 0, 0], 4.0),
+                                                  np.zeros(3))
+    state = est.step(GraspLinkInputs(world_M_hand * e_M_h.inverse(), np.zeros(6), None), 0.01)
+    world_R_g = (world_M_hand * state.hMg).rotation
+    g0 = plan.grasp_frame.to_se3().rotation
+    # about Y the grasp frame stayed put; about X (constrained) it turned with the hand
+    residual = pin.log3(g0.T @ world_R_g)
+    assert abs(residual[1]) < np.radians(0.5)
+    assert residual[0] == pytest.approx(np.radians(4.0), abs=np.radians(0.5))
+
+
+def _walk(est, plan, t_dir_world, steps=200, closed=True):
+    world_M_ee = world_M_ee_default(plan)
+    state = None
+    for k in range(steps):
+        world_M_ee = pin.SE3(world_M_ee.rotation, world_M_ee.translation + 1e-4 * t_dir_world)
+        state = est.step(GraspLinkInputs(world_M_ee, np.zeros(6), None, grasp_closed=closed),
+                         0.002 * k)
+    return world_M_ee, state
 
 
 def test_trajectory_tangent_aligns_the_task_frame_with_the_motion():
-    """The hand moves along a direction 12 deg off the planned one (e.g. a mechanism the
-    model does not know); the estimate turns T's axis onto the motion (001 §6.2.1)."""
+    """A power grasp (Y free) pulls along a direction 12 deg off the planned one about Y
+    (a hinge the model does not know); the estimate turns T's axis onto the motion
+    (001 §6.2.1)."""
     plan = make_plan(Sc=(1, 1, 1, 1, 0, 1))
     est = engaged_estimator(plan, sensor_set='ft', filter_tau_s=0.0)
-    world_M_ee = world_M_ee_default(plan)
     e_M_h = plan.hand_frame.to_se3()
-    t_dir_world = (world_M_ee * e_M_h).rotation @ rot([1, 0, 0], 12.0) @ [0, 0, 1]
-    state = None
-    for k in range(200):
-        world_M_ee = pin.SE3(world_M_ee.rotation, world_M_ee.translation + 1e-4 * t_dir_world)
-        state = est.step(GraspLinkInputs(world_M_ee, np.zeros(6), None), 0.002 * k)
+    world_R_hand = (world_M_ee_default(plan) * e_M_h).rotation
+    t_dir_world = world_R_hand @ rot([0, 1, 0], 12.0) @ [0, 0, 1]
+    world_M_ee, state = _walk(est, plan, t_dir_world)
     assert 'trajectory' in state.sources
     g_M_t = plan.grasp_frame.to_se3().actInv(plan.task_frame.to_se3())
     world_R_t = (world_M_ee * e_M_h * state.hMg * g_M_t).rotation
     np.testing.assert_allclose(world_R_t @ [0, 0, 1], t_dir_world, atol=1e-6)
+    # a deviation about a constrained axis (X) is left to the F/T and tactile cues
+    est = engaged_estimator(plan, sensor_set='ft', filter_tau_s=0.0)
+    _, state = _walk(est, plan, world_R_hand @ rot([1, 0, 0], 12.0) @ [0, 0, 1])
+    np.testing.assert_allclose(state.delta, 0.0, atol=1e-9)
+    # and a hand that does not hold the part (a palm pushing it) may slide: no cue
+    est = engaged_estimator(plan, sensor_set='ft', filter_tau_s=0.0)
+    _, state = _walk(est, plan, t_dir_world, closed=False)
+    assert 'trajectory' not in state.sources
+    np.testing.assert_allclose(state.delta, 0.0, atol=1e-9)
 
 
 def test_free_estimator_returns_the_model_prior_and_locks_on_interaction():

@@ -164,7 +164,7 @@ def test_phases_mirror_the_grasp_controller_and_fail_with_it():
 
 def test_travel_done_from_hand_motion():
     plan = make_plan(travel=0.03, force_cap=15.0)
-    ctrl = TaskController(plan, EE_M_S)
+    ctrl = TaskController(plan, EE_M_S, travel_margin=1.0)
     world_M_ee = WORLD_M_EE
     out = None
     for k in range(40):
@@ -176,6 +176,9 @@ def test_travel_done_from_hand_motion():
             break
     assert out.status.phase == 'done' and 'travel' in out.status.reason
     assert out.travel == pytest.approx(0.03, abs=1.5e-3)
+    # by default the hand's estimate must overrun the plan by 20 % (it slides on the part)
+    ctrl = TaskController(plan, EE_M_S)
+    assert ctrl.params['travel_margin'] == pytest.approx(1.2)
 
 
 def test_timeout_lost_contact_and_safety_fail():

@@ -62,12 +62,10 @@ def pose_vector(iMj: pin.SE3) -> np.ndarray:
 
 def close_targets_from_hand(hand: Any, posture: str) -> dict[str, float]:
     """The `close` joint targets of `posture` from a hand config mapping
-    (config/hands/*.yaml) or a HandAdaptor-like object (`close_targets(posture)`,
-    `postures`, or a `config` mapping)."""
+    (config/hands/*.yaml) or a HandAdaptor-like object (`postures` by posture name, each
+    with a `close` mapping, or a `config` mapping)."""
     if hand is None:
         return {}
-    if hasattr(hand, 'close_targets') and callable(hand.close_targets):
-        return {k: float(v) for k, v in hand.close_targets(posture).items()}
     cfg = hand if isinstance(hand, Mapping) else getattr(hand, 'config', None)
     postures = None
     if isinstance(cfg, Mapping):
@@ -111,7 +109,8 @@ class GraspController:
         'pregrasp_tol_m': 0.004, 'pregrasp_tol_deg': 2.0,
         'grasp_tol_m': 0.002, 'grasp_tol_deg': 1.0,
         'guarded_overtravel_m': None,    # None: 0.02 on hook/one-finger preshapes, else 0
-        'contact_force_N': 3.0,          # F/T contact during the approach
+        'contact_force_N': 3.0,          # F/T contact during the approach ...
+        'contact_persist_s': 0.02,       # ... seen that long without a break
         'reach_collision_force_N': 15.0, # unexpected contact before the pre-grasp
         'close_speed': 1.0,              # finger closing rate (rad/s)
         'tactile_contact_kpa': 5.0,      # a pad taxel above this = finger contact
@@ -120,6 +119,7 @@ class GraspController:
         'settle_s': 0.2,                 # wait after the last finger stops
         'use_tactile': True,             # False: fingers stop on stall only
         'preshape_time_s': 0.0,          # minimum preshape time before the approach
+        'close_targets': None,           # override of the posture's `close` targets
         'reach_timeout_s': 30.0, 'grasp_timeout_s': 6.0,
     }
 
@@ -137,7 +137,9 @@ class GraspController:
         self.o_M_p = plan.pregrasp_frame.to_se3()
         self.Sc = np.asarray(plan.Sc, dtype=float)
         self.preshape = {k: float(v) for k, v in plan.hand_joint_targets.items()}
-        self.close = close_targets_from_hand(hand, plan.hand_posture)
+        self.close = (close_targets_from_hand(hand, plan.hand_posture)
+                      if prm['close_targets'] is None
+                      else {k: float(v) for k, v in prm['close_targets'].items()})
         overtravel = prm['guarded_overtravel_m']
         if overtravel is None:
             overtravel = 0.02 if plan.preshape in HOOK_LIKE else 0.0
@@ -154,6 +156,7 @@ class GraspController:
         self._fingers: dict[str, _Finger] = {}
         self._targets = dict(self.preshape)
         self._settle_since: float | None = None
+        self._touch_since: float | None = None
 
     # -- helpers -----------------------------------------------------------------------
     def model_hMg(self, world_M_ee: pin.SE3, world_M_object: pin.SE3) -> pin.SE3:
@@ -294,7 +297,12 @@ class GraspController:
                 else:
                     return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model,
                                      self.reach_limits)
-            if self.stage in ('approach', 'guarded') and force > prm['contact_force_N']:
+            touching = self.stage in ('approach', 'guarded') and force > prm['contact_force_N']
+            if not touching:
+                self._touch_since = None
+            elif self._touch_since is None:
+                self._touch_since = t
+            if touching and t - self._touch_since >= prm['contact_persist_s']:
                 self._world_M_hand_goal = world_M_hand
                 self._enter_grasping(inputs, t, 'contact on approach')
                 return self._out(None, t, hMg_model)   # guarded move: stop at once

@@ -30,16 +30,24 @@ def clip_twist(twist: np.ndarray, v_max: float, w_max: float) -> np.ndarray:
 
 @dataclass
 class TwistLimits:
-    """Speed (m/s, rad/s) and acceleration (m/s², rad/s²) bounds of one twist channel."""
+    """Speed (m/s, rad/s) and acceleration (m/s², rad/s²) bounds of one twist channel.
+
+    `a_brake` / `alpha_brake` bound the rate while the speed decreases (None: the same as
+    `a_max` / `alpha_max`), so a controller can stop faster than it starts.
+    """
 
     v_max: float = 0.10
     w_max: float = 0.5
     a_max: float = 0.5
     alpha_max: float = 2.0
+    a_brake: float | None = None
+    alpha_brake: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ('v_max', 'w_max', 'a_max', 'alpha_max'):
+        for name in ('v_max', 'w_max', 'a_max', 'alpha_max', 'a_brake', 'alpha_brake'):
             value = getattr(self, name)
+            if value is None and name in ('a_brake', 'alpha_brake'):
+                continue
             if not np.isfinite(value) or value <= 0.0:
                 raise ValueError(f'TwistLimits.{name} must be a positive number, got {value!r}')
 
@@ -81,7 +89,13 @@ class TwistLimiter:
             dt = 1e-3
         self._t = float(t)
         delta = wanted - self._last
-        delta = np.concatenate([_clip_norm(delta[:3], lim.a_max * dt),
-                                _clip_norm(delta[3:], lim.alpha_max * dt)])
+        a = lim.a_max
+        if lim.a_brake is not None and np.linalg.norm(wanted[:3]) < np.linalg.norm(self._last[:3]):
+            a = max(a, lim.a_brake)
+        alpha = lim.alpha_max
+        if lim.alpha_brake is not None \
+                and np.linalg.norm(wanted[3:]) < np.linalg.norm(self._last[3:]):
+            alpha = max(alpha, lim.alpha_brake)
+        delta = np.concatenate([_clip_norm(delta[:3], a * dt), _clip_norm(delta[3:], alpha * dt)])
         self._last = self._last + delta
         return self._last.copy()

@@ -70,12 +70,16 @@ class TaskController:
         'rot_gain': 0.5,                 # rad/s per N·m on the rotational velocity axes
         'rot_deadband_Nm': 0.03,
         'v_max': 0.05, 'w_max': 0.5, 'a_max': 0.3, 'alpha_max': 1.5,
+        'a_brake': 2.0, 'alpha_brake': 6.0,   # slowing down may be faster than speeding up
         'timeout_s': None,               # None: plan limits.timeout_s, else 30 s
         'engaged_force_N': 2.0,          # contact is established above this |f|
         'lost_force_N': 0.3,             # and lost below this for lost_time_s
         'lost_time_s': 1.5,
         'safety_force_N': None,          # None: limits.safety_force_N, else 3·cap (or 60 N)
         'require_grasp_link': True,      # stop when no estimate arrives (else use HMG*)
+        'travel_margin': 1.2,            # done on travel at margin x the planned travel:
+        #                                  the estimate comes from the hand, which slides
+        #                                  and rolls on the part (a stop ends it on the cap)
     }
 
     def __init__(self, plan: PhysicalInteractionTask,
@@ -122,7 +126,8 @@ class TaskController:
             self.kind, self.dir_t = 'angular', v_rot / np.linalg.norm(v_rot)
         elif np.linalg.norm(f_lin) > 1e-9:
             self.kind, self.dir_t = 'force', f_lin / np.linalg.norm(f_lin)
-        self.limits = TwistLimits(prm['v_max'], prm['w_max'], prm['a_max'], prm['alpha_max'])
+        self.limits = TwistLimits(prm['v_max'], prm['w_max'], prm['a_max'], prm['alpha_max'],
+                                  prm['a_brake'], prm['alpha_brake'])
         self.limiter = TwistLimiter(self.limits)
         self.phase = 'idle'
         self.reason = ''
@@ -242,7 +247,7 @@ class TaskController:
                                         f'{self.force_cap:.1f} N)', t, f_task)
         if self.torque_cap and self.kind == 'angular' and m_task >= self.torque_cap:
             return self._finish('done', f'torque cap reached ({m_task:.2f} N·m)', t, m_task)
-        if self.travel_goal and self.travel >= self.travel_goal:
+        if self.travel_goal and self.travel >= prm['travel_margin'] * self.travel_goal:
             return self._finish('done', f'travel done ({self.travel:.3f} >= '
                                         f'{self.travel_goal:.3f})', t, f_task)
         # lost contact: force had been established and has vanished for a while

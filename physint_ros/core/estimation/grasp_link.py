@@ -11,14 +11,22 @@ from three cues, each a measurement of the *current* misalignment:
   rotation about the pad's X. The magnitude comes from a plane fit of the pad
   penetration (pressure / pad stiffness) when the contact spans the axis, else a nominal
   tilt; pad axes are mapped to hand axes by the pad's pose in the hand frame.
-- F/T torque about the hand axes (at the hand frame origin): the object turning in the
-  grasp twists the hand, so torque / grasp rotational stiffness is a misalignment.
+- F/T torque about the hand axes (at the hand frame origin) that the grasp constrains
+  (Sc = 1): the object turning in the grasp twists the hand, so torque / grasp rotational
+  stiffness is a misalignment.
 - trajectory tangent (001 §6.2.1): the hand's motion history during interaction gives
   the true task direction; the rotation taking the predicted task direction onto the
-  tangent aligns the task frame with the trajectory.
+  tangent aligns the task frame with the trajectory. It is applied about the axes the
+  grasp leaves free (Sc = 0: the hinge of a door pulled by a power grasp on its handle);
+  about constrained axes the hand is held on G and the F/T / tactile cues measure the
+  misalignment directly (a sliding palm would otherwise show the hand's own motion), and
+  only while the part moves with the hand (`grasp_closed`, else a pad in contact).
 
-hMg = exp3(delta) · hMg_base (rotation about the hand frame origin), published with a
-quality figure in [0, 1]: the confidence that the estimate is right to a few degrees.
+On the DOFs the grasp leaves free (Sc = 0) the object does not follow the hand: a hand
+rotation about a free axis since the lock is applied, inverted, to hMg_base (G stays where
+it was in the world about that axis). hMg = exp3(delta) · hMg_base' (rotation about the
+hand frame origin; G's origin kept), published with a quality figure in [0, 1]: the
+confidence that the estimate is right to a few degrees.
 """
 from __future__ import annotations
 
@@ -46,6 +54,8 @@ class GraspLinkInputs:
     hMg_model: pin.SE3 | None = None        # model prior from the believed object pose
     grasp_phase: str = ''                   # the grasp controller's phase; the estimator
     #                                         locks the grasp when it becomes interacting
+    grasp_closed: bool | None = None        # fingers closed on the part (contact / stall);
+    #                                         None: judged from the tactile pads
 
 
 @dataclass
@@ -56,6 +66,7 @@ class GraspLinkState:
     contact: str                            # none | force | partial | aligned | tilted_x ...
     delta: np.ndarray = field(default_factory=lambda: np.zeros(3))  # rad, hand axes
     engaged: bool = False                   # grasp locked (interaction)
+    cues: dict[str, np.ndarray] = field(default_factory=dict)   # per-cue rotation (rad)
 
     def to_record(self, stamp: float) -> GraspLinkEstimate:
         return GraspLinkEstimate(HMG=Frame.from_se3(self.hMg), quality=float(self.quality),
@@ -211,6 +222,7 @@ class GraspLinkEstimator:
         self.pad_frames = pad_frames
         self.ee_M_hand = plan.hand_frame.to_se3()
         self.hMg_star = plan.HMG_star.to_se3()
+        self.Sc = np.asarray(plan.Sc, dtype=float)
         self.gMt = plan.grasp_frame.to_se3().actInv(plan.task_frame.to_se3())
         v_ref = np.asarray(plan.v_ref, dtype=float)
         Sf = np.asarray(plan.Sf, dtype=float)
@@ -224,6 +236,8 @@ class GraspLinkEstimator:
         None: back to the free (pre-contact) state."""
         self._engaged = hMg is not None
         self._hMg_base = pin.SE3(hMg) if hMg is not None else pin.SE3(self.hMg_star)
+        self._hMg_eff = pin.SE3(self._hMg_base)     # base with the free-DOF motion applied
+        self._world_R_hand_lock: np.ndarray | None = None
         self._delta = np.zeros(3)
         self._t: float | None = None
         self._path: deque = deque()         # (world position of H, cumulative length)
@@ -287,7 +301,10 @@ class GraspLinkEstimator:
         m = np.sign(m) * np.maximum(np.abs(m) - db, 0.0)
         lim = np.radians(prm['ft_max_tilt_deg'])
         delta = np.clip(m / prm['ft_rot_stiffness_Nm_per_rad'], -lim, lim)
-        return (delta, np.ones(3)), force
+        # only where the grasp carries the object: a torque about a free axis (Sc = 0) is
+        # the contact's lever arm, not a misalignment of the grasp link
+        mask = self.Sc[3:].copy()
+        return (delta * mask, mask), force
 
     def _trajectory_cue(self, world_M_hand: pin.SE3):
         prm = self.params
@@ -319,14 +336,18 @@ class GraspLinkEstimator:
                 self._tangent_w = tangent / np.linalg.norm(tangent)
         if self._tangent_w is None:
             return None
-        d_pred_h = np.array(self._hMg_base.rotation) @ np.array(self.gMt.rotation) @ self._dir_t
+        d_pred_h = np.array(self._hMg_eff.rotation) @ np.array(self.gMt.rotation) @ self._dir_t
         t_h = np.array(world_M_hand.rotation).T @ self._tangent_w
         if float(d_pred_h @ t_h) <= 0.0:
             return None
         delta = prm['traj_gain'] * rotation_between(d_pred_h, t_h)
         if np.linalg.norm(delta) > np.radians(prm['traj_max_angle_deg']):
             return None
-        return delta, 1.0 - d_pred_h ** 2
+        # Only about the axes the grasp leaves free: on the constrained ones the hand is
+        # held on G (so its motion shows the hand, not the mechanism, when it slides) and
+        # the F/T and tactile cues measure the misalignment directly.
+        mask = (1.0 - d_pred_h ** 2) * (1.0 - self.Sc[3:])
+        return delta * (mask > 1e-9), mask
 
     # -- step --------------------------------------------------------------------------
     def step(self, inputs: GraspLinkInputs, t: float) -> GraspLinkState:
@@ -353,7 +374,21 @@ class GraspLinkEstimator:
                 return GraspLinkState(pin.SE3(inputs.hMg_model), 0.2, ['model'], contact)
             return GraspLinkState(pin.SE3(self.hMg_star), 0.0, [], contact)
 
-        traj_cue = self._trajectory_cue(world_M_hand)
+        # Free DOFs (Sc = 0): the grasp does not carry the object along them, so a hand
+        # rotation about a free axis since the lock leaves G where it was in the world.
+        world_R_hand = np.array(world_M_hand.rotation)
+        if self._world_R_hand_lock is None:
+            self._world_R_hand_lock = world_R_hand.copy()
+        phi = pin.log3(self._world_R_hand_lock.T @ world_R_hand)
+        phi_free = (1.0 - self.Sc[3:]) * phi
+        self._hMg_eff = pin.SE3(pin.exp3(-phi_free) @ np.array(self._hMg_base.rotation),
+                                np.array(self._hMg_base.translation))
+        # The trajectory shows the mechanism only when the part moves with the hand: fingers
+        # closed on it (or, without that input, a pad touching it). A palm pushing on a
+        # part can slide over it, and its own sliding would feed back into the estimate.
+        carried = inputs.grasp_closed if inputs.grasp_closed is not None \
+            else (tactile_cue is not None)
+        traj_cue = self._trajectory_cue(world_M_hand) if carried else None
         cues = []
         sources = []
         quality = 0.2
@@ -378,9 +413,10 @@ class GraspLinkEstimator:
         self._t = float(t)
         alpha = 1.0 if prm['filter_tau_s'] <= 0 else dt / (dt + prm['filter_tau_s'])
         self._delta = self._delta + alpha * (measured - self._delta)
-        hMg = pin.SE3(pin.exp3(self._delta) @ np.array(self._hMg_base.rotation),
-                      np.array(self._hMg_base.translation))
+        hMg = pin.SE3(pin.exp3(self._delta) @ np.array(self._hMg_eff.rotation),
+                      np.array(self._hMg_eff.translation))
         if not cues:
             quality = 0.2 if inputs.wrench_hand is not None else 0.0
+        per_cue = {name: np.array(cue[0][0]) for name, cue in zip(sources, cues)}
         return GraspLinkState(hMg, float(min(quality, 1.0)), sources, contact,
-                              self._delta.copy(), True)
+                              self._delta.copy(), True, per_cue)
