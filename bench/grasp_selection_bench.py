@@ -33,7 +33,6 @@ import sys
 import time
 
 import numpy as np
-import pinocchio as pin
 
 REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
@@ -46,7 +45,7 @@ from physint_ros.core.object_model import load_object_model  # noqa: E402
 from physint_ros.core.se3 import se3_from_xyz_rpy  # noqa: E402
 
 OBJECTS = REPO / 'config' / 'objects'
-PICK_POSITIONS = ((0.45, -0.25), (0.60, -0.25), (0.75, -0.25), (0.50, -0.42), (0.65, -0.42))
+PICK_POSITIONS = ((0.45, -0.25), (0.60, -0.25), (0.50, -0.42), (0.38, -0.38), (0.55, -0.12))
 TEE_GOAL = se3_from_xyz_rpy([0.527, 0.36, 0.524], [0, 0, 0])   # cross bar 1.5 cm off the back
 TEE_PLACE = Retreat((-1.0, 0.0, 0.0), 0.17)                     # slides in along +x
 TEE_Z = 0.514
@@ -95,6 +94,24 @@ def summarise_times(results):
             'per_selection_s': float(np.mean([r.time_s for r in results])) if results else None,
             'per_pick_or_place_config_s': float(np.mean(searches)) if searches else None,
             'max_selection_s': float(np.max([r.time_s for r in results])) if results else None}
+
+
+def comfort_effect(results):
+    """What the null-space search (eq. 8-9) did at the pick and place configurations:
+    searches whose first IK solution q_0 was unsafe (infinite cost) but which found a safe
+    q*, and the median cost reduction C(q*) / C(q_0) where both were finite."""
+    rescued, searches, ratios = 0, 0, []
+    for r in results:
+        for c in r.candidates:
+            for which, c0 in c.cost_ik.items():
+                cbest = getattr(c, f'cost_{which}')
+                searches += 1
+                if not np.isfinite(c0) and np.isfinite(cbest):
+                    rescued += 1
+                elif np.isfinite(c0) and np.isfinite(cbest) and c0 > 0:
+                    ratios.append(cbest / c0)
+    return {'searches': searches, 'rescued_from_unsafe_ik': rescued,
+            'median_cost_ratio': float(np.median(ratios)) if ratios else None}
 
 
 def pick_place_scene(selector, generator, seed: int, yaws: int, positions, retries: int):
@@ -156,6 +173,7 @@ def pick_place_scene(selector, generator, seed: int, yaws: int, positions, retri
         'ours_failed_no_feasible_candidate': no_feasible,
         'times_ours': summarise_times(ours),
         'times_naive': summarise_times(naive),
+        'comfort': comfort_effect(ours),
     }
     print(f'\nsuccess: ours {summary["success_ours"]:.1%}, naive {summary["success_naive"]:.1%} '
           f'(paper protocol, a run repeated up to {retries} times when both fail: ours '
@@ -165,6 +183,10 @@ def pick_place_scene(selector, generator, seed: int, yaws: int, positions, retri
     print(f'candidates evaluated by ours: {total}: ' +
           ', '.join(f'{k} {v} ({v / max(total, 1):.0%})' for k, v in breakdown.items()))
     print('naive top-candidate failures: ' + ', '.join(f'{k} {v}' for k, v in naive_fail.items()))
+    cf = summary['comfort']
+    print(f'null-space search: {cf["searches"]} IK searches, {cf["rescued_from_unsafe_ik"]} '
+          f'turned an unsafe first IK solution into a safe configuration; median '
+          f'C(q*)/C(q0) = {cf["median_cost_ratio"]}')
     tm = summary['times_ours']
     print(f'time (ours): {tm["per_candidate_s"]:.3f} s per candidate, '
           f'{tm["per_selection_s"]:.3f} s per selection (max {tm["max_selection_s"]:.3f}), '
@@ -259,6 +281,8 @@ def main(argv=None) -> int:
         'time_per_selection_s': round(pp['times_ours']['per_selection_s'], 4),
         'time_per_pick_or_place_config_s':
             round(pp['times_ours']['per_pick_or_place_config_s'], 4),
+        'comfort_rescued_unsafe_ik': pp['comfort']['rescued_from_unsafe_ik'],
+        'comfort_searches': pp['comfort']['searches'],
         'tool_trials': tools['trials'],
         'tool_use_success_ours': tools['success']['use']['ours'],
         'tool_use_success_naive': tools['success']['use']['naive'],

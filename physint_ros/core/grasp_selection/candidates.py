@@ -23,8 +23,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from physint_ros.core.grasp_selection.hand_geometry import HandBox, HandGeometry, \
-    PREHENSILE_POSTURES
+from physint_ros.core.grasp_selection.hand_geometry import HandGeometry, PREHENSILE_POSTURES
 from physint_ros.core.object_model import ObjectModel
 
 _AXES = np.eye(3)
@@ -115,8 +114,8 @@ class BoxGraspGenerator:
     offset_step: float = 0.03
     clearance: float = 0.003
     min_width: float = 0.005
-    score_noise: float = 0.03
-    temperature: float = 0.1
+    score_noise: float = 0.05
+    temperature: float = 0.5
 
     # --- the whole pool -------------------------------------------------------------------
     def pool(self, model: ObjectModel, world_M_object: pin.SE3 | None = None
@@ -250,5 +249,5 @@ def top_candidate(candidates: Sequence[GraspCandidate]) -> GraspCandidate:
     return max(candidates, key=lambda c: c.score)
 
 
-__all__ = ['BoxGraspGenerator', 'GraspCandidate', 'GraspSynthesiser', 'HandBox',
-           'center_of_mass', 'top_candidate']
+__all__ = ['BoxGraspGenerator', 'GraspCandidate', 'GraspSynthesiser', 'center_of_mass',
+           'top_candidate']

@@ -42,7 +42,7 @@ class ComfortConfig:
 
     step: float = 0.06              # |Delta q| per null-space step (rad)
     max_steps: int = 260            # steps over both directions of one manifold
-    ik_attempts: int = 6            # IK seeds tried (the first is the comfortable posture)
+    ik_attempts: int = 8            # IK seeds tried (the first: the comfortable posture)
     max_manifolds: int = 2          # distinct IK solutions whose manifold is walked
     ik_iterations: int = 80
     ik_tol: float = 1e-6            # |log6| of the flange pose error at convergence

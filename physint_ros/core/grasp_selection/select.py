@@ -39,8 +39,8 @@ from physint_ros.core.grasp_selection.collision import ArmGeometry, as_obstacles
 from physint_ros.core.grasp_selection.comfort import comfort_search, ComfortConfig, \
     first_valid_ik, FlangeIK, ik_seeds
 from physint_ros.core.grasp_selection.hand_geometry import HandGeometry
-from physint_ros.core.grasp_selection.path import edge_valid, PathConfig, plan_path, \
-    resample, SceneSpace, _integral
+from physint_ros.core.grasp_selection.path import _integral, edge_valid, PathConfig, \
+    plan_path, SceneSpace
 from physint_ros.core.kinematics import ArmKinematics, PANDA_READY
 from physint_ros.core.object_model import ObjectModel
 from physint_ros.core.se3 import se3_from_xyz_rpy
@@ -58,6 +58,8 @@ class SelectionConfig:
     comfort: ComfortConfig = ComfortConfig()
     path: PathConfig = PathConfig()
     lift_step_m: float = 0.01      # Cartesian step of the straight retreats (m)
+    lift_alternatives: int = 4     # next-best comfort configurations tried when q*'s retreat
+                                   # is blocked
     support_tol: float = 0.003     # object-obstacle distance (m) that counts as support
     n_candidates: int = 10         # asked from the synthesiser when none are given
     path_weight: float = 1.0
@@ -101,6 +103,7 @@ class CandidateResult:
     time_place_s: float = 0.0
     time_path_s: float = 0.0
     search_time_s: dict[str, float] = field(default_factory=dict)  # IK + eq. 8 per end
+    cost_ik: dict[str, float] = field(default_factory=dict)  # C(q_0): the IK solution's
     ik_solutions_pick: int = 0
     ik_solutions_place: int = 0
     path_direct: bool = False
@@ -253,12 +256,16 @@ class GraspSelector:
         for which in ('pick', 'place'):
             t = time.perf_counter()
             base_M_e = targets[which]
-            seeds = ik_seeds(self.kin, rng, cfg.comfort.ik_attempts,
-                             _azimuth_seed(base_M_e))
+            first = _posture_seeds(base_M_e)
+            seeds = first + ik_seeds(self.kin, rng, cfg.comfort.ik_attempts - 1)[1:]
+            alternatives = []
             if comfort:
                 res = comfort_search(self.ik, base_M_e, lambda q: scene.cost(q, which), rng,
                                      cfg.comfort, seeds)
                 q, c, n_sol = res.q_best, res.cost_best, res.ik_solutions
+                alternatives = _runners_up(res.visited, res.costs, cfg.lift_alternatives)
+                if res.q0 is not None:
+                    out.cost_ik[which] = res.cost0
             else:
                 q, n_sol = first_valid_ik(self.ik, base_M_e,
                                           lambda q: scene.is_valid(q, which), rng,
@@ -275,13 +282,19 @@ class GraspSelector:
                 return out
             setattr(out, f'q_{which}', q)
             setattr(out, f'cost_{which}', c)
-            ends[which] = (q, base_M_e)
+            ends[which] = ([(q, c)] + alternatives, base_M_e)
         t = time.perf_counter()
         lifts = {}
         for which in ('pick', 'place'):
-            q, base_M_e = ends[which]
+            options, base_M_e = ends[which]
             retreat = (retreats or {}).get(which, Retreat())
-            seg = self._lift(scene, q, base_M_e, base_M_world, which, retreat)
+            seg = None
+            for q, c in options:     # the most comfortable configuration whose retreat is free
+                seg = self._lift(scene, q, base_M_e, base_M_world, which, retreat)
+                if seg is not None:
+                    setattr(out, f'q_{which}', q)
+                    setattr(out, f'cost_{which}', c)
+                    break
             if seg is None:
                 out.status, out.detail = 'no_path', f'lift blocked at {which}'
                 out.time_path_s = time.perf_counter() - t
@@ -393,12 +406,41 @@ def _exemptions(obj: ObjectModel, world_M_object: pin.SE3, world_M_goal: pin.SE3
             'place': touching_pairs(obj, world_M_goal, obstacles, tol) | always}
 
 
-def _azimuth_seed(base_M_e: pin.SE3) -> np.ndarray:
-    """The comfortable posture turned toward the target (joint 1 = its azimuth)."""
+def _runners_up(visited: Sequence[np.ndarray], costs: Sequence[float], n: int,
+                spacing: float = 0.2) -> list[tuple[np.ndarray, float]]:
+    """The next `n` cheapest finite-cost configurations after the best, each at least
+    `spacing` rad from those already taken."""
+    order = np.argsort(costs)
+    taken: list[tuple[np.ndarray, float]] = []
+    best = None
+    for k in order:
+        c = float(costs[k])
+        if not np.isfinite(c):
+            break
+        q = visited[k]
+        if best is None:
+            best = q
+            continue
+        if len(taken) >= n:
+            break
+        if all(np.linalg.norm(q - p) >= spacing for p, _ in [(best, 0.0)] + taken):
+            taken.append((q, c))
+    return taken
+
+
+def _posture_seeds(base_M_e: pin.SE3) -> list[np.ndarray]:
+    """The comfortable posture turned toward the target: joint 1 at its azimuth, and joint
+    7 matching the flange's yaw about the vertical (exact for a flange pointing down, where
+    the flange yaw is q1 - q7 in the ready posture); then the same with joint 7 as is."""
     seed = PANDA_READY.copy()
     x, y = base_M_e.translation[:2]
     seed[0] = float(np.clip(np.arctan2(y, x), -2.8, 2.8))
-    return seed
+    x_axis = base_M_e.rotation[:, 0]
+    yaw = float(np.arctan2(x_axis[1], x_axis[0]))
+    turned = seed.copy()
+    turned[6] = float(np.clip(np.arctan2(np.sin(seed[0] - yaw), np.cos(seed[0] - yaw)),
+                              -2.85, 2.85))
+    return [turned, seed]
 
 
 def _target(model_or_objects, object_name) -> tuple[ObjectModel, list[ObjectModel]]:
