@@ -3,7 +3,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from physint_ros.core.kinematics import ArmKinematics, PANDA_READY
+from physint_ros.core.kinematics import ArmKinematics
 from physint_ros.core.object_model import object_model_from_dict
 from physint_ros.sim.emulator import (CHANNELS, CommandError, Commands, ConfigError, Emulator,
                                       EmulatorConfig, RealTimePacer, TwistCommand)

@@ -13,7 +13,6 @@ import sys
 import time
 
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
-import numpy as np
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor

@@ -174,3 +174,27 @@ def test_tactile_reads_every_finger():
         _, s = _press(plate, force=5.0, finger=finger)
         assert s.tactile[finger].max() > 1.0
         assert all(not s.tactile[f].any() for f in FINGERS if f != finger)
+
+
+def test_pressing_15N_on_a_wall_moves_the_hand_less_than_5mm():
+    """Arm servo + contact compliance: with 15 N on the palm face against a fixed wall, the
+    flange is within 5 mm of where the joint servo references put it."""
+    from physint_ros.core.object_model import object_model_from_dict as model
+    wall = model({'name': 'wall', 'pose': {'xyz': [0.307, 0.0, 0.916]},  # 7 mm under the hand
+                  'parts': [{'name': 'wall', 'size': [0.4, 0.4, 0.1], 'class': 'fixed'}]})
+    folded = {f'{f}_{j}': v for f in ('f1', 'f2', 'f3') for j, v in (('prox', 2.44),
+                                                                      ('dist', 0.84))}
+    emu = Emulator.from_objects([wall], hand0=folded, config=EmulatorConfig(**QUIET))
+    s = emu.sensors
+    for _ in range(3000):
+        if np.linalg.norm(s.wrench_external[:3]) >= 15.0:
+            break
+        s = emu.step(Commands(twists={'task': TwistCommand([0, 0, -0.003, 0, 0, 0], 'base',
+                                                           emu.t)}))
+    s = _settle(emu, 0.3)
+    assert 13.0 < np.linalg.norm(s.wrench_external[:3]) < 25.0
+    commanded = DEFAULT_BASE * ArmKinematics().fk(s.arm_q_command)
+    moved = np.linalg.norm(commanded.translation - s.world_M_ee.translation)
+    assert moved < 0.005, f'{moved * 1e3:.2f} mm'
+    depth = max((-c.dist for c in emu.data.contact[:emu.data.ncon]), default=0.0)
+    assert depth < 0.005

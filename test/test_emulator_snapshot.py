@@ -1,6 +1,5 @@
 """physint-snapshot: offscreen render of a scene (EGL / OSMesa), clear errors otherwise."""
 import os
-from pathlib import Path
 import subprocess
 import sys
 

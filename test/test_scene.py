@@ -254,3 +254,49 @@ def test_door_handle_resists_like_the_first_paper():
     # and it returns on its spring when released
     q_back = _hold_handle_with_force(emu, 0.0, seconds=1.5)
     assert abs(q_back - 0.0) < 0.02
+
+
+def _ee_M(kin_locked, frame):
+    ee = kin_locked.fk(PANDA_READY, 'ee')
+    return ee.actInv(kin_locked.fk(PANDA_READY, frame))
+
+
+def test_posture_hand_frames_sit_on_the_built_fingers():
+    """EMH of config/hands/barrett.yaml against the model's geometry (docs/conventions.md)."""
+    hand = load_hand_config('barrett')
+
+    def kin(posture):
+        q = hand.posture_targets(posture)
+        locked = {('f1_spread' if k == 'spread' else k): v for k, v in q.items()}
+        locked['f2_spread'] = locked.get('f1_spread', 0.0)
+        return ArmKinematics(locked_q=locked)
+
+    h = {p: hand.ee_M_hand(p).translation for p in hand.postures}
+    np.testing.assert_allclose(h['hook_power'], [0.0, 0.0, 0.11], atol=1e-3)   # palm face
+    k = kin('hook_precision')
+    pads = [_ee_M(k, f'{f}_pad').translation for f in ('f1', 'f2')]
+    assert h['hook_precision'][2] == pytest.approx(np.mean(pads, axis=0)[2], abs=3e-3)
+    k = kin('one_finger_frontal')        # f3 tip end: pad frame + half the distal length
+    tip = _ee_M(k, 'f3_pad') * pin.SE3(np.eye(3), np.array([0.028, 0.0, -0.01]))
+    np.testing.assert_allclose(h['one_finger_frontal'], tip.translation, atol=3e-3)
+    k = kin('one_finger_precision')      # back face of the bent f3 distal link
+    back = _ee_M(k, 'f3_pad') * pin.SE3(np.eye(3), np.array([0.0, 0.0, -0.02]))
+    np.testing.assert_allclose(h['one_finger_precision'], back.translation, atol=3e-3)
+    k = kin('cylindrical_precision')
+    centroid = np.mean([_ee_M(k, f'{f}_pad').translation for f in FINGERS], axis=0)
+    assert h['cylindrical_precision'][2] == pytest.approx(centroid[2], abs=5e-3)
+
+
+@pytest.mark.parametrize('path', OBJECT_FILES, ids=[p.stem for p in OBJECT_FILES])
+def test_every_config_object_is_stable_at_the_timestep(path):
+    emu = Emulator.from_objects([load_object_model(path)])
+    q0 = emu.object_joint_positions()
+    for _ in range(250):                                   # 0.5 s, no commands
+        s = emu.step()
+    assert np.all(np.isfinite(emu.data.qpos)) and np.all(np.isfinite(emu.data.qvel))
+    assert all(abs(v) < 0.05 for v in s.object_velocities.values()), s.object_velocities
+    assert all(abs(s.object_joints[k] - q0[k]) < 0.05 for k in q0)
+    for name in emu.scene.free_bodies:                    # liftables rest where they are
+        assert np.linalg.norm(emu.data.qvel[emu.model.body_dofadr[emu.scene.body_id(name)]:
+                                            emu.model.body_dofadr[emu.scene.body_id(name)]
+                                            + 3]) < 0.01

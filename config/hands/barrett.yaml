@@ -48,7 +48,7 @@ postures:
   hook_precision:    # fingertips of f1/f2 hooked at 90 degrees, contact on the tips
     joints: {spread: 0.0, f1_prox: 0.0, f1_dist: 1.57, f2_prox: 0.0, f2_dist: 1.57, f3_prox: 1.6, f3_dist: 0.8}
     close: {}
-    hand_frame: {xyz: [0.0, 0.0, 0.18], rpy: [0, 0, 0]}
+    hand_frame: {xyz: [0.0, 0.0, 0.17], rpy: [0, 0, 0]}     # f1/f2 pads of the hooked tips
   cylindrical_power: # f1/f2 opposing f3, enveloping; H at the palm-fingertip polyhedron
     joints: {spread: 0.0, f1_prox: 0.3, f1_dist: 0.2, f2_prox: 0.3, f2_dist: 0.2, f3_prox: 0.3, f3_dist: 0.2}
     close: {f1_prox: 1.6, f1_dist: 0.84, f2_prox: 1.6, f2_dist: 0.84, f3_prox: 1.6, f3_dist: 0.84}
@@ -56,7 +56,7 @@ postures:
   cylindrical_precision:  # fingertips opposing; H at the fingertip centroid
     joints: {spread: 0.0, f1_prox: 0.2, f1_dist: 0.5, f2_prox: 0.2, f2_dist: 0.5, f3_prox: 0.2, f3_dist: 0.5}
     close: {f1_prox: 1.2, f1_dist: 0.84, f2_prox: 1.2, f2_dist: 0.84, f3_prox: 1.2, f3_dist: 0.84}
-    hand_frame: {xyz: [0.0, 0.0, 0.22], rpy: [0, 0, 0]}
+    hand_frame: {xyz: [0.0, 0.0, 0.19], rpy: [0, 0, 0]}     # pad centroid of the preshape
   one_finger_frontal:     # f3 straight, f1/f2 closed away; H at the f3 fingertip end
     joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 0.0}
     close: {}
@@ -64,4 +64,4 @@ postures:
   one_finger_precision:   # f3 bent at the distal joint; H on its pad, Z out of the pad
     joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 1.57}
     close: {}
-    hand_frame: {xyz: [-0.002, 0.0, 0.18], rpy: [0, 0, 0]}
+    hand_frame: {xyz: [-0.002, 0.0, 0.19], rpy: [0, 0, 0]}  # back face of the bent f3 distal

@@ -50,8 +50,11 @@
 
   <default>
     <default class="robot">
-      <geom contype="2" conaffinity="1" condim="4" friction="1.0 0.02 0.001"
-            solref="0.005 1" solimp="0.95 0.99 0.001" rgba="0.92 0.92 0.95 1"/>
+      <!-- robot contacts win over the scene's (priority): a compliant skin, about
+           100 kN/m per contact, so a 15 N push moves the hand well under 5 mm while force
+           loops at the control rate stay stable; the fingertips are softer still -->
+      <geom contype="2" conaffinity="1" condim="4" friction="1.0 0.02 0.001" priority="1"
+            solref="0.05 1" solimp="0.9 0.95 0.002" rgba="0.92 0.92 0.95 1"/>
       <site group="4" size="0.005" rgba="1 0 0 0.5"/>
       <default class="arm">
         <joint damping="1.0" armature="0.1" actuatorfrcrange="-87 87"/>
