@@ -1,4 +1,5 @@
 """Task-oriented grasp selection (004): clearance cost, null-space search, path, selection."""
+import json
 from pathlib import Path
 
 import coal
@@ -8,8 +9,8 @@ import pytest
 
 from physint_ros.core.grasp_selection.candidates import BoxGraspGenerator, GraspCandidate, \
     top_candidate
-from physint_ros.core.grasp_selection.collision import ArmGeometry, clearance_cost, \
-    CollisionScene, Obstacle, SafetyRadii
+from physint_ros.core.grasp_selection.collision import ArmGeometry, box_distance, \
+    clearance_cost, CollisionScene, Obstacle, SafetyRadii
 from physint_ros.core.grasp_selection.comfort import comfort_search, FlangeIK, \
     null_space_step
 from physint_ros.core.grasp_selection.hand_geometry import HandGeometry
@@ -209,7 +210,9 @@ def test_only_the_feasible_candidate_is_chosen(selector, tee_scene):
                          rng=np.random.default_rng(1), selector=selector, naive=True,
                          place_retreat=TEE_PLACE)
     assert not naive.success and naive.candidates[0].status == 'ik_failed_place'
-    assert res.to_dict()['grasp']['label'] == labels[2]
+    record = json.loads(json.dumps(res.to_dict()))
+    assert record['grasp']['label'] == labels[2] and record['breakdown']['ok'] == 1
+    assert len(record['path']) == len(res.path) and record['hand_joint_targets']
 
 
 def test_same_seed_same_selection(selector, tee_scene):
@@ -248,3 +251,29 @@ def test_bad_inputs_are_reported(selector, tee_scene):
     assert not res.success and res.candidates == []
     assert isinstance(GraspCandidate(pin.SE3.Identity(), 'cylindrical_power').oMe(
         pin.SE3.Identity()), pin.SE3)
+
+
+def test_handover_leaves_the_handle_to_the_person(selector):
+    """004 Table II: the person's hand zone around the handle is an obstacle for the robot
+    (the tool itself may enter it), so a handle grasp fails and a shaft grasp is chosen."""
+    def load(name):
+        return load_object_model(OBJECTS / f'{name}.yaml')
+    tool, table, person = load('gs_screwdriver'), load('gs_table'), load('gs_person')
+    goal = se3_from_xyz_rpy([0.55, 0.40, 0.85], [0.0, 0.0, -np.pi / 2])
+    pool = _pool_by_label(tool)
+    candidates = [pool['handle:power:+z:closey:r0:s+0.030'],
+                  pool['shaft:power:+z:closey:r0:s+0.030']]
+    res = select_grasp(tool, tool.name, goal, [table, person], candidates,
+                       rng=np.random.default_rng(2), selector=selector,
+                       object_may_touch=['gs_person/hand_zone'])
+    assert res.success and res.grasp.part == 'shaft'
+    assert res.candidates[0].status == 'ik_failed_place'
+    oMe = res.grasp.oMe(selector.hand.posture_eMh(res.grasp.posture))
+    handle = tool.part('handle')
+    clear = min(box_distance(b.size, goal * oMe * b.eM_box, handle.size,
+                             goal * tool.object_M_part('handle'))
+                for b in selector.hand.boxes(res.grasp.posture, res.grasp.width))
+    assert clear >= 0.02
+    ok, why = selector.verify(res, tool, tool.name, goal, [table, person],
+                              ['gs_person/hand_zone'])
+    assert ok, why

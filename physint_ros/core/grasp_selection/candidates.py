@@ -205,8 +205,9 @@ class BoxGraspGenerator:
                 if _distance(shape, oMb, pshape, oMp) < self.clearance:
                     return False
             if world_M_object is not None:
-                z = _box_corners(box.size, world_M_object * oMb)[:, 2]
-                if float(np.min(z)) < support_z + self.clearance:
+                support = coal.Halfspace(np.array([0.0, 0.0, 1.0]), support_z)
+                if _distance(shape, world_M_object * oMb, support, pin.SE3.Identity()) \
+                        < self.clearance:
                     return False
         return True
 
