@@ -17,3 +17,4 @@ grasp_controller:
     object_pose_timeout_s: 1.0    # believed object pose stale after (s): zero twist
     status_rate_hz: 10.0          # grasp/status republish rate; phase changes at once
     hand_command_rate_hz: 10.0    # hand/command republish rate; changes at once
+    estimate_rate_hz: 100.0       # grasp_link and grasp_link/estimate rate (the lock at once)

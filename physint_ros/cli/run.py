@@ -13,6 +13,12 @@
    subscribed to the request topic and both controllers to the plan;
 4. sends the scenario's request(s) (or publishes its hand-written plan), follows
    `task/status` and `grasp/status`, measures on ground truth and on the wrench stream;
+   By default the graph runs on the emulator's clock: the emulator publishes /clock at
+   500 Hz and stamps with simulation time, the other nodes run with use_sim_time, so
+   their timers tick once per control period and staleness is judged in simulation
+   time (on 2 cores the emulator does not always keep up with the wall clock, and a
+   wall-clock staleness check then stops the arm in mid-motion); --wall-clock turns
+   this off;
 5. stops every child (SIGINT, SIGTERM, SIGKILL with deadlines), also on Ctrl-C, and
    prints one JSON summary as the last line of stdout (progress goes to stderr).
 
@@ -26,7 +32,8 @@ limits), peak_force_constrained_N (|f| across the task direction: the DOFs the m
 constrains), peak_torque_hand_Nm; object_joint, object_travel (largest |q - q0| of the
 success joint, ground truth from `sim/object_joints`, rad or m), object_travel_final;
 control_rate_hz (the lower of the two controllers' twist rates received here while the
-task ran) and control_rates_hz; emulator (real-time factor, step time, safety stop);
+task ran, per second of the graph's clock: simulated seconds by default) and
+control_rates_hz, control_rates_wall_hz (per wall second); emulator (real-time factor, step time, safety stop);
 domain_id, log_dir, plot, record, shutdown (how each child ended).
 
 Exit status: 0 on success, 1 on failure, 2 on a bad scenario or arguments, 130 on Ctrl-C.
@@ -54,6 +61,7 @@ NODES = ('mujoco_emulator', 'object_model_server', 'interaction_planner', 'grasp
          'task_controller')
 SETTLE_S = 0.5          # keep measuring after the end: an overshoot after the stop counts
 REPLAN_AFTER_S = 3.0    # re-send a request that got no plan nor error
+SIM_CLOCK_HZ = 500.0    # /clock rate on simulation time: one tick per control period
 
 
 def log(text: str) -> None:
@@ -85,6 +93,11 @@ def _parser() -> argparse.ArgumentParser:
                    help='believed-pose translation error bound (overrides the scenario)')
     p.add_argument('--seed', type=int, default=None, help='seed of the pose error and noise')
     p.add_argument('--sensor-set', choices=('ft', 'ft_tactile'), default=None)
+    p.add_argument('--rtf', type=float, default=None,
+                   help='emulator real-time factor (sim s per wall s; default: its params '
+                   'file, 1.0); below 1 leaves the controllers more CPU per simulated second')
+    p.add_argument('--wall-clock', action='store_true',
+                   help='run the nodes on wall time instead of the emulator\'s /clock')
     p.add_argument('--set', action='append', default=[], metavar='NODE:PARAM:=VALUE',
                    help='extra node parameter, e.g. grasp_controller:rate_hz:=1000')
     return p
@@ -97,10 +110,15 @@ def node_argv(name: str, scenario: Scenario, args, extra: dict[str, list[str]]) 
     if params_file.is_file():
         argv += ['--params-file', str(params_file)]
     params: list[str] = []
+    if not args.wall_clock:     # the whole graph on the emulator's clock (module docstring)
+        params += ['sim_time:=true', f'rate_clock:={SIM_CLOCK_HZ}'] \
+            if name == 'mujoco_emulator' else ['use_sim_time:=true']
     if name in ('mujoco_emulator', 'object_model_server'):
         params.append(f'scenario:={scenario.source}')
     if name == 'mujoco_emulator' and args.seed is not None:
         params.append(f'seed:={args.seed}')
+    if name == 'mujoco_emulator' and getattr(args, 'rtf', None) is not None:
+        params.append(f'real_time_factor:={float(args.rtf)}')
     if name == 'object_model_server':
         if args.rotation_deg is not None:
             params.append(f'rotation_error_deg:={float(args.rotation_deg)}')
@@ -234,6 +252,7 @@ class Run:
         self.task_core = None
         self.h_M_s = None
         self.request_id = ''
+        self.sim_span: tuple[float, float] | None = None   # emulator stamps while measuring
 
     def now(self) -> float:
         return time.monotonic() - self.t0
@@ -378,6 +397,9 @@ class Run:
             self.object_joints.update(joint_positions(msg))
         except ValueError:
             return
+        if self.measuring:
+            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            self.sim_span = (self.sim_span[0] if self.sim_span else stamp, stamp)
         joint = self.scenario.success.joint
         if joint and joint in self.object_joints and self.measuring and self.q0 is not None:
             q = self.object_joints[joint]
@@ -518,9 +540,13 @@ class Run:
                 return 'failed', f'grasp failed: {self.grasp_status.reason}'
             if self.task_status is not None and self.task_status.phase in ('done', 'failed'):
                 return self.task_status.phase, self.task_status.reason
-            if time.monotonic() > deadline:
+            sim_elapsed = self.sim_span[1] - self.sim_span[0] if self.sim_span else 0.0
+            if (not self.args.wall_clock and sim_elapsed > self.timeout) or \
+                    time.monotonic() > deadline:
                 phase = self.task_status.phase if self.task_status else 'planning'
-                return 'failed', f'timeout after {self.timeout:g} s (phase {phase})'
+                clock = 'wall' if self.args.wall_clock or sim_elapsed <= self.timeout \
+                    else 'simulated'
+                return 'failed', f'timeout after {self.timeout:g} s {clock} (phase {phase})'
 
     def execute(self) -> dict:
         old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
@@ -536,7 +562,11 @@ class Run:
                 self.q0 = self.object_joints.get(joint) if joint else None
                 self.request_t = self.now()
                 self.measuring = True
-                deadline = time.monotonic() + self.timeout
+                # the scenario's timeout counts on the graph's clock (simulated seconds by
+                # default); the wall deadline only guards against a stalled emulator
+                rtf = self.args.rtf if self.args.rtf else 1.0
+                deadline = time.monotonic() + (self.timeout if self.args.wall_clock else
+                                               2.0 * self.timeout / rtf + 10.0)
                 for i, step in enumerate(self.scenario.steps()):
                     phase, reason = self._follow(step, i, deadline)
                     if phase != 'done':
@@ -593,7 +623,12 @@ class Run:
                 continue
             t_next = marks[k + 1][0] if k + 1 < len(marks) else end_rel
             durations[name] = round(durations.get(name, 0.0) + t_next - t_mark, 4)
-        rates = {c: round(rate_hz(t), 1) for c, t in self.twist_times.items()}
+        rates_wall = {c: round(rate_hz(t), 1) for c, t in self.twist_times.items()}
+        rates = dict(rates_wall)
+        if not self.args.wall_clock and self.sim_span and \
+                self.sim_span[1] - self.sim_span[0] > 0.5:
+            span = self.sim_span[1] - self.sim_span[0]   # per second of simulated time
+            rates = {c: round(len(t) / span, 1) for c, t in self.twist_times.items()}
         emu = self.emulator_status or {}
         summary = {
             'success': bool(success),
@@ -614,6 +649,8 @@ class Run:
             else None,
             'control_rate_hz': min(rates.values()) if all(rates.values()) else 0.0,
             'control_rates_hz': rates,
+            'control_rates_wall_hz': rates_wall,
+            'clock': 'wall' if self.args.wall_clock else 'sim',
             'emulator': {k: emu.get(k) for k in ('real_time_factor', 'step_ms', 'stopped',
                                                   'reason', 'lag_s')},
             'domain_id': self.domain_id,
@@ -621,6 +658,7 @@ class Run:
             'plot': None,
             'record': None,
             'shutdown': shutdown,
+            'children': {c.name: c.pid for c in self.children},
         }
         if self.args.plot:
             try:
@@ -648,6 +686,13 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.timeout is not None and not (math.isfinite(args.timeout) and args.timeout > 0):
         print(f'error: --timeout must be > 0, got {args.timeout}', file=sys.stderr)
+        return 2
+    if args.rtf is not None and not (math.isfinite(args.rtf) and args.rtf > 0):
+        print(f'error: --rtf must be > 0, got {args.rtf}', file=sys.stderr)
+        return 2
+    if args.rtf is not None and args.rtf != 1.0 and args.wall_clock:
+        print('error: --rtf other than 1 needs simulation time (drop --wall-clock)',
+              file=sys.stderr)
         return 2
     domain_id = args.domain_id if args.domain_id is not None else default_domain_id()
     localhost_env(os.environ, domain_id)     # this process too, before rclpy is loaded

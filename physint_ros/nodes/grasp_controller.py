@@ -10,7 +10,8 @@ Owns three core objects (docs/control_api.md):
 - GraspController: `physint/grasp/twist` (TwistStamped, frame `ee`), `physint/hand/command`
   (JointState targets) and `physint/grasp/status` (TaskStatus JSON),
 
-stepped by a timer at `rate_hz` once a plan is latched on `physint/plan`. Inputs:
+stepped by a timer at `rate_hz` (the estimate goes out at `estimate_rate_hz`: encoding the
+JSON record costs about as much as a control step) once a plan is latched on `physint/plan`. Inputs:
 `ee_pose`, `hand/joint_states`, `tactile/<finger>`, the believed `objects/<name>/pose`
 and the task controller's `task/status`. A stale ee pose or object pose gives a zero
 twist; a stale wrench reaches the core as None (it holds still); malformed messages are
@@ -73,12 +74,15 @@ class GraspControllerNode(Node):
                 'changes are sent at once', minimum=0.1)
         declare(self, 'hand_command_rate_hz', 10.0, 'hand/command republish rate (Hz); '
                 'changed targets are sent at once', minimum=0.1)
+        declare(self, 'estimate_rate_hz', 100.0, 'grasp_link and grasp_link/estimate rate '
+                '(Hz, at most rate_hz); the lock of the grasp is sent at once', minimum=0.1)
         self._grasp_params = declare_core_params(self, 'grasp', GraspController.DEFAULTS,
                                                  exclude=('use_tactile',))
         self._estimator_params = declare_core_params(self, 'estimator',
                                                      GraspLinkEstimator.DEFAULTS)
         self._rules = {name: positive for name in ('rate_hz', 'status_rate_hz',
-                                                   'hand_command_rate_hz', 'wrench_timeout_s',
+                                                   'hand_command_rate_hz', 'estimate_rate_hz',
+                                                   'wrench_timeout_s',
                                                    'pose_timeout_s', 'tactile_timeout_s',
                                                    'object_pose_timeout_s')}
         self._rules['sensor_set'] = one_of(*SENSOR_SETS)
@@ -113,6 +117,7 @@ class GraspControllerNode(Node):
         self._last_status_t = -1e9
         self._last_targets: dict[str, float] = {}
         self._last_targets_t = -1e9
+        self._last_estimate = (-1e9, False)
 
         self._twist_pub = self.create_publisher(TwistStamped, topic('grasp/twist'),
                                                 QOS_COMMAND)
@@ -274,8 +279,11 @@ class GraspControllerNode(Node):
         self._grasp_phase = out.phase
         stamp = self._wrench.stamp if wrench is not None else t
         self._twist_pub.publish(twist_stamped_msg(out.twist_ee, 'ee', stamp))
-        self._link_pub.publish(pose_stamped_msg(state.hMg, 'hand', t))
-        self._estimate_pub.publish(string_msg(state.to_record(t)))
+        if state.engaged != self._last_estimate[1] or \
+                t - self._last_estimate[0] >= 1.0 / p['estimate_rate_hz']:
+            self._link_pub.publish(pose_stamped_msg(state.hMg, 'hand', t))
+            self._estimate_pub.publish(string_msg(state.to_record(t)))
+            self._last_estimate = (t, state.engaged)
         self._publish_targets(out.finger_targets, t)
         self._publish_status(TaskStatus(phase=out.phase, reason=out.reason,
                                         request_id=self._plan.request_id, stamp=t), t)
