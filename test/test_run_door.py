@@ -59,8 +59,9 @@ def _summary(stdout: str) -> dict:
 def door_run(tmp_path_factory):
     out = tmp_path_factory.mktemp('door')
     start = time.monotonic()
-    result = _run('door_handle_turn', '--plot', str(out / 'door.png'), '--record',
-                  str(out / 'door.mcap'), '--log-dir', str(out / 'logs'))
+    # rtf 0.5: on 2 shared cores the controllers then get twice the CPU per simulated s
+    result = _run('door_handle_turn', '--rtf', '0.5', '--plot', str(out / 'door.png'),
+                  '--record', str(out / 'door.mcap'), '--log-dir', str(out / 'logs'))
     return result, time.monotonic() - start, out
 
 

@@ -14,7 +14,7 @@
 4. sends the scenario's request(s) (or publishes its hand-written plan), follows
    `task/status` and `grasp/status`, measures on ground truth and on the wrench stream;
    By default the graph runs on the emulator's clock: the emulator publishes /clock at
-   500 Hz and stamps with simulation time, the other nodes run with use_sim_time, so
+   500 Hz and stamps with simulation time, the two controllers run with use_sim_time, so
    their timers tick once per control period and staleness is judged in simulation
    time (on 2 cores the emulator does not always keep up with the wall clock, and a
    wall-clock staleness check then stops the arm in mid-motion); --wall-clock turns
@@ -62,6 +62,9 @@ NODES = ('mujoco_emulator', 'object_model_server', 'interaction_planner', 'grasp
 SETTLE_S = 0.5          # keep measuring after the end: an overshoot after the stop counts
 REPLAN_AFTER_S = 3.0    # re-send a request that got no plan nor error
 SIM_CLOCK_HZ = 500.0    # /clock rate on simulation time: one tick per control period
+# Nodes on simulation time. The object server and the planner keep the wall clock: they
+# run no control loop, and a /clock subscription at 500 Hz costs each ~13 % of a core.
+SIM_CLOCK_NODES = ('mujoco_emulator', 'grasp_controller', 'task_controller')
 
 
 def log(text: str) -> None:
@@ -110,7 +113,7 @@ def node_argv(name: str, scenario: Scenario, args, extra: dict[str, list[str]]) 
     if params_file.is_file():
         argv += ['--params-file', str(params_file)]
     params: list[str] = []
-    if not args.wall_clock:     # the whole graph on the emulator's clock (module docstring)
+    if not args.wall_clock and name in SIM_CLOCK_NODES:   # the emulator's clock (docstring)
         params += ['sim_time:=true', f'rate_clock:={SIM_CLOCK_HZ}'] \
             if name == 'mujoco_emulator' else ['use_sim_time:=true']
     if name in ('mujoco_emulator', 'object_model_server'):
