@@ -31,8 +31,11 @@ def test_door_handle_turn_by_name(config_dir):
     np.testing.assert_allclose(door.world_M_base.translation, [0.75, 0.30, 0.0])
     np.testing.assert_allclose(pin.rpy.matrixToRpy(door.world_M_base.rotation),
                                [0, 0, -1.5708], atol=1e-9)
-    np.testing.assert_allclose(scenario.robot.world_M_base.translation, [0, 0, 0.5])
+    np.testing.assert_allclose(scenario.robot.world_M_base.translation, [0, 0, 0.7])
     assert scenario.robot.joints is None
+    assert door.part('door').dynamics.friction == pytest.approx(30.0)     # latched
+    assert door.part('handle').dynamics.spring == pytest.approx(0.6)
+    assert door.part('handle').dynamics.damping == pytest.approx(0.05)    # kept
     (step,) = scenario.steps()
     assert isinstance(step, TaskRequest)
     assert (step.object, step.part, step.action, step.sense) == \
@@ -119,6 +122,12 @@ def test_hand_written_task_and_object_task():
     ({'perception_error': {'rotation_deg': -5}}, 'perception_error.rotation_deg: must be >= 0'),
     ({'robot': {'joints': [0, 0, 0]}}, 'robot.joints: expected a list of 7 numbers'),
     ({'speed': 3}, 'scenario: unknown field(s) speed'),
+    ({'objects': [{'model': 'office_door', 'dynamics': {'hinge': {'friction': 1}}}]},
+     'objects[0].dynamics: unknown field(s) hinge'),
+    ({'objects': [{'model': 'office_door', 'dynamics': {'door': {'stiction': 1}}}]},
+     'objects[0].dynamics.door: unknown field(s) stiction'),
+    ({'objects': [{'model': 'office_door', 'dynamics': {'door': {'friction': -1}}}]},
+     'must be >= 0'),
 ])
 def test_errors_name_the_file_and_field(tmp_path, overrides, message):
     path = tmp_path / 'bad.yaml'

@@ -2,11 +2,25 @@
 # Success (DESIGN.md, Scenarios and success): the handle turned to its stop (>= 0.7 rad of
 # its 0.8 rad range), the plan's force cap (15 N along the task direction) reached and
 # never exceeded by more than 20 %.
+#
+# Departures from the defaults, measured by the control engineer with the in-process
+# lockstep loop (test/test_lockstep_door.py):
+# - robot base at z = 0.7 m, not the 0.5 m pedestal: with the palm down, the pre-grasp
+#   0.1 m above the handle is out of the Panda's reach from 0.5 m (panda_joint4 at its
+#   limit);
+# - the door is latched in this scenario (hinge friction 30 N m): a closed door does not
+#   swing while its handle is turned;
+# - handle return spring 0.6 N m/rad: the planner grasps the middle of the handle, 5.1 cm
+#   from its pivot, where the model's 1.5 N m/rad needs 24 N at the stop (the 15 N cap
+#   would end the turn at 0.5 rad); 0.6 gives the ~10 N at the grip that the object file
+#   describes.
 name: door_handle_turn
 description: turn the lever handle of the office door down to its stop
 objects:
-  - {model: office_door, pose: {xyz: [0.75, 0.30, 0.0], rpy: [0, 0, -1.5708]}}  # handle side faces the robot
-robot: {base: {xyz: [0, 0, 0.5], rpy: [0, 0, 0]}}     # the emulator's default pedestal
+  - model: office_door
+    pose: {xyz: [0.75, 0.30, 0.0], rpy: [0, 0, -1.5708]}    # handle side faces the robot
+    dynamics: {door: {friction: 30.0}, handle: {spring: 0.6}}
+robot: {base: {xyz: [0, 0, 0.7], rpy: [0, 0, 0]}}
 request: {object: office_door, part: handle, action: turn, sense: "-"}
 perception_error: {rotation_deg: 0, translation_m: 0}
 success:

@@ -22,7 +22,8 @@ import yaml
 
 from physint_msgs_py.records import PhysicalInteractionTask, TaskRequest
 from physint_msgs_py.strict import RecordError
-from physint_ros.core.object_model import load_object_model, ObjectModel, ObjectModelError
+from physint_ros.core.object_model import (load_object_model, object_model_from_dict,
+                                           ObjectModel, ObjectModelError)
 from physint_ros.core.se3 import se3_from_xyz_rpy
 from physint_ros.resources import resolve_named
 
@@ -31,7 +32,8 @@ DEFAULT_TIMEOUT_S = 60.0
 
 _SCENARIO_KEYS = {'name', 'description', 'objects', 'robot', 'request', 'task', 'object_task',
                   'perception_error', 'success', 'timeout_s', 'hand', 'sensor_set'}
-_OBJECT_KEYS = {'model', 'pose'}
+_OBJECT_KEYS = {'model', 'pose', 'dynamics'}
+_DYNAMICS_KEYS = {'damping', 'friction', 'spring', 'rest', 'mass', 'stop_stiffness'}
 _POSE_KEYS = {'xyz', 'rpy'}
 _ROBOT_KEYS = {'base', 'joints'}
 _PERCEPTION_KEYS = {'rotation_deg', 'translation_m', 'seed'}
@@ -225,6 +227,9 @@ def _load_objects(check: _Check, data: Any, base: Path) -> tuple[ScenarioObject,
             check.fail(f'{where}.model', str(err))
         try:
             model = load_object_model(path)
+            if entry.get('dynamics') is not None:
+                model = _with_dynamics(check, model, path, entry['dynamics'],
+                                       f'{where}.dynamics')
         except ObjectModelError as err:
             check.fail(f'{where}.model', f'invalid object model: {err}')
         overridden = 'pose' in entry
@@ -235,6 +240,23 @@ def _load_objects(check: _Check, data: Any, base: Path) -> tuple[ScenarioObject,
             check.fail(f'{where}.model', f'object name {model.name!r} appears twice')
         out.append(ScenarioObject(ref, path, model, overridden))
     return tuple(out)
+
+
+def _with_dynamics(check: _Check, model: ObjectModel, path: Path, data: Any,
+                   where: str) -> ObjectModel:
+    """The model with the scenario's per-part dynamics overrides (emulator-only mechanics
+    of this situation, e.g. a latched door): {part: {damping, friction, spring, rest,
+    mass, stop_stiffness}}, merged over the model file's values."""
+    data = check.mapping(data, set(model.part_names), where)
+    raw = yaml.safe_load(path.read_text())
+    parts = {p.get('name'): p for p in raw.get('parts', []) if isinstance(p, Mapping)}
+    for part, values in data.items():
+        values = check.mapping(values, _DYNAMICS_KEYS, f'{where}.{part}')
+        for key, value in values.items():
+            check.number(value, f'{where}.{part}.{key}')
+        parts[part]['dynamics'] = {**(parts[part].get('dynamics') or {}), **values}
+    overridden = object_model_from_dict(raw, f'{path} (dynamics from {check.source})')
+    return overridden.with_world_pose(model.world_M_base)
 
 
 def _load_robot(check: _Check, data: Any) -> RobotSetup:
