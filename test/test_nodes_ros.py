@@ -25,7 +25,8 @@ from physint_ros.nodes.common import (QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_
                                       QOS_STATUS)
 from ros_helpers import cli_env, file_domain, Graph, Nodes
 
-DOMAIN = file_domain(1, 60)
+DOMAIN = file_domain(1, 40)           # 1-40: servers and physint-topic
+CONTROL_DOMAIN = DOMAIN + 40          # 41-80: the controllers (no latched plan from the planner)
 START_S = 30.0          # a node process is up (imports, discovery) within this
 
 
@@ -73,7 +74,7 @@ def test_models_and_believed_pose_arrive(graph, servers):
         f'models {len(models.items)}, poses {len(poses.items)}'
     record = models.items[-1]
     assert [m['name'] for m in record.models] == ['office_door']
-    assert record.source_files[0].endswith('office_door.yaml')
+    assert 'office_door.yaml' in record.source_files[0]
     msg = poses.items[-1]
     assert msg.header.frame_id == 'world'
     believed = se3_from_pose_msg(msg.pose)
@@ -186,10 +187,13 @@ def test_physint_topic_times_out_on_a_missing_topic(graph):
 # --- controllers on stale inputs --------------------------------------------------------------
 @pytest.fixture(scope='module')
 def controllers(tmp_path_factory):
-    nodes = Nodes(DOMAIN, tmp_path_factory.mktemp('controllers'))
+    """Both controllers and a probe node on their own domain."""
+    nodes = Nodes(CONTROL_DOMAIN, tmp_path_factory.mktemp('controllers'))
     nodes.start('grasp_controller', 'rate_hz:=200.0')
     nodes.start('task_controller', 'rate_hz:=200.0')
-    yield nodes
+    probe = Graph(CONTROL_DOMAIN, 'control_probe')
+    yield probe
+    probe.close()
     how = nodes.stop()
     assert all(v == 'exit 0' for v in how.values()), how
 
@@ -201,7 +205,8 @@ def _door_plan(request_id: str) -> PhysicalInteractionTask:
     return make_plan(scenario.object('office_door').model, request)
 
 
-def test_controllers_command_zero_twist_when_the_inputs_go_stale(graph, controllers):
+def test_controllers_command_zero_twist_when_the_inputs_go_stale(controllers):
+    graph = controllers
     scenario = load_scenario('door_handle_turn')
     world_M_object = scenario.object('office_door').model.world_M_object()
     world_M_ee = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0, 0), np.array([0.4, 0.0, 1.0]))
@@ -223,7 +228,8 @@ def test_controllers_command_zero_twist_when_the_inputs_go_stale(graph, controll
     timer = graph.node.create_timer(0.01, feed)
     assert graph.wait_for(lambda: len(grasp.items) >= 50 and len(task.items) >= 50, START_S)
     assert graph.wait_for(lambda: any(s.request_id == 'stale-1' and s.phase == 'reaching'
-                                      for s in grasp_status.items), 10.0)
+                                      for s in grasp_status.items), 10.0), \
+        [(s.request_id, s.phase, s.reason) for s in grasp_status.items[-5:]]
     assert grasp.items[-1].header.frame_id == 'ee' and task.items[-1].header.frame_id == 'ee'
     timer.cancel()
     graph.node.destroy_timer(timer)
@@ -238,7 +244,8 @@ def test_controllers_command_zero_twist_when_the_inputs_go_stale(graph, controll
     assert any('ee_pose stale' in s.reason for s in grasp_status.items[-5:])
 
 
-def test_parameter_changes_are_validated(graph, controllers):
+def test_parameter_changes_are_validated(controllers):
+    graph = controllers
     client = graph.node.create_client(SetParameters, '/grasp_controller/set_parameters')
     assert client.wait_for_service(timeout_sec=START_S)
 

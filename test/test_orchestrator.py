@@ -125,7 +125,8 @@ def test_message_definitions_and_yaml():
 
 
 def test_recorder_writes_what_mcap_ros2_reads_back(tmp_path):
-    from mcap_ros2.reader import read_ros2_messages
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
     from physint_ros.record import Recorder
     localhost_env(os.environ)
     pub_graph = Graph(DOMAIN, 'test_pub')
@@ -155,8 +156,10 @@ def test_recorder_writes_what_mcap_ros2_reads_back(tmp_path):
         rec_graph.close()
         pub_graph.close()
     read = {}
-    for msg in read_ros2_messages(str(tmp_path / 'out.mcap')):
-        read.setdefault(msg.channel.topic, []).append(msg.ros_msg)
+    with open(tmp_path / 'out.mcap', 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, _, ros_msg in reader.iter_decoded_messages():
+            read.setdefault(channel.topic, []).append(ros_msg)
     assert [m.data for m in read['/physint/test/latched']] == ['first']
     assert len(read['/physint/test/wrench']) == counts['/physint/test/wrench']
     assert read['/physint/test/wrench'][0].header.frame_id == 'ft_sensor'

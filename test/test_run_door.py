@@ -15,7 +15,7 @@ import pytest
 
 from ros_helpers import cli_env, file_domain
 
-DOMAIN = file_domain(61, 40)
+DOMAIN = file_domain(81, 17)           # 81-97, and +1, +2 for the Ctrl-C and start-up runs
 RUN_DEADLINE_S = 240.0
 SUMMARY_KEYS = {'success', 'reason', 'duration_s', 'phase_durations_s', 'peak_force_N',
                 'peak_force_constrained_N', 'peak_force_free_N', 'object_travel',
@@ -96,17 +96,20 @@ def test_the_run_leaves_no_process_behind(door_run):
 
 
 def test_the_run_writes_a_readable_mcap_and_a_plot(door_run):
-    from mcap_ros2.reader import read_ros2_messages
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
     result, _, out = door_run
     summary = _summary(result.stdout)
     assert summary['record']['messages'] > 1000
     seen: dict[str, int] = {}
-    for msg in read_ros2_messages(str(out / 'door.mcap'),
-                                  topics=['/physint/ft/wrench', '/physint/task/status',
-                                          '/physint/plan', '/physint/tactile/f1']):
-        seen[msg.channel.topic] = seen.get(msg.channel.topic, 0) + 1
-        if msg.channel.topic == '/physint/tactile/f1':
-            assert (msg.ros_msg.height, msg.ros_msg.width) == (8, 5)
+    with open(out / 'door.mcap', 'rb') as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, _, ros_msg in reader.iter_decoded_messages(
+                topics=['/physint/ft/wrench', '/physint/task/status', '/physint/plan',
+                        '/physint/tactile/f1']):
+            seen[channel.topic] = seen.get(channel.topic, 0) + 1
+            if channel.topic == '/physint/tactile/f1':
+                assert (ros_msg.height, ros_msg.width) == (8, 5)
     assert seen.get('/physint/ft/wrench', 0) > 100
     assert seen.get('/physint/plan', 0) >= 1 and seen.get('/physint/task/status', 0) >= 1
     png = (out / 'door.png').read_bytes()

@@ -7,6 +7,7 @@ grasp_controller:
   ros__parameters:
     rate_hz: 500.0                # control rate (Hz)
     sensor_set: ft_tactile        # ft | ft_tactile
+    hands_dir: ""                 # folder of hand configs ("": config/hands), as the planner's
     hand: barrett                 # F/T compensation before a plan names the hand
     ft_cutoff_hz: 30.0            # low-pass of ft/wrench_compensated (Hz)
     tare_samples: 50

@@ -10,4 +10,5 @@ task_controller:
     grasp_link_timeout_s: 0.1
     grasp_status_timeout_s: 1.0   # grasp/status stale after (s): zero twist
     status_rate_hz: 10.0          # task/status republish rate; phase changes at once
+    hands_dir: ""                 # folder of hand configs ("": config/hands), as the planner's
     hand: barrett                 # F/T sensor pose when the plan's hand is `ideal`

@@ -57,6 +57,8 @@ class GraspControllerNode(Node):
                 choices=SENSOR_SETS)
         declare(self, 'hand', 'barrett', 'hand config (config/hands) used for the F/T '
                 'compensation before a plan names one', read_only=True)
+        declare(self, 'hands_dir', '', 'folder of hand configs (empty: config/hands); the '
+                'same as the planner\'s', read_only=True)
         declare(self, 'ft_cutoff_hz', 30.0, 'low-pass cutoff of the compensated wrench (Hz)',
                 minimum=0.0)
         declare(self, 'tare_samples', 50, 'raw samples averaged by a tare', minimum=1,
@@ -92,8 +94,9 @@ class GraspControllerNode(Node):
         self.add_post_set_parameters_callback(self._after_set)
         self._p = {name: self.get_parameter(name).value for name in self._rules}
 
+        self._hands_dir = self.get_parameter('hands_dir').value or None
         try:
-            hand = load_hand(self.get_parameter('hand').value)
+            hand = load_hand(self.get_parameter('hand').value, self._hands_dir)
         except (ValueError, FileNotFoundError) as err:
             raise ValueError(f'{NODE_NAME}: parameter hand: {err}') from None
         self._hand = hand
@@ -167,7 +170,8 @@ class GraspControllerNode(Node):
         if plan is None or (self._plan is not None and plan.to_json() == self._plan.to_json()):
             return
         try:
-            hand = load_hand(plan.hand) if plan.hand != self._hand.name else self._hand
+            hand = load_hand(plan.hand, self._hands_dir) if plan.hand != self._hand.name \
+                else self._hand
             sensor_set = self.get_parameter('sensor_set').value
             grasp = GraspController(plan, hand, **{'use_tactile': sensor_set == 'ft_tactile',
                                                    **self._grasp_params})

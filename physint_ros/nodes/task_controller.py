@@ -57,6 +57,8 @@ class TaskControllerNode(Node):
                 'changes are sent at once', minimum=0.1)
         declare(self, 'hand', 'barrett', 'hand config (config/hands) giving the F/T sensor '
                 'pose when the plan does not name a hand', read_only=True)
+        declare(self, 'hands_dir', '', 'folder of hand configs (empty: config/hands); the '
+                'same as the planner\'s', read_only=True)
         self._task_params = declare_core_params(self, 'task', TaskController.DEFAULTS)
         self._rules = {name: positive for name in ('rate_hz', 'wrench_timeout_s',
                                                    'pose_timeout_s', 'grasp_link_timeout_s',
@@ -104,7 +106,8 @@ class TaskControllerNode(Node):
             return
         try:
             hand_name = plan.hand if plan.hand != 'ideal' else self.get_parameter('hand').value
-            ee_M_sensor = load_hand(hand_name).ft_sensor
+            ee_M_sensor = load_hand(hand_name,
+                                    self.get_parameter('hands_dir').value or None).ft_sensor
             task = TaskController(plan, ee_M_sensor, **self._task_params)
         except (ValueError, FileNotFoundError) as err:
             self.get_logger().error(f'cannot execute plan {plan.request_id!r}: {err}')
