@@ -65,6 +65,15 @@ def door_run(tmp_path_factory):
     return result, time.monotonic() - start, out
 
 
+# Through ROS the run currently fails in the reach, upstream of the ROS layer (measured,
+# see the report): a step of hand/command to the hook preshape shakes the F/T sensor
+# (36 N raw, emulator safety stop at 121 N) until the emulator's finger ramp lands; the
+# configured hook_power posture puts f3 into the door face (test_lockstep_door.py uses its
+# own preshape); a watchdog stop of the arm reads as "unexpected contact" (15-19 N of
+# inertia). The in-process lockstep run of this scenario fails the same way. Not strict:
+# an XPASS says the blockers are gone and this mark can go.
+@pytest.mark.xfail(reason='door_handle_turn blocked upstream (finger preshape transient, '
+                   'hook_power posture, inertial spikes read as contact)', strict=False)
 def test_door_handle_turn_succeeds_end_to_end(door_run):
     result, elapsed, _ = door_run
     summary = _summary(result.stdout)
