@@ -73,15 +73,26 @@ def _door_copies(k: int) -> list:
     return out
 
 
+def _interleaved(fns: list, n: int, rounds: int = 9) -> list[float]:
+    """Best time per call of each fn, measured round-robin so that a load change on a
+    shared machine hits every configuration alike (seconds per call)."""
+    best = [float('inf')] * len(fns)
+    for _ in range(rounds):
+        for i, fn in enumerate(fns):
+            t0 = time.perf_counter()
+            for _ in range(n):
+                fn()
+            best[i] = min(best[i], (time.perf_counter() - t0) / n)
+    return best
+
+
 def objects_scaling(n: int, counts=(0, 1, 2, 4, 8)) -> list[dict]:
-    rows = []
-    for k in counts:
-        emu = Emulator.from_objects(_door_copies(k))
-        m, d = emu.model, emu.data
-        rows.append({'objects': k, 'bodies': int(m.nbody), 'dofs': int(m.nv),
-                     'mj_step_us': _time(lambda: mujoco.mj_step(m, d), 4 * n) * 1e6,
-                     'control_step_us': _time(emu.step, n) * 1e6})
-    return rows
+    emus = [Emulator.from_objects(_door_copies(k)) for k in counts]
+    steps = _interleaved([lambda e=e: mujoco.mj_step(e.model, e.data) for e in emus], 2 * n)
+    controls = _interleaved([e.step for e in emus], max(n // 2, 20))
+    return [{'objects': k, 'bodies': int(e.model.nbody), 'dofs': int(e.model.nv),
+             'mj_step_us': st * 1e6, 'control_step_us': ct * 1e6}
+            for k, e, st, ct in zip(counts, emus, steps, controls)]
 
 
 def _pressed_pad_emulator(hand: HandConfig) -> Emulator:
@@ -105,17 +116,18 @@ def _pressed_pad_emulator(hand: HandConfig) -> Emulator:
 def taxel_scaling(n: int, grids=((2, 2), (8, 5), (16, 10), (32, 20))) -> list[dict]:
     hand = load_hand_config('barrett')
     size_x, size_y = hand.pad.rows * hand.pad.pitch, hand.pad.cols * hand.pad.pitch
-    rows = []
+    emus, rows = [], []
     for r, c in grids:
         pitch = min(size_x / r, size_y / c)
         cfg = HandConfig(hand.name, hand.mass, hand.center_of_mass, hand.ee_M_ft,
                          PadSpec(r, c, pitch, hand.pad.stiffness_kpa_per_mm), hand.postures,
                          hand.source)
-        emu = _pressed_pad_emulator(cfg)
-        m, d = emu.model, emu.data
-        lit = int((emu.sensors.tactile['f3'] > 0).sum())
-        rows.append({'taxels_per_pad': r * c, 'taxels_total': 3 * r * c, 'lit': lit,
-                     'mj_step_us': _time(lambda: mujoco.mj_step(m, d), 2 * n) * 1e6})
+        emus.append(_pressed_pad_emulator(cfg))
+        rows.append({'taxels_per_pad': r * c, 'taxels_total': 3 * r * c,
+                     'lit': int((emus[-1].sensors.tactile['f3'] > 0).sum())})
+    steps = _interleaved([lambda e=e: mujoco.mj_step(e.model, e.data) for e in emus], n)
+    for row, st in zip(rows, steps):
+        row['mj_step_us'] = st * 1e6
     return rows
 
 

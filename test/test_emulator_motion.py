@@ -186,11 +186,15 @@ def test_fingers_reach_every_posture():
     emu = Emulator.from_objects([], config=EmulatorConfig(**QUIET))
     for posture in emu.scene.hand.postures:
         targets = emu.scene.hand.posture_targets(posture)
-        for _ in range(250):
+        peak = 0.0
+        for _ in range(1000):                 # 2 s: fingers move at <= 1.5 rad/s
             s = emu.step(Commands(hand=targets))
+            peak = max(peak, float(np.linalg.norm(s.wrench_external[:3])))
+        assert peak < 3.0, (posture, peak)    # a preshape does not shake the F/T sensor
         got = s.hand_dict()
         for name, value in targets.items():
             assert got[name] == pytest.approx(value, abs=0.02), (posture, name)
+        assert np.abs(s.hand_dq).max() < 0.05
         if 'spread' in targets:       # f2 follows the spread command mirrored
             f2 = emu.data.qpos[emu.scene.hand_qpos['f2_spread']]
             assert f2 == pytest.approx(targets['spread'], abs=0.02)

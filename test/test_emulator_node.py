@@ -63,6 +63,12 @@ def _stop(proc):
     return proc.stdout.read() if proc.stdout else ''
 
 
+def _stamp(msg):
+    if isinstance(msg, Clock):
+        return msg.clock.sec + msg.clock.nanosec * 1e-9
+    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+
+
 class Listener:
     """Subscriptions in this process, with arrival times."""
 
@@ -73,6 +79,7 @@ class Listener:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.arrivals = {name: [] for name in TOPICS}
+        self.stamps = {name: [] for name in TOPICS}
         self.last = {}
         for name, (kind, _) in TOPICS.items():
             self.node.create_subscription(kind, name, lambda msg, n=name: self._got(n, msg),
@@ -83,10 +90,17 @@ class Listener:
                                       QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE))
         reliable = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
         self.twist_pub = self.node.create_publisher(TwistStamped, '/physint/task/twist', reliable)
+        self.hand_pub = self.node.create_publisher(JointState, '/physint/hand/command', reliable)
 
     def _got(self, name, msg):
         self.arrivals[name].append(time.perf_counter())
+        self.stamps[name].append(_stamp(msg))
         self.last[name] = msg
+
+    def clear(self):
+        for name in TOPICS:
+            self.arrivals[name].clear()
+            self.stamps[name].clear()
 
     def spin_until(self, condition, timeout):
         deadline = time.perf_counter() + timeout
@@ -119,16 +133,30 @@ def running():
 
 
 def test_every_topic_at_its_configured_rate(running):
+    """Measured over a 4 s window: per second of wall time, and per second of the node's
+    (simulation) clock. With the node keeping real time the two agree; on a loaded machine
+    the wall rates scale with the real-time factor the node achieved (read from /clock
+    over the same window), which must stay within 10 % of 1 for the wall check."""
     _, listener = running
-    for name in TOPICS:
-        listener.arrivals[name].clear()
+    listener.clear()
+    stamps = listener.stamps
     window = 4.0
     listener.spin_until(lambda: False, window)
+    clock = stamps['/clock']
+    clock_wall = listener.arrivals['/clock']
+    rtf = (clock[-1] - clock[0]) / (clock_wall[-1] - clock_wall[0])
     for name, (_, stream) in TOPICS.items():
-        times = listener.arrivals[name]
+        times, sim = listener.arrivals[name], stamps[name]
         assert len(times) > 5, name
-        rate = (len(times) - 1) / (times[-1] - times[0])
-        assert rate == pytest.approx(RATES[stream], rel=0.10), f'{name}: {rate:.1f} Hz'
+        sim_rate = (len(sim) - 1) / (sim[-1] - sim[0])
+        assert sim_rate == pytest.approx(RATES[stream], rel=0.10), f'{name}: {sim_rate:.1f} Hz'
+        wall_rate = (len(times) - 1) / (times[-1] - times[0])
+        assert wall_rate == pytest.approx(RATES[stream] * rtf, rel=0.10), \
+            f'{name}: {wall_rate:.1f} Hz at real-time factor {rtf:.2f}'
+    if os.environ.get('PHYSINT_STRICT_REAL_TIME', '1') == '1' and os.cpu_count() >= 2:
+        load = os.getloadavg()[0] / os.cpu_count()
+        if load < 1.0:     # the machine is not oversubscribed: the node keeps real time
+            assert rtf == pytest.approx(1.0, rel=0.10)
 
 
 def test_messages_follow_the_conventions(running):
@@ -154,17 +182,18 @@ def test_messages_follow_the_conventions(running):
     assert listener.spin_until(lambda: listener.status, 5.0)
     status = listener.status[-1]
     assert status['stopped'] is False and status['objects'] == ['office_door']
-    assert status['real_time_factor'] == pytest.approx(1.0, rel=0.1)
+    assert status['target_real_time_factor'] == 1.0 and status['real_time_factor'] > 0.5
 
 
 def _ee_x(listener):
     return listener.last['/physint/ee_pose'].pose.position.x
 
 
-def _send_twist(listener, vx, frame, seconds):
+def _send_twist(listener, vx, frame, seconds, vy=0.0):
     msg = TwistStamped()
     msg.header.frame_id = frame
     msg.twist.linear.x = vx
+    msg.twist.linear.y = vy
     end = time.perf_counter() + seconds
     while time.perf_counter() < end:
         listener.twist_pub.publish(msg)
@@ -178,6 +207,29 @@ def test_a_twist_in_an_unknown_frame_is_rejected(running):
     # negative test: the hand must not move, so waiting for motion times out
     moved = listener.spin_until(lambda: abs(_ee_x(listener) - x0) > 0.003, 1.0)
     assert not moved
+
+
+def test_a_twist_with_nan_is_dropped(running):
+    _, listener = running
+    x0 = _ee_x(listener)
+    _send_twist(listener, 0.05, 'base', 0.5, vy=float('nan'))
+    assert not listener.spin_until(lambda: abs(_ee_x(listener) - x0) > 0.003, 1.0)
+
+
+def test_hand_command_moves_the_fingers(running):
+    _, listener = running
+    msg = JointState(name=['f1_prox', 'f3_dist'], position=[0.8, 0.5])
+    bad = JointState(name=['f1_prox', 'f2_prox'], position=[0.3])      # wrong length
+    listener.hand_pub.publish(bad)
+    listener.hand_pub.publish(msg)
+
+    def reached():
+        js = listener.last['/physint/hand/joint_states']
+        q = dict(zip(js.name, js.position))
+        return abs(q['f1_prox'] - 0.8) < 0.02 and abs(q['f3_dist'] - 0.5) < 0.02
+    assert listener.spin_until(reached, 5.0)
+    js = listener.last['/physint/hand/joint_states']
+    assert abs(dict(zip(js.name, js.position))['f2_prox']) < 0.02     # the bad one was dropped
 
 
 def test_the_arm_moves_when_a_twist_arrives_from_another_process(running):

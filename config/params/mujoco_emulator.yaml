@@ -10,6 +10,7 @@ mujoco_emulator:
     initial_joints: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]   # rad, Panda ready pose
     initial_posture: ""               # a posture of config/hands/<hand>.yaml; "": fingers straight
     hand: barrett
+    finger_speed: 1.5                 # rad/s, finger servo references toward hand/command
     # physics and control: the control period must be a whole multiple of the timestep
     timestep: 0.001                   # s
     control_period: 0.002             # s (IK and commands at 500 Hz)

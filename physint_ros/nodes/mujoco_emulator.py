@@ -161,6 +161,9 @@ class MujocoEmulatorNode(Node):
                                        '(N m)', read_only=True, minimum=0.0)
         p['tactile_noise'] = declare(self, 'tactile_noise', 0.0, 'tactile noise std (kPa)',
                                      read_only=True, minimum=0.0)
+        p['finger_speed'] = declare(self, 'finger_speed', 1.5, 'top speed of the finger servo '
+                                    'references toward hand/command targets (rad/s)',
+                                    read_only=True, minimum=0.01)
         p['real_time_factor'] = declare(self, 'real_time_factor', 1.0, 'simulation seconds '
                                         'per wall second; <= 0: as fast as possible',
                                         read_only=True)
@@ -174,7 +177,8 @@ class MujocoEmulatorNode(Node):
         rules.update({k: non_negative for k in ('safety_force_cap', 'safety_torque_cap',
                                                 'ft_force_noise', 'ft_torque_noise',
                                                 'tactile_noise')})
-        rules.update({'timestep': positive, 'control_period': positive})
+        rules.update({'timestep': positive, 'control_period': positive,
+                      'finger_speed': positive})
         check_startup_parameters(self, rules)
         self.add_on_set_parameters_callback(lambda ps: validate_parameters(rules, ps))
         self._p = p
@@ -271,7 +275,8 @@ class MujocoEmulatorNode(Node):
                 safety_force_cap=p['safety_force_cap'],
                 safety_torque_cap=p['safety_torque_cap'],
                 ft_force_noise=p['ft_force_noise'], ft_torque_noise=p['ft_torque_noise'],
-                tactile_noise=p['tactile_noise'], seed=int(p['seed']))
+                tactile_noise=p['tactile_noise'], seed=int(p['seed']),
+                finger_speed=p['finger_speed'])
             return Emulator(scene, config)
         except (ConfigError, SceneError, ObjectModelError, FileNotFoundError) as err:
             raise ValueError(f'{NODE_NAME}: {err}') from None

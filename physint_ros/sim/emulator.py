@@ -130,7 +130,9 @@ class EmulatorConfig:
     the external wrench; ft_force_noise (N) / ft_torque_noise (N m): standard deviations
     of the white noise on the raw F/T; ft_bias: constant offset [f; m];
     tactile_noise (kPa std); seed of the numpy Generator; IK settings; max_following_error
-    (rad) bounds how far the servo reference may lead the measured joints.
+    (rad) bounds how far the servo reference may lead the measured joints; finger_speed
+    (rad/s) and finger_accel (rad/s^2) shape how a finger servo reference moves toward its
+    target (a Barrett closes in about a second; instant steps would shake the F/T sensor).
     """
 
     control_period: float = 0.002
@@ -148,6 +150,8 @@ class EmulatorConfig:
     posture_gain: float = 0.5
     joint_margin: float = 0.02
     max_following_error: float = 0.05
+    finger_speed: float = 1.5
+    finger_accel: float = 15.0
 
     def check(self, timestep: float) -> int:
         """Validate; return the number of physics steps per control period."""
@@ -163,7 +167,8 @@ class EmulatorConfig:
         if unknown:
             raise ConfigError(f'watchdog: unknown channels {unknown} (known: {CHANNELS})')
         for name in ('safety_force_cap', 'safety_torque_cap', 'ft_force_noise',
-                     'ft_torque_noise', 'tactile_noise', 'max_following_error'):
+                     'ft_torque_noise', 'tactile_noise', 'max_following_error',
+                     'finger_speed', 'finger_accel'):
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ConfigError(f'{name} must be finite and >= 0, got {value!r}')
@@ -203,6 +208,8 @@ class Emulator:
         self.after_step: list[Hook] = []
         self._twists: dict[str, TwistCommand] = {}
         self._hand_targets = {n: float(scene.hand0.get(n, 0.0)) for n in HAND_JOINTS}
+        self._hand_ref = np.array([self._hand_targets[n] for n in HAND_JOINTS])
+        self._hand_vel = np.zeros(len(HAND_JOINTS))
         self._q_des = np.array(scene.q_arm0, dtype=float)
         self._dq_des = np.zeros(7)
         self._stopped = False
@@ -351,9 +358,10 @@ class Emulator:
         lead = self.config.max_following_error
         q_end = np.clip(q_end, q_meas - lead, q_meas + lead)
         dq = (q_end - q_start) / dt
-        for name, value in self._hand_targets.items():
+        self._move_fingers(dt)
+        for i, name in enumerate(HAND_JOINTS):
             for act in sc.hand_act[name]:
-                data.ctrl[act] = value
+                data.ctrl[act] = self._hand_ref[i]
         data.ctrl[sc.arm_vel_act] = dq
         for hook in self.before_step:
             hook(self.model, data)
@@ -367,6 +375,23 @@ class Emulator:
         self._sensors = self._read()
         self._check_safety(self._sensors)
         return self._sensors
+
+    def _move_fingers(self, dt: float) -> None:
+        """Finger servo references toward the targets: speed and acceleration limited, and
+        slowing down in time to stop on the target (a trapezoidal profile)."""
+        target = np.array([self._hand_targets[n] for n in HAND_JOINTS])
+        speed, accel = self.config.finger_speed, self.config.finger_accel
+        if speed <= 0 or accel <= 0:
+            self._hand_ref, self._hand_vel = target, np.zeros_like(target)
+            return
+        err = target - self._hand_ref
+        v_stop = np.sign(err) * np.minimum(speed, np.sqrt(2.0 * accel * np.abs(err)))
+        v = self._hand_vel + np.clip(v_stop - self._hand_vel, -accel * dt, accel * dt)
+        ref = self._hand_ref + v * dt
+        arrived = np.sign(target - ref) != np.sign(err)
+        ref[arrived] = target[arrived]
+        v[arrived] = 0.0
+        self._hand_ref, self._hand_vel = ref, v
 
     def _check_safety(self, s: Sensors) -> None:
         if self._stopped:
