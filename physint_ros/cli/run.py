@@ -23,8 +23,8 @@
    prints one JSON summary as the last line of stdout (progress goes to stderr).
 
 Summary keys: success, reason, checks (each criterion of the scenario's success block),
-final_phase, duration_s (request to the end), phase_durations_s (planning, reaching,
-grasping, interacting as reported), force_cap_N; over the interaction, from
+final_phase, duration_s (request to the end, wall s), duration_sim_s (simulated s),
+phase_durations_s (wall s of planning, reaching, grasping, interacting as reported), force_cap_N; over the interaction, from
 `ft/wrench_compensated` moved to the task frame through the published grasp link (the
 same frames as the task controller): peak_force_N (|f|), peak_force_free_N (the force the
 hand exerts along the task direction, the free DOF of the mechanism and what the cap
@@ -204,7 +204,7 @@ def plot_profile(series: Series, path: Path, title: str, force_cap: float | None
     ax_f.set_ylabel('force (N)')
     ax_m.set_ylabel('torque (N·m)')
     ax_q.set_ylabel('joint travel\n(rad or m)')
-    ax_q.set_xlabel('time since the request (s)')
+    ax_q.set_xlabel('wall time since the request (s)')
     for ax in (ax_f, ax_m):
         if ax.get_legend_handles_labels()[0]:
             ax.legend(loc='upper left', fontsize=8)
@@ -640,6 +640,8 @@ class Run:
             'checks': checks,
             'final_phase': phase,
             'duration_s': round(end_rel, 3) if self.request_t is not None else None,
+            'duration_sim_s': round(self.sim_span[1] - self.sim_span[0], 3)
+            if self.sim_span and not self.args.wall_clock else None,
             'phase_durations_s': durations,
             'force_cap_N': cap,
             'peak_force_N': round(self.peaks['force'], 3),
