@@ -92,10 +92,16 @@ class Record:
     VERSION: ClassVar[int | None] = 1
 
     @classmethod
-    def _fields(cls):
-        hints = typing.get_type_hints(cls)
-        for f in dataclasses.fields(cls):
-            yield f, f.metadata.get('json', f.name), hints[f.name]
+    def _fields(cls) -> tuple:
+        """(field, JSON key, resolved type) per field, resolved once per class: resolving
+        type hints costs more than encoding a whole record."""
+        cached = cls.__dict__.get('_field_cache')
+        if cached is None:
+            hints = typing.get_type_hints(cls)
+            cached = tuple((f, f.metadata.get('json', f.name), hints[f.name])
+                           for f in dataclasses.fields(cls))
+            cls._field_cache = cached
+        return cached
 
     def to_dict(self) -> dict:
         out = {} if self.VERSION is None else {'version': self.VERSION}
