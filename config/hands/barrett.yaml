@@ -25,7 +25,7 @@ geometry:
 joint_limits:
   spread: [0.0, 3.1416]
   prox: [0.0, 2.44]
-  dist: [0.0, 0.84]
+  dist: [0.0, 1.6]              # the model's range: hook_precision and one_finger_precision bend 1.57
 # Ideal preshape -> Barrett posture (001 Fig. 10): pinch and lateral map to
 # cylindrical_precision; every other ideal preshape has its own posture.
 adaptor:
@@ -41,9 +41,14 @@ adaptor:
 # targets (where the fingers go when told to close; they stop on contact), and the hand
 # frame EMH of the posture (Z = the direction the hand pushes / approaches).
 postures:
-  hook_power:        # palm on the part, f1/f2 curled behind it, f3 folded away
-    joints: {spread: 0.0, f1_prox: 0.6, f1_dist: 0.6, f2_prox: 0.6, f2_dist: 0.6, f3_prox: 1.6, f3_dist: 0.8}
-    close: {f1_prox: 1.4, f1_dist: 0.8, f2_prox: 1.4, f2_dist: 0.8}
+  hook_power:        # palm on the part, fingers curled out of the way
+    # This hand cannot flex its fingers backward and the office door leaves a 4 cm gap
+    # behind its handle: fingers preshaped to hook behind the handle (or f3 folded across
+    # the palm) hit the handle or the door during the approach. The Barrett hook power
+    # here is therefore a palm push with every finger curled away (measured in the
+    # lockstep and end-to-end door runs); the palm face is the contact, H sits on it.
+    joints: {spread: 0.0, f1_prox: 2.3, f1_dist: 0.8, f2_prox: 2.3, f2_dist: 0.8, f3_prox: 2.3, f3_dist: 0.8}
+    close: {}
     hand_frame: {xyz: [0.0, 0.0, 0.11], rpy: [0, 0, 0]}
   hook_precision:    # fingertips of f1/f2 hooked at 90 degrees, contact on the tips
     joints: {spread: 0.0, f1_prox: 0.0, f1_dist: 1.57, f2_prox: 0.0, f2_dist: 1.57, f3_prox: 1.6, f3_dist: 0.8}
