@@ -16,7 +16,7 @@ $(STAMP): requirements.txt constraints.txt setup.py setup.cfg package.xml
 	touch $(STAMP)
 
 demo: venv
-	$(BIN)/physint-plan config/objects/office_door.yaml handle turn --sense - --hand barrett
+	$(BIN)/physint-run door_handle_turn --plot door_handle_turn.png
 
 test: venv
 	$(BIN)/python -m pytest -q test
