@@ -55,45 +55,16 @@ def _summary(stdout: str) -> dict:
     return json.loads(lines[-1])
 
 
-# test_lockstep_door.py's departure 4 (reported to the hand config's owner): the hook
-# preshape with f1/f2 curled beside the handle and f3 curled away, and no closing; the
-# configured hook_power posture puts f3's tip into the door face before the pre-grasp.
-HOOK_POSTURE = {'spread': 0.0, 'f1_prox': 2.3, 'f1_dist': 0.8, 'f2_prox': 2.3,
-                'f2_dist': 0.8, 'f3_prox': 2.3, 'f3_dist': 0.8}
-
-
-def _hook_hand_dir(root: Path) -> Path:
-    import yaml
-    from physint_ros.resources import config_dir
-    hand = yaml.safe_load((config_dir() / 'hands' / 'barrett.yaml').read_text())
-    hand['postures']['hook_power']['joints'] = dict(HOOK_POSTURE)
-    hand['postures']['hook_power']['close'] = {}
-    folder = root / 'hands'
-    folder.mkdir()
-    (folder / 'barrett.yaml').write_text(yaml.safe_dump(hand))
-    return folder
-
-
 @pytest.fixture(scope='module')
 def door_run(tmp_path_factory):
     out = tmp_path_factory.mktemp('door')
-    hands = _hook_hand_dir(out)
     start = time.monotonic()
     # rtf 0.5: on 2 shared cores the controllers then get twice the CPU per simulated s
     result = _run('door_handle_turn', '--rtf', '0.5', '--plot', str(out / 'door.png'),
-                  '--record', str(out / 'door.mcap'), '--log-dir', str(out / 'logs'),
-                  *[a for node in ('interaction_planner', 'grasp_controller', 'task_controller')
-                    for a in ('--set', f'{node}:hands_dir:={hands}')])
+                  '--record', str(out / 'door.mcap'), '--log-dir', str(out / 'logs'))
     return result, time.monotonic() - start, out
 
 
-# Not strict while upstream fixes are in flight: a step of hand/command to the preshape
-# shook the F/T sensor into the emulator's safety stop (36 N raw, 121 N) before the
-# emulator's finger ramp (uncommitted when this was written), and on a loaded machine a
-# watchdog stop of the arm reads as "unexpected contact" (15-19 N of inertia). With both
-# in the tree it passes (XPASS); then this mark can go.
-@pytest.mark.xfail(reason='door_handle_turn depends on upstream fixes in flight (emulator '
-                   'finger ramp; inertial spikes read as contact)', strict=False)
 def test_door_handle_turn_succeeds_end_to_end(door_run):
     result, elapsed, _ = door_run
     summary = _summary(result.stdout)
