@@ -2,7 +2,6 @@
 import numpy as np
 import pinocchio as pin
 import pytest
-import yaml
 
 from control_plans import G_DOWN, integrate, make_plan, rot
 from physint_ros.core.control.grasp_controller import GraspController, GraspInputs, pose_vector
@@ -14,8 +13,13 @@ WORLD_M_O = pin.SE3.Identity()
 
 
 @pytest.fixture
-def barrett(config_dir):
-    return yaml.safe_load((config_dir / 'hands' / 'barrett.yaml').read_text())
+def barrett():
+    """A hand config of this test's own (config/hands/barrett.yaml's hook_power is a palm
+    push without closing): a hook posture whose f1/f2 close until they touch."""
+    return {'postures': {'hook_power': {
+        'joints': {'spread': 0.0, 'f1_prox': 0.6, 'f1_dist': 0.6, 'f2_prox': 0.6,
+                   'f2_dist': 0.6, 'f3_prox': 1.6, 'f3_dist': 0.8},
+        'close': {'f1_prox': 1.4, 'f1_dist': 0.8, 'f2_prox': 1.4, 'f2_dist': 0.8}}}}
 
 
 class KinematicHand:
@@ -23,8 +27,9 @@ class KinematicHand:
     contact on the hand frame origin), and fingers that follow their targets and stop
     on the part at `touch` radians of the proximal joint."""
 
-    def __init__(self, plan, world_M_ee, surface_z=1.0, touch=1.0, k=3000.0):
+    def __init__(self, plan, world_M_ee, surface_z=1.0, touch=1.0, k=3000.0, wall_x=None):
         self.plan = plan
+        self.wall_x = wall_x        # a face at world x = wall_x (hand origin must stay below)
         self.e_M_h = plan.hand_frame.to_se3()
         self.world_M_ee = world_M_ee
         self.surface_z = surface_z
@@ -37,8 +42,10 @@ class KinematicHand:
         return self.world_M_ee * self.e_M_h
 
     def wrench(self):
-        z = self.world_M_hand.translation[2]
+        x, _, z = self.world_M_hand.translation
         f_world = np.array([0.0, 0.0, self.k * max(0.0, self.surface_z - z)])
+        if self.wall_x is not None and x > self.wall_x:
+            f_world[0] = -self.k * (x - self.wall_x)
         f_s = (self.world_M_ee * EE_M_S).rotation.T @ f_world
         return np.concatenate([f_s, np.zeros(3)])
 
@@ -119,6 +126,23 @@ def test_guarded_overtravel_finds_a_lower_part(barrett):
     assert hand.world_M_hand.translation[2] == pytest.approx(0.99, abs=0.002)
 
 
+def test_a_face_in_the_way_is_followed_not_pushed(barrett):
+    """The part is believed 1 cm further than a face lets the hand go (a door face beside a
+    handle): the compliant reach stops at the face with a few newtons, counts the blocked
+    lateral goal as reached, and descends to the part."""
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett)
+    hand = KinematicHand(plan, start_pose(), surface_z=1.0, wall_x=0.59)
+    log = run(ctrl, hand, 30.0, until=lambda o: o.phase != 'reaching')
+    assert log[-1][1].phase == 'grasping', log[-1][1].reason
+    assert log[-1][1].reason == 'contact on approach'
+    assert hand.world_M_hand.translation[2] == pytest.approx(1.0, abs=0.003)
+    assert hand.world_M_hand.translation[0] < 0.59 + 0.002
+    wall_force = [abs(hand.k * (w.translation[0] - 0.59)) for _, _, w in log
+                  if w.translation[0] > 0.59]
+    assert wall_force and max(wall_force) < 8.0
+
+
 def test_early_contact_stops_the_approach(barrett):
     plan = make_plan()
     ctrl = GraspController(plan, barrett)
@@ -132,7 +156,8 @@ def test_early_contact_stops_the_approach(barrett):
 @pytest.mark.parametrize('offset_deg', [(5.0, 10.0, -4.0), (-3.0, -20.0, 6.0)])
 def test_interacting_converges_on_constrained_dofs_and_leaves_the_free_one(barrett,
                                                                            offset_deg):
-    """Integrate the twist on a kinematic hand: HMG -> HMG* on Sc, the Y rotation kept."""
+    """Integrate the twist on a kinematic hand: HMG -> HMG* on Sc, the free Y rotation
+    kept (within its +-15 deg band)."""
     plan = make_plan(Sc=(1, 1, 1, 1, 0, 1))
     ctrl = GraspController(plan, barrett)
     ctrl.phase, ctrl.stage = 'interacting', 'holding'
@@ -155,7 +180,9 @@ def test_interacting_converges_on_constrained_dofs_and_leaves_the_free_one(barre
     h = pose_vector((world_M_ee * e_M_h).actInv(world_M_g))
     np.testing.assert_allclose(h[[0, 1, 2]], 0.0, atol=2e-4)
     np.testing.assert_allclose(h[[3, 5]], 0.0, atol=np.radians(0.2))
-    assert h[4] == pytest.approx(ry0, abs=np.radians(1.5))       # free DOF kept
+    # the free DOF is kept within +-15 deg of HMG*, and brought back to that edge beyond
+    expected = np.clip(ry0, -np.radians(15.0), np.radians(15.0))
+    assert h[4] == pytest.approx(expected, abs=np.radians(1.5))
 
 
 def test_stale_wrench_and_missing_tactile_give_zero_twist(barrett):

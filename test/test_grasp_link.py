@@ -195,7 +195,8 @@ def test_free_estimator_returns_the_model_prior_and_locks_on_interaction():
     state = est.step(GraspLinkInputs(world_M_ee_default(plan), np.zeros(6), None,
                                      hMg_model=prior, grasp_phase='interacting'), 0.01)
     assert state.engaged and est.engaged
-    np.testing.assert_allclose(state.hMg.translation, [0.001, 0.002, 0.0])   # contact: z = 0
+    np.testing.assert_allclose(state.hMg.translation, 0.0)      # where the grasp holds it
+    np.testing.assert_allclose(state.hMg.rotation, prior.rotation, atol=1e-12)
     with pytest.raises(ValueError, match='sensor_set'):
         GraspLinkEstimator(plan, sensor_set='vision')
 

@@ -116,20 +116,32 @@ def test_speed_along_task_decreases_toward_the_cap():
     assert speeds[4] > 0.0      # still moving at the cap, so the cap is reached
 
 
-def test_done_on_force_cap_with_zero_twist():
+def test_done_on_force_cap_then_zero_twist():
     ctrl = TaskController(make_plan(force_cap=15.0), EE_M_S)
     t = 0.0
     for f in np.linspace(0.0, 14.9, 50):
         out = step(ctrl, [0, 0, f, 0, 0, 0], t)
         t += 0.002
         assert out.status.phase == 'interacting'
+    v_before = WORLD_M_EE.rotation @ out.twist_ee[:3]
     out = step(ctrl, [0, 0, 15.2, 0, 0, 0], t)
     assert out.status.phase == 'done' and 'force cap' in out.status.reason
-    np.testing.assert_array_equal(out.twist_ee, 0.0)
-    out = step(ctrl, [0, 0, 1.0, 0, 0, 0], t + 0.002)
-    assert out.status.phase == 'done'
-    np.testing.assert_array_equal(out.twist_ee, 0.0)
+    v_done = WORLD_M_EE.rotation @ out.twist_ee[:3]
+    # braking to rest at a_brake (no jolt): slower than before, never faster into the part
+    assert v_done[2] > v_before[2] and np.linalg.norm(v_done) < np.linalg.norm(v_before)
+    for k in range(1, 11):
+        out = step(ctrl, [0, 0, 1.0, 0, 0, 0], t + 0.002 * k)
+        assert out.status.phase == 'done'
+    np.testing.assert_allclose(out.twist_ee, 0.0, atol=1e-12)
     assert ctrl.peak_force_along_task == pytest.approx(15.2)
+    # done, but the arm stopped a little into the stop: it backs off until at the cap
+    for k in range(20):
+        out = step(ctrl, [0, 0, 18.0, 0, 0, 0], t + 0.004 + 0.002 * k)
+    assert out.status.phase == 'done'
+    v_world = WORLD_M_EE.rotation @ out.twist_ee[:3]
+    assert v_world[2] > 0 and np.linalg.norm(v_world[:2]) < 1e-9     # up: away from the part
+    out = step(ctrl, [0, 0, 14.0, 0, 0, 0], t + 0.1)
+    np.testing.assert_array_equal(out.twist_ee, 0.0)
 
 
 def test_stale_wrench_gives_zero_twist_then_resumes():
@@ -176,9 +188,9 @@ def test_travel_done_from_hand_motion():
             break
     assert out.status.phase == 'done' and 'travel' in out.status.reason
     assert out.travel == pytest.approx(0.03, abs=1.5e-3)
-    # by default the hand's estimate must overrun the plan by 20 % (it slides on the part)
+    # by default the hand's estimate must overrun the plan by 50 % (it slides on the part)
     ctrl = TaskController(plan, EE_M_S)
-    assert ctrl.params['travel_margin'] == pytest.approx(1.2)
+    assert ctrl.params['travel_margin'] == pytest.approx(1.5)
 
 
 def test_timeout_lost_contact_and_safety_fail():
@@ -199,6 +211,9 @@ def test_timeout_lost_contact_and_safety_fail():
     ctrl = TaskController(make_plan(force_cap=15.0), EE_M_S)
     out = step(ctrl, [60.0, 0, 0, 0, 0, 0], 0.0)
     assert out.status.phase == 'failed' and 'safety' in out.status.reason
+    ctrl = TaskController(make_plan(force_cap=15.0), EE_M_S, safety_torque_Nm=2.0)
+    out = step(ctrl, [0, 0, 5.0, 0, 2.5, 0], 0.0)
+    assert out.status.phase == 'failed' and '|m|' in out.status.reason
 
 
 def test_twist_is_rate_limited():

@@ -14,11 +14,13 @@ Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
 - grasping: the arm holds the pose where the approach ended; each finger closes toward its
   `close` target until its tactile pad reports contact or its joint stalls.
 - interacting: keeps HMG at HMG* on the DOFs Sc constrains, from the *estimated* grasp
-  link, until the task controller reports done or failed.
+  link, until the task controller reports done or failed; the free DOFs are left alone
+  within `free_limit_deg` / `free_limit_m` of HMG* and pulled back to that edge beyond.
 A stale wrench (None), or missing tactile when the closing needs it, gives a zero twist.
 """
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
@@ -53,6 +55,13 @@ class GraspOutputs:
     stage: str = ''                         # pregrasp | approach | guarded | closing | holding
     hMg_model: pin.SE3 | None = None        # model grasp link from the believed object pose
     twist_hand: np.ndarray = field(default_factory=lambda: np.zeros(6))  # v_H, hand axes
+
+
+def _deadband(vec: np.ndarray, width: float) -> np.ndarray:
+    norm = float(np.linalg.norm(vec))
+    if norm <= width or norm < 1e-12:
+        return np.zeros_like(vec)
+    return vec * ((norm - width) / norm)
 
 
 def pose_vector(iMj: pin.SE3) -> np.ndarray:
@@ -106,11 +115,19 @@ class GraspController:
         'v_approach': 0.03,              # speed along the approach axis (m/s)
         'v_guarded': 0.01,               # speed of the guarded overtravel (m/s)
         'v_hold': 0.03, 'w_hold': 0.3,   # limits while holding the grasp link
+        'free_limit_deg': 15.0,          # free DOFs (Sc = 0) are left alone within this ...
+        'free_limit_m': 0.01,            # ... (rotation, translation) of HMG*
         'pregrasp_tol_m': 0.004, 'pregrasp_tol_deg': 2.0,
         'grasp_tol_m': 0.002, 'grasp_tol_deg': 1.0,
         'guarded_overtravel_m': None,    # None: 0.02 on hook/one-finger preshapes, else 0
-        'contact_force_N': 3.0,          # F/T contact during the approach ...
-        'contact_persist_s': 0.02,       # ... seen that long without a break
+        'contact_force_N': 3.0,          # push back along the approach axis = contact ...
+        'contact_persist_s': 0.02,       # ... seen that long without a break, and more than
+        'contact_cone': 1.5,             # this times the lateral force (not a face's friction)
+        'reach_compliance': 0.01,        # m/s per N of environment force while reaching
+        'reach_deadband_N': 1.0,
+        'blocked_time_s': 0.3,           # lateral contact without motion = goal blocked
+        'stall_window_s': 1.0,           # no progress for this long ...
+        'stall_tol_factor': 3.0,         # ... within this x the tolerance = arrived
         'reach_collision_force_N': 15.0, # unexpected contact before the pre-grasp
         'close_speed': 1.0,              # finger closing rate (rad/s)
         'tactile_contact_kpa': 5.0,      # a pad taxel above this = finger contact
@@ -123,7 +140,9 @@ class GraspController:
         'reach_timeout_s': 30.0, 'grasp_timeout_s': 6.0,
     }
 
-    def __init__(self, plan: PhysicalInteractionTask, hand: Any = None, **params):
+    def __init__(self, plan: PhysicalInteractionTask, hand: Any = None, *,
+                 ee_M_sensor: pin.SE3 = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.03])),
+                 **params):
         unknown = set(params) - set(self.DEFAULTS)
         if unknown:
             raise ValueError(f'GraspController: unknown parameters {sorted(unknown)}; '
@@ -157,6 +176,9 @@ class GraspController:
         self._targets = dict(self.preshape)
         self._settle_since: float | None = None
         self._touch_since: float | None = None
+        self._progress: deque = deque()
+        self._err_hist: deque = deque()
+        self.h_M_s = self.ee_M_hand.actInv(ee_M_sensor)
 
     # -- helpers -----------------------------------------------------------------------
     def model_hMg(self, world_M_ee: pin.SE3, world_M_object: pin.SE3) -> pin.SE3:
@@ -276,59 +298,10 @@ class GraspController:
             self.reason = 'wrench stale: holding still'
             return self._out(None, t, hMg_model)
         force = float(np.linalg.norm(np.asarray(inputs.wrench_hand)[:3]))
+        w_env_h = self.h_M_s.dualAction @ np.asarray(inputs.wrench_hand, dtype=float)
 
         if self.phase == 'reaching':
-            if t - self._t_phase > prm['reach_timeout_s']:
-                self._set_phase('failed', t, f'reach timeout after {prm["reach_timeout_s"]} s')
-                return self._out(None, t, hMg_model)
-            self.reason = ''
-            hMh_grasp = hMg_model * self.hMg_star.inverse()
-            if self.stage == 'pregrasp':
-                if force > prm['reach_collision_force_N']:
-                    self._set_phase('failed', t, f'unexpected contact while reaching '
-                                                 f'({force:.1f} N)')
-                    return self._out(None, t, hMg_model)
-                world_M_goal = (inputs.world_M_object * self.o_M_p
-                                * self.hMg_star.inverse())
-                hMh_star = world_M_hand.actInv(world_M_goal)
-                if self._within(hMh_star, prm['pregrasp_tol_m'], prm['pregrasp_tol_deg']) \
-                        and t - self._t_phase >= prm['preshape_time_s']:
-                    self._set_stage('approach', t)
-                else:
-                    return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model,
-                                     self.reach_limits)
-            touching = self.stage in ('approach', 'guarded') and force > prm['contact_force_N']
-            if not touching:
-                self._touch_since = None
-            elif self._touch_since is None:
-                self._touch_since = t
-            if touching and t - self._touch_since >= prm['contact_persist_s']:
-                self._world_M_hand_goal = world_M_hand
-                self._enter_grasping(inputs, t, 'contact on approach')
-                return self._out(None, t, hMg_model)   # guarded move: stop at once
-            if self.stage == 'approach':
-                if self._within(hMh_grasp, prm['grasp_tol_m'], prm['grasp_tol_deg']):
-                    if self.overtravel > 0.0:
-                        self._set_stage('guarded', t)
-                        self._world_M_hand_goal = (
-                            inputs.world_M_object * self.o_M_g * self.hMg_star.inverse()
-                            * pin.SE3(np.eye(3), np.array([0.0, 0.0, self.overtravel])))
-                    else:
-                        self._world_M_hand_goal = world_M_hand
-                        self._enter_grasping(inputs, t, 'at the grasp pose')
-                        return self._out(np.zeros(6), t, hMg_model)
-                else:
-                    lim = TwistLimits(prm['v_approach'], prm['w_max'], prm['a_max'],
-                                      prm['alpha_max'])
-                    return self._out(self._servo(hMh_grasp, prm['gain']), t, hMg_model, lim)
-            if self.stage == 'guarded':
-                hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
-                if self._within(hMh_star, prm['grasp_tol_m'], prm['grasp_tol_deg']):
-                    self._world_M_hand_goal = world_M_hand
-                    self._enter_grasping(inputs, t, 'guarded overtravel done without contact')
-                    return self._out(np.zeros(6), t, hMg_model)
-                lim = TwistLimits(prm['v_guarded'], prm['w_max'], prm['a_max'], prm['alpha_max'])
-                return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model, lim)
+            return self._reach(inputs, t, hMg_model, world_M_hand, force, w_env_h)
 
         if self.phase == 'grasping':
             if t - self._t_phase > prm['grasp_timeout_s']:
@@ -351,11 +324,133 @@ class GraspController:
             lim = TwistLimits(prm['v_hold'], prm['w_hold'], prm['a_max'], prm['alpha_max'])
             return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model, lim)
 
-        # interacting: eq. 4 on the constrained DOFs, from the estimated grasp link
+        # interacting: eq. 4 on the constrained DOFs, from the estimated grasp link; the free
+        # DOFs are free within +-free_limit (beyond it they are pulled back to its edge, so
+        # a steady torque about a free axis cannot roll the hand off the part)
         hMg = inputs.grasp_link.hMg if inputs.grasp_link is not None else hMg_model
         hMh_star = hMg * self.hMg_star.inverse()
+        h = pose_vector(hMh_star)
+        bound = np.concatenate([np.full(3, prm['free_limit_m']),
+                                np.full(3, np.radians(prm['free_limit_deg']))])
+        excess = h - np.clip(h, -bound, bound)
+        v_h = prm['hold_gain'] * (self.Sc * h + (1.0 - self.Sc) * excess)
         lim = TwistLimits(prm['v_hold'], prm['w_hold'], prm['a_max'], prm['alpha_max'])
-        return self._out(self._servo(hMh_star, prm['hold_gain'], self.Sc), t, hMg_model, lim)
+        return self._out(v_h, t, hMg_model, lim)
+
+    def _reach(self, inputs: GraspInputs, t: float, hMg_model: pin.SE3,
+               world_M_hand: pin.SE3, force: float, w_env_h: np.ndarray) -> GraspOutputs:
+        """Two-step reaching (000 §V-A) with a compliant hand: the environment's force
+        on the hand (past a deadband) moves it aside, laterally to the approach axis once
+        descending, so a grazed door face or a part met off its believed place is
+        followed instead of pushed; a lateral goal that contact blocks counts as reached."""
+        prm = self.params
+        if t - self._t_phase > prm['reach_timeout_s']:
+            self._set_phase('failed', t, f'reach timeout after {prm["reach_timeout_s"]} s')
+            return self._out(None, t, hMg_model)
+        if force > prm['reach_collision_force_N']:
+            self._set_phase('failed', t, f'unexpected contact while reaching ({force:.1f} N)')
+            return self._out(None, t, hMg_model)
+        self.reason = ''
+        f_env = _deadband(w_env_h[:3], prm['reach_deadband_N'])
+        blocked = self._lateral_blocked(world_M_hand, f_env, t)
+        if self.stage == 'pregrasp':
+            world_M_goal = inputs.world_M_object * self.o_M_p * self.hMg_star.inverse()
+            hMh_star = world_M_hand.actInv(world_M_goal)
+            if self._arrived(hMh_star, prm['pregrasp_tol_m'], prm['pregrasp_tol_deg'], blocked,
+                             t) and t - self._t_phase >= prm['preshape_time_s']:
+                self._set_stage('approach', t)
+                self._progress.clear()
+                self._err_hist.clear()
+                self._err_window_full = False
+            else:
+                v_h = self._servo(hMh_star, prm['gain'])
+                v_h[:3] += prm['reach_compliance'] * f_env
+                return self._out(v_h, t, hMg_model, self.reach_limits)
+        # contact along the approach axis: the part pushes the hand back along -Z_H; on
+        # the way down, more than sideways (a grazed face's friction is no contact with
+        # the part); past the believed grasp (guarded), any push back is the part
+        push = -float(w_env_h[2])
+        touching = push > prm['contact_force_N'] and (
+            self.stage == 'guarded'
+            or push > prm['contact_cone'] * float(np.linalg.norm(w_env_h[:2])))
+        if not touching:
+            self._touch_since = None
+        elif self._touch_since is None:
+            self._touch_since = t
+        if touching and t - self._touch_since >= prm['contact_persist_s']:
+            self._world_M_hand_goal = world_M_hand
+            self._enter_grasping(inputs, t, 'contact on approach')
+            return self._out(None, t, hMg_model)   # guarded move: stop at once
+        lateral = np.array([1.0, 1.0, 0.0]) * prm['reach_compliance'] * f_env
+        if self.stage == 'approach':
+            hMh_grasp = hMg_model * self.hMg_star.inverse()
+            if self._arrived(hMh_grasp, prm['grasp_tol_m'], prm['grasp_tol_deg'], blocked, t):
+                if self.overtravel > 0.0:
+                    self._set_stage('guarded', t)
+                    self._world_M_hand_goal = world_M_hand * pin.SE3(
+                        np.eye(3), np.array([0.0, 0.0, self.overtravel]))
+                else:
+                    self._world_M_hand_goal = world_M_hand
+                    self._enter_grasping(inputs, t, 'at the grasp pose')
+                    return self._out(np.zeros(6), t, hMg_model)
+            else:
+                lim = TwistLimits(prm['v_approach'], prm['w_max'], prm['a_max'],
+                                  prm['alpha_max'])
+                v_h = self._servo(hMh_grasp, prm['gain'])
+                if blocked:
+                    v_h[:2] = 0.0
+                return self._out(v_h + np.concatenate([lateral, np.zeros(3)]), t, hMg_model,
+                                 lim)
+        # guarded overtravel along the approach axis from where the approach ended
+        hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
+        if self._within(hMh_star, prm['grasp_tol_m'], prm['grasp_tol_deg']):
+            self._world_M_hand_goal = world_M_hand
+            self._enter_grasping(inputs, t, 'guarded overtravel done without contact')
+            return self._out(np.zeros(6), t, hMg_model)
+        lim = TwistLimits(prm['v_guarded'], prm['w_max'], prm['a_max'], prm['alpha_max'])
+        v_h = self._servo(hMh_star, prm['gain']) + np.concatenate([lateral, np.zeros(3)])
+        return self._out(v_h, t, hMg_model, lim)
+
+    def _lateral_blocked(self, world_M_hand: pin.SE3, f_env: np.ndarray, t: float) -> bool:
+        """True when a lateral contact force (X/Y of H, past the deadband) has held the
+        hand for `blocked_time_s` with less than 1 mm of motion."""
+        prm = self.params
+        if np.linalg.norm(f_env[:2]) <= 0.0:
+            self._progress.clear()
+            return False
+        p = np.array(world_M_hand.translation)
+        self._progress.append((t, p))
+        while self._progress and t - self._progress[0][0] > prm['blocked_time_s']:
+            self._progress.popleft()
+            self._blocked_window_full = True
+        if not getattr(self, '_blocked_window_full', False) or len(self._progress) < 2:
+            return False
+        return float(np.linalg.norm(p - self._progress[0][1])) < 1e-3
+
+    def _arrived(self, hMh_star: pin.SE3, tol_m: float, tol_deg: float, blocked: bool,
+                 t: float | None = None) -> bool:
+        """Within tolerance; or, with the lateral goal blocked by contact, within it along
+        the approach axis and in rotation; or stalled (no progress for `stall_window_s`)
+        within `stall_tol_factor` x the tolerance (an arm that cannot close the last
+        millimetres, e.g. near a singular configuration)."""
+        if self._within(hMh_star, tol_m, tol_deg):
+            return True
+        h = pose_vector(hMh_star)
+        if blocked and abs(h[2]) <= tol_m and np.degrees(np.linalg.norm(h[3:])) <= tol_deg:
+            return True
+        if t is None:
+            return False
+        prm = self.params
+        err = float(np.linalg.norm(h[:3])) + float(np.linalg.norm(h[3:])) * 0.1
+        hist = self._err_hist
+        hist.append((t, err))
+        while hist and t - hist[0][0] > prm['stall_window_s']:
+            hist.popleft()
+            self._err_window_full = True
+        k = prm['stall_tol_factor']
+        return (getattr(self, '_err_window_full', False)
+                and hist[0][1] - err < 5e-4
+                and self._within(hMh_star, k * tol_m, k * tol_deg))
 
     def _enter_grasping(self, inputs: GraspInputs, t: float, why: str) -> None:
         self._set_phase('grasping', t, why)

@@ -7,7 +7,10 @@ Every step, with f the wrench the hand exerts on the object in the task frame T
   axes (pushing harder than f* moves the hand back), the velocity reference elsewhere;
 - along the task direction the speed is bounded by `cap_gain·(cap_margin·cap − f_task)`,
   so the hand slows down as the force approaches the cap (000 §VI: "the velocity
-  decreases ... the force finally reaches 15 N ... the task is considered as finished");
+  decreases ... the force finally reaches 15 N ... the task is considered as finished"),
+  and by `end_speed·v*` past `end_fraction` of the planned travel (a stop at the end of
+  the joint range is met slowly: a position-controlled arm on a stiff stop overshoots
+  by its speed times the loop latency);
 - lateral compliance (000 §V-B): on the velocity-controlled axes other than the task
   direction, the environment's force (−f) moves the hand, `v += lateral_gain·(−f)` past a
   deadband, so tangential forces correct the trajectory (and torques its orientation);
@@ -58,13 +61,17 @@ class TaskController:
     """Compliant execution of the task part {T, v*, f*, Sf} of a plan (module docstring).
 
     plan: the PhysicalInteractionTask (limits: force_cap_N, travel, timeout_s, and
-    optionally torque_cap_Nm, safety_force_N); ee_M_sensor: the F/T sensor in the flange.
+    optionally torque_cap_Nm, safety_force_N, safety_torque_Nm); ee_M_sensor: the F/T
+    sensor in the flange.
     Params: see `DEFAULTS` (gains in m/s per N and rad/s per N·m, speeds m/s, rad/s).
     """
 
     DEFAULTS = {
         'cap_gain': 0.002,               # m/s per N of margin to the cap along the task
         'cap_margin': 1.1,               # the slow-down aims at margin·cap (crosses the cap)
+        'end_fraction': 0.75,            # past this fraction of the planned travel ...
+        'end_speed': 0.2,                # ... the task speed is at most this fraction of v*
+        #                                  (a stop at the end of the range is met slowly)
         'lateral_gain': 0.004,           # m/s per N on the lateral velocity axes
         'lateral_deadband_N': 0.5,
         'rot_gain': 0.5,                 # rad/s per N·m on the rotational velocity axes
@@ -76,8 +83,11 @@ class TaskController:
         'lost_force_N': 0.3,             # and lost below this for lost_time_s
         'lost_time_s': 1.5,
         'safety_force_N': None,          # None: limits.safety_force_N, else 3·cap (or 60 N)
+        'safety_torque_Nm': None,        # None: limits.safety_torque_Nm, else 2·torque cap
+        #                                  (or 5 N·m)
         'require_grasp_link': True,      # stop when no estimate arrives (else use HMG*)
-        'travel_margin': 1.2,            # done on travel at margin x the planned travel:
+        'relieve_after_done': True,      # done: back off while the force exceeds the cap
+        'travel_margin': 1.5,            # done on travel at margin x the planned travel:
         #                                  the estimate comes from the hand, which slides
         #                                  and rolls on the part (a stop ends it on the cap)
     }
@@ -114,6 +124,10 @@ class TaskController:
         safety = prm['safety_force_N'] if prm['safety_force_N'] is not None \
             else limits.get('safety_force_N', 3.0 * self.force_cap if self.force_cap else 60.0)
         self.safety_force = float(safety)
+        safety_m = prm['safety_torque_Nm'] if prm['safety_torque_Nm'] is not None \
+            else limits.get('safety_torque_Nm', 2.0 * self.torque_cap if self.torque_cap
+                            else 5.0)
+        self.safety_torque = float(safety_m)
         # task direction in T: linear velocity axis, else angular, else the force reference
         v_lin = (1.0 - self.Sf[:3]) * self.v_ref[:3]
         v_rot = (1.0 - self.Sf[3:]) * self.v_ref[3:]
@@ -155,16 +169,23 @@ class TaskController:
         v_t = self.Sf * self.K_inv * (self.f_ref - f_t) + (1.0 - self.Sf) * self.v_ref
         vel = 1.0 - self.Sf
         d = self.dir_t
-        if self.kind == 'linear' and self.force_cap:
-            f_task = float(f_t[:3] @ d)
+        near_end = bool(self.travel_goal) and self.travel >= prm['end_fraction'] * self.travel_goal
+        if self.kind == 'linear':
             speed = float(self.v_ref[:3] @ d)
-            slow = prm['cap_gain'] * (prm['cap_margin'] * self.force_cap - f_task)
-            v_t[:3] += (float(np.clip(slow, 0.0, speed)) - speed) * d
-        if self.kind == 'angular' and self.torque_cap:
-            m_task = float(f_t[3:] @ d)
+            target = speed * (prm['end_speed'] if near_end else 1.0)
+            if self.force_cap:
+                f_task = float(f_t[:3] @ d)
+                target = min(target, prm['cap_gain'] * (prm['cap_margin'] * self.force_cap
+                                                        - f_task))
+            v_t[:3] += (float(np.clip(target, 0.0, speed)) - speed) * d
+        if self.kind == 'angular':
             speed = float(self.v_ref[3:] @ d)
-            slow = prm['rot_gain'] * (prm['cap_margin'] * self.torque_cap - m_task)
-            v_t[3:] += (float(np.clip(slow, 0.0, speed)) - speed) * d
+            target = speed * (prm['end_speed'] if near_end else 1.0)
+            if self.torque_cap:
+                m_task = float(f_t[3:] @ d)
+                target = min(target, prm['rot_gain'] * (prm['cap_margin'] * self.torque_cap
+                                                        - m_task))
+            v_t[3:] += (float(np.clip(target, 0.0, speed)) - speed) * d
         # lateral compliance on the velocity-controlled axes, the task axis excluded
         f_lin = vel[:3] * f_t[:3]
         m = vel[3:] * f_t[3:]
@@ -172,8 +193,11 @@ class TaskController:
             f_lin = f_lin - float(f_lin @ d) * d
         if self.kind == 'angular':
             m = m - float(m @ d) * d
-        v_t[:3] += vel[:3] * (-prm['lateral_gain'] * _deadband(f_lin, prm['lateral_deadband_N']))
-        v_t[3:] += vel[3:] * (-prm['rot_gain'] * _deadband(m, prm['rot_deadband_Nm']))
+        # near the end of the travel the compliant motions slow down with the task motion
+        scale = prm['end_speed'] if near_end else 1.0
+        v_t[:3] += vel[:3] * (-prm['lateral_gain'] * scale
+                              * _deadband(f_lin, prm['lateral_deadband_N']))
+        v_t[3:] += vel[3:] * (-prm['rot_gain'] * scale * _deadband(m, prm['rot_deadband_Nm']))
         return v_t
 
     # -- status ------------------------------------------------------------------------
@@ -199,12 +223,39 @@ class TaskController:
         else:
             self.travel += float((world_M_hand.translation - last.translation) @ d_w)
 
+    def _relieve(self, inputs: TaskInputs, t: float) -> TaskOutputs:
+        """Done: come to rest at the braking limit (`a_brake`: an instant stop of a sliding
+        hand jolts the wrist sensor with the hand's inertia), except that a force above
+        the cap along the task direction (a position-controlled arm stops a little into a
+        stiff stop) backs the hand off along -d at `cap_gain` per N of excess, so the held
+        force settles at the cap. A stale wrench or grasp link stops at once."""
+        prm = self.params
+        if inputs.wrench_hand is None or inputs.grasp_link is None:
+            return self._status(self.limiter.stop(t), t, 0.0)
+        if not prm['relieve_after_done'] or self.kind != 'linear' or not self.force_cap:
+            rest = self.limiter.step(np.zeros(6), t)   # brake to rest, not a jolt
+            return self._status(self.ee_M_hand.action @ rest, t, 0.0)
+        hMg = inputs.grasp_link.hMg
+        f_t = self.hand_on_object_in_task(inputs.wrench_hand, hMg)
+        f_task = float(f_t[:3] @ self.dir_t)
+        excess = f_task - self.force_cap
+        if excess <= 0.0:
+            rest = self.limiter.step(np.zeros(6), t)
+            return self._status(self.ee_M_hand.action @ rest, t, f_task)
+        v_t = np.zeros(6)
+        v_t[:3] = -min(prm['cap_gain'] * excess, float(np.linalg.norm(self.v_ref[:3]))) \
+            * self.dir_t
+        v_h = self.limiter.step((hMg * self.gMt).action @ v_t, t)
+        return self._status(self.ee_M_hand.action @ v_h, t, f_task)
+
     # -- step --------------------------------------------------------------------------
     def step(self, inputs: TaskInputs, t: float) -> TaskOutputs:
         """One control step at time t (s)."""
         prm = self.params
         t = float(t)
-        if self.phase in ('done', 'failed'):
+        if self.phase == 'done':
+            return self._relieve(inputs, t)
+        if self.phase == 'failed':
             return self._status(self.limiter.stop(t), t, 0.0)
         if inputs.grasp_phase == 'failed':
             return self._finish('failed', 'grasp controller failed', t, 0.0)
@@ -239,12 +290,17 @@ class TaskController:
         m_task = float(f_t[3:] @ self.dir_t) if self.kind == 'angular' else 0.0
         self.peak_force_along_task = max(self.peak_force_along_task, f_task)
         f_norm = float(np.linalg.norm(f_t[:3]))
+        m_norm = float(np.linalg.norm(f_t[3:]))
         if f_norm > self.safety_force:
             return self._finish('failed', f'safety stop: |f| = {f_norm:.1f} N > '
                                           f'{self.safety_force:.1f} N', t, f_task)
+        if m_norm > self.safety_torque:
+            return self._finish('failed', f'safety stop: |m| = {m_norm:.2f} N·m > '
+                                          f'{self.safety_torque:.2f} N·m', t, f_task)
         if self.force_cap and self.kind != 'angular' and f_task >= self.force_cap:
-            return self._finish('done', f'force cap reached ({f_task:.1f} N >= '
-                                        f'{self.force_cap:.1f} N)', t, f_task)
+            self.phase = 'done'
+            self.reason = f'force cap reached ({f_task:.1f} N >= {self.force_cap:.1f} N)'
+            return self._relieve(inputs, t)
         if self.torque_cap and self.kind == 'angular' and m_task >= self.torque_cap:
             return self._finish('done', f'torque cap reached ({m_task:.2f} N·m)', t, m_task)
         if self.travel_goal and self.travel >= prm['travel_margin'] * self.travel_goal:

@@ -1,8 +1,8 @@
 """Online estimation of the grasp link HMG (001 §4.3.3, §6.2.1; 002 §V-B).
 
 The grasp link is never assumed: before contact it is the model's (believed object pose);
-when the grasp is made it is locked to the hand (`hMg_base`: the model's value with the
-contact translation put where the hand frame is, along the approach axis), and from then
+when the grasp is made it is locked to the hand (`hMg_base`: the model's rotation, the
+translation of HMG*: the part is where the grasp holds it), and from then
 on a rotation correction `delta` (rotation vector in hand axes, rad) is fused every step
 from three cues, each a measurement of the *current* misalignment:
 
@@ -250,12 +250,11 @@ class GraspLinkEstimator:
         return self._engaged
 
     def lock_from_model(self, hMg_model: pin.SE3) -> pin.SE3:
-        """The grasp link at the moment the grasp is made: the model's rotation and
-        lateral offset, with the approach-axis offset put at HMG* (the contact is at the
-        hand frame along its Z)."""
-        t = np.array(hMg_model.translation)
-        t[2] = self.hMg_star.translation[2]
-        return pin.SE3(np.array(hMg_model.rotation), t)
+        """The grasp link at the moment the grasp is made: the model's rotation, and the
+        translation of HMG*: the part is where the grasp holds it (the contact stopped the
+        hand along the approach; closed fingers centre the part; a palm stopped beside its
+        believed place by a face it met is not to be pulled on toward it)."""
+        return pin.SE3(np.array(hMg_model.rotation), np.array(self.hMg_star.translation))
 
     # -- cues --------------------------------------------------------------------------
     def _tactile_cue(self, tactile: Mapping[str, np.ndarray],
