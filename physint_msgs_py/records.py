@@ -18,6 +18,7 @@ HANDS = ('ideal', 'barrett', 'parallel_jaw')
 TASK_FRAME_PLACEMENTS = ('grasp_frame', 'joint_axis')
 PHASES = ('idle', 'reaching', 'grasping', 'interacting', 'done', 'failed')
 SENSOR_SETS = ('ft', 'ft_tactile')
+ARM_JOINTS = 7                 # joint_path rows: panda_joint1 ... panda_joint7 (rad)
 
 
 def _check_selection(values: list, where: str) -> None:
@@ -73,6 +74,7 @@ class TaskRequest(Record):
     hand: str = 'barrett'
     task_frame: str = 'grasp_frame'
     request_id: str = ''
+    goal: Optional[Frame] = None                # pick_place: world pose of O at the place
 
     def validate(self, where: str) -> None:
         if self.direction is not None:
@@ -123,9 +125,18 @@ class PhysicalInteractionTask(Record):
     task_frame_placement: str = 'grasp_frame'
     request_id: str = ''
     notes: list[str] = field(default_factory=list)
+    # pick_place (004): the selected grasp's arm joint path (rad; pick, lift, transfer,
+    # lower, place; one list of ARM_JOINTS values per waypoint), the world pose of O at
+    # the place, and the selection's per-candidate breakdown (SelectionResult.to_dict
+    # without the path). Empty / None for every other action.
+    joint_path: list[list[float]] = field(default_factory=list)
+    goal_frame: Optional[Frame] = None
+    selection: dict[str, Any] = field(default_factory=dict)
 
     def validate(self, where: str) -> None:
         check_choice(self.preshape, PRESHAPES, f'{where}.preshape')
+        for i, q in enumerate(self.joint_path):
+            check_len(q, ARM_JOINTS, f'{where}.joint_path[{i}]')
         check_choice(self.hand, HANDS, f'{where}.hand')
         check_choice(self.task_frame_placement, TASK_FRAME_PLACEMENTS,
                      f'{where}.task_frame_placement')

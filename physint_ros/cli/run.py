@@ -131,6 +131,9 @@ def node_argv(name: str, scenario: Scenario, args, extra: dict[str, list[str]]) 
             params.append(f'seed:={args.seed}')
     if name == 'grasp_controller':
         params.append(f'sensor_set:={args.sensor_set or scenario.sensor_set}')
+    if name == 'interaction_planner':      # pick_place plans the arm path from the base
+        base = [*scenario.robot.base_xyz, *scenario.robot.base_rpy]
+        params.append(f'robot_base:=[{", ".join(repr(float(v)) for v in base)}]')
     params += extra.get(name, [])
     for param in params:
         argv += ['-p', param]

@@ -7,20 +7,33 @@ Subscribes `physint/objects/models` (ObjectModels JSON, latched) and
 `done` with the planning time, or `failed` with the reason). A malformed or impossible
 request is logged and answered with a failed status; the node stays up. A request that
 arrives before the models is kept and planned when they come.
+
+Pick and place (action `pick_place`, or `lift` with a `goal`): the task-oriented grasp
+selection of 004 (core.pick_place) with the other object models as obstacles and the
+believed pose of the object from `physint/objects/<name>/pose` (the model's pose until
+one arrives); the plan carries the chosen grasp, the arm joint path, the goal and the
+per-candidate breakdown. No feasible candidate: a failed status with the breakdown.
 """
 from __future__ import annotations
 
 import time
 
+from geometry_msgs.msg import PoseStamped
+import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import String
 
+from physint_msgs_py.convert import se3_from_pose_msg
 from physint_msgs_py.records import ObjectModels, TaskRequest, TaskStatus
 from physint_msgs_py.strict import RecordError
 from physint_ros.core.object_model import object_model_from_dict, ObjectModelError
+from physint_ros.core.grasp_selection import GraspSelector
+from physint_ros.core.pick_place import is_pick_place, plan_pick_place, PickPlaceParams
 from physint_ros.core.planner import PLANNERS, plan, PlannerParams
+from physint_ros.core.se3 import se3_from_xyz_rpy
 from physint_ros.nodes.common import (check_startup_parameters, declare, non_negative, now_s,
-                                      one_of, positive, QOS_LATCHED, QOS_STATUS, run_node,
+                                      one_of, positive, QOS_LATCHED, QOS_STATE, QOS_STATUS,
+                                      run_node,
                                       string_msg, topic, validate_parameters)
 
 NODE_NAME = 'interaction_planner'
@@ -43,14 +56,20 @@ class InteractionPlanner(Node):
                 'v* about a rotational task DOF (rad/s)', minimum=0.0)
         declare(self, 'pregrasp_offset_m', defaults.pregrasp_offset_m,
                 'pre-grasp distance back along the approach (m)', minimum=0.0)
+        declare(self, 'robot_base', [0.0, 0.0, 0.5, 0.0, 0.0, 0.0],
+                'world pose of the arm base for pick_place: x y z roll pitch yaw (m, rad)')
+        declare(self, 'selection_seed', 0, 'seed of the grasp selection (IK seeds, RRT)')
         self._rules = {'planner': one_of(*PLANNERS), 'force_cap_N': positive,
                        'linear_speed': positive, 'angular_speed': positive,
-                       'pregrasp_offset_m': non_negative}
+                       'pregrasp_offset_m': non_negative, 'robot_base': _six_numbers}
         check_startup_parameters(self, self._rules)
         self.add_on_set_parameters_callback(
             lambda params: validate_parameters(self._rules, params))
 
         self._models: dict = {}
+        self._poses: dict = {}            # believed world_M_object from objects/<name>/pose
+        self._pose_subs: dict = {}
+        self._selector = None             # GraspSelector, built on the first pick_place
         self._pending: list[TaskRequest] = []
         self._plan_pub = self.create_publisher(String, topic('plan'), QOS_LATCHED)
         self._status_pub = self.create_publisher(String, topic('planner/status'), QOS_STATUS)
@@ -79,10 +98,18 @@ class InteractionPlanner(Node):
             self.get_logger().error(f'ignoring malformed objects/models: {err}')
             return
         self._models = models
+        for name in models:
+            if name not in self._pose_subs:
+                self._pose_subs[name] = self.create_subscription(
+                    PoseStamped, topic(f'objects/{name}/pose'),
+                    lambda msg, name=name: self._on_pose(name, msg), QOS_STATE)
         self.get_logger().info(f'object models: {", ".join(models)}')
         pending, self._pending = self._pending, []
         for request in pending:
             self._serve(request)
+
+    def _on_pose(self, name: str, msg: PoseStamped) -> None:
+        self._poses[name] = se3_from_pose_msg(msg.pose)
 
     def _on_request(self, msg: String) -> None:
         try:
@@ -107,6 +134,9 @@ class InteractionPlanner(Node):
             return
         hands_dir = self.get_parameter('hands_dir').value or None
         start = time.perf_counter()
+        if is_pick_place(request):
+            self._serve_pick_place(request, start)
+            return
         try:
             task = plan(model, request, hands_dir, planner=self.get_parameter('planner').value,
                         params=self._params())
@@ -121,10 +151,42 @@ class InteractionPlanner(Node):
             phase='done', reason=reason, request_id=request.request_id, stamp=now_s(self))))
         self.get_logger().info(f'{request.request_id or "request"}: {reason}')
 
+    def _serve_pick_place(self, request: TaskRequest, start: float) -> None:
+        base = [float(v) for v in self.get_parameter('robot_base').value]
+        try:
+            if self._selector is None:
+                self._selector = GraspSelector()
+            task, result = plan_pick_place(
+                self._models, request, self._selector,
+                rng=np.random.default_rng(self.get_parameter('selection_seed').value),
+                world_M_object=self._poses.get(request.object),
+                world_M_base=se3_from_xyz_rpy(base[:3], base[3:]),
+                params=PickPlaceParams(
+                    pregrasp_offset_m=self.get_parameter('pregrasp_offset_m').value,
+                    contact_force_N=self.get_parameter('force_cap_N').value))
+        except ValueError as err:   # PickPlaceError (with the breakdown), RecordError
+            self._fail(request.request_id, str(err))
+            return
+        elapsed_ms = (time.perf_counter() - start) * 1e3
+        self._plan_pub.publish(string_msg(task))
+        counts = ', '.join(f'{k} {v}' for k, v in result.breakdown().items() if v)
+        reason = (f'planned {task.object} pick_place: grasp {result.grasp.label} '
+                  f'({task.hand_posture}), {len(task.joint_path)} waypoints, candidates '
+                  f'{counts}, in {elapsed_ms:.0f} ms')
+        self._status_pub.publish(string_msg(TaskStatus(
+            phase='done', reason=reason, request_id=request.request_id, stamp=now_s(self))))
+        self.get_logger().info(f'{request.request_id or "request"}: {reason}')
+
     def _fail(self, request_id: str, reason: str) -> None:
         self.get_logger().error(f'{request_id or "request"} failed: {reason}')
         self._status_pub.publish(string_msg(TaskStatus(
             phase='failed', reason=reason, request_id=request_id, stamp=now_s(self))))
+
+
+def _six_numbers(value) -> str | None:
+    if len(value) != 6:
+        return f'expected 6 numbers (x y z roll pitch yaw), got {list(value)!r}'
+    return None
 
 
 def main(args=None):
