@@ -44,8 +44,8 @@ def planned(scenario, selector):
 
 
 def _request(**changes) -> TaskRequest:
-    base = {'version': TaskRequest.VERSION, 'object': 'gs_tee_object', 'part': 'stem',
-            'action': 'pick_place', 'goal': {'xyz': [0.5, 0.25, 0.514],
+    base = {'version': TaskRequest.VERSION, 'object': 'pp_block', 'part': 'block',
+            'action': 'pick_place', 'goal': {'xyz': [0.5, 0.25, 0.56],
                                              'R': [[0, -1, 0], [1, 0, 0], [0, 0, 1]]}}
     base.update(changes)
     return TaskRequest.from_dict({k: v for k, v in base.items() if v is not None})
@@ -77,9 +77,10 @@ def test_old_json_still_decodes_and_new_fields_round_trip(planned):
 def test_plan_carries_the_selected_grasp_path_and_goal(planned, scenario, selector):
     task, result = planned
     grasp = result.grasp
-    assert task.action == 'pick_place' and task.object == 'gs_tee_object'
+    assert task.action == 'pick_place' and task.object == 'pp_block'
     assert task.hand_posture == grasp.posture and task.part == grasp.part
-    assert task.hand_joint_targets == result.hand_joint_targets
+    assert set(task.hand_joint_targets) == set(result.hand_joint_targets)
+    assert all(v == 0.0 for v in task.hand_joint_targets.values())   # open preshape
     assert task.Sc == [1] * 6 and task.Sf == [0] * 6
     assert np.allclose(task.HMG_star.to_se3().homogeneous, np.eye(4))
     assert np.allclose(task.grasp_frame.to_se3().homogeneous, grasp.oMh.homogeneous)
@@ -92,7 +93,7 @@ def test_plan_carries_the_selected_grasp_path_and_goal(planned, scenario, select
     # the path's ends hold the grasp at the pick and put O at the goal (forward kinematics)
     world_M_base = scenario.robot.world_M_base
     oMe = grasp.oMe(selector.hand.posture_eMh(grasp.posture))
-    for q, world_M_o in ((task.joint_path[0], scenario.object('gs_tee_object').model
+    for q, world_M_o in ((task.joint_path[0], scenario.object('pp_block').model
                           .world_M_object()), (task.joint_path[-1], task.goal_frame.to_se3())):
         err = pin.log6((world_M_base * selector.ik.pose(np.array(q)) * oMe.inverse())
                        .actInv(world_M_o)).vector
@@ -108,7 +109,7 @@ def test_requests_without_goal_or_without_feasible_grasp_are_errors(scenario, se
     with pytest.raises(PickPlaceError, match='needs a goal'):
         plan_pick_place(scenario.models, _request(goal=None), selector,
                         rng=np.random.default_rng(0))
-    far = Frame.from_se3(se3_from_xyz_rpy([2.0, 0.0, 0.514], [0, 0, 0]))
+    far = Frame.from_se3(se3_from_xyz_rpy([2.0, 0.0, 0.56], [0, 0, 0]))
     with pytest.raises(PickPlaceSelectionError, match='no feasible candidate') as info:
         plan_pick_place(scenario.models, _request(goal=far.to_dict()), selector,
                         rng=np.random.default_rng(0))
@@ -151,7 +152,7 @@ def test_planner_node_answers_pick_place_with_a_latched_plan(graph, servers):
     pub.publish(String(data=_request(goal=None, request_id='no-goal').to_json()))
     assert answer('no-goal').phase == 'failed'
     assert 'needs a goal' in answer('no-goal').reason
-    far = Frame.from_se3(se3_from_xyz_rpy([2.0, 0.0, 0.514], [0, 0, 0])).to_dict()
+    far = Frame.from_se3(se3_from_xyz_rpy([2.0, 0.0, 0.56], [0, 0, 0])).to_dict()
     pub.publish(String(data=_request(goal=far, request_id='far').to_json()))
     status = answer('far')
     assert status.phase == 'failed' and 'no feasible candidate' in status.reason
@@ -170,6 +171,6 @@ def test_planner_node_answers_pick_place_with_a_latched_plan(graph, servers):
     assert task.request_id == 'pp-1' and task.action == 'pick_place'
     assert len(task.joint_path) > 2 and all(len(q) == 7 for q in task.joint_path)
     assert task.goal_frame is not None
-    np.testing.assert_allclose(task.goal_frame.xyz, [0.5, 0.25, 0.514])
+    np.testing.assert_allclose(task.goal_frame.xyz, [0.5, 0.25, 0.56])
     assert task.Sc == [1] * 6 and task.selection['breakdown']['ok'] >= 1
     assert task.hand_posture in ('cylindrical_power', 'cylindrical_precision')

@@ -44,7 +44,9 @@ class PickPlaceError(ValueError):
 class PickPlaceParams:
     """Numbers of the pick-and-place task (SI units)."""
 
-    pregrasp_offset_m: float = 0.10        # 000 §V-A: 100 mm back along the approach
+    pregrasp_offset_m: float = 0.15        # back along the approach: 000 §V-A has 100 mm;
+                                           # the Barrett power preshape's fingertips reach
+                                           # ~8 cm past H, so 15 mm more clears a standing part
     contact_force_N: float = 15.0          # unexpected contact during the transport (N)
     torque_cap_Nm: float = 3.0             # ... and torque (N m, at the sensor)
     stiffness: tuple[float, ...] = (500.0, 500.0, 500.0, 20.0, 20.0, 20.0)
@@ -52,6 +54,12 @@ class PickPlaceParams:
     timeout_base_s: float = 20.0
     timeout_factor: float = 3.0
     lift_m: float = 0.05                   # Retreat at pick and place (m, world +Z)
+    # Measured in the lockstep loop (test_lockstep_pick_place): with the posture's own
+    # preshape (cylindrical power prox 0.3 / dist 0.2) the tips of the emulated Barrett
+    # land on top of a standing 2.8 cm part ("contact on approach" 11 cm short of the
+    # grasp); with the fingers straight (every joint 0: a 3.3 cm gap between f3 and f1/f2)
+    # the part slides in and the hand reaches the selected grasp. True: preshape open.
+    open_preshape: bool = True
 
 
 def is_pick_place(request: TaskRequest) -> bool:
@@ -111,7 +119,8 @@ def task_from_selection(request: TaskRequest, model: ObjectModel, result: Select
     return PhysicalInteractionTask(
         object=model.name, part=part, part_class='liftable', action='pick_place',
         preshape=preshape, hand=request.hand, hand_posture=cand.posture,
-        hand_joint_targets={k: float(v) for k, v in result.hand_joint_targets.items()},
+        hand_joint_targets={k: 0.0 if params.open_preshape else float(v)
+                            for k, v in result.hand_joint_targets.items()},
         hand_frame=_frame(eMh), grasp_frame=_frame(oMg), HMG_star=eye, Sc=[1] * 6,
         task_frame=_frame(oMg), v_ref=[0.0] * 6, f_ref=[0.0] * 6, Sf=[0] * 6,
         stiffness=[float(v) for v in params.stiffness],

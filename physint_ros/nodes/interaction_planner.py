@@ -161,9 +161,7 @@ class InteractionPlanner(Node):
                 rng=np.random.default_rng(self.get_parameter('selection_seed').value),
                 world_M_object=self._poses.get(request.object),
                 world_M_base=se3_from_xyz_rpy(base[:3], base[3:]),
-                params=PickPlaceParams(
-                    pregrasp_offset_m=self.get_parameter('pregrasp_offset_m').value,
-                    contact_force_N=self.get_parameter('force_cap_N').value))
+                params=PickPlaceParams(contact_force_N=self.get_parameter('force_cap_N').value))
         except ValueError as err:   # PickPlaceError (with the breakdown), RecordError
             self._fail(request.request_id, str(err))
             return

@@ -34,8 +34,10 @@ from physint_msgs_py.records import PhysicalInteractionTask
 from physint_ros.core.control.ft import FTConditioner
 from physint_ros.core.control.grasp_controller import GraspController, GraspInputs
 from physint_ros.core.control.task_controller import TaskController, TaskInputs
+from physint_ros.core.control.transport import TransportController
 from physint_ros.core.estimation.grasp_link import GraspLinkEstimator, GraspLinkInputs
 from physint_ros.core.object_model import ObjectModel
+from physint_ros.core.scenario import PoseGoal
 from physint_ros.sim.emulator import Commands, Emulator, EmulatorConfig, TwistCommand
 from physint_ros.sim.scene import build_scene, FINGERS
 
@@ -53,6 +55,8 @@ class SuccessSpec:
     force_cap: bool = True
     reach_fraction: float = 0.9
     max_overshoot: float = 0.2
+    pose_goal: PoseGoal | None = None      # pick_place: O within its tolerances of the goal
+    undisturbed_m: float = 0.005           # pick_place: other free bodies moved at most this
 
 
 def believed_pose(world_M_object: pin.SE3, rotation_deg: float, translation_m: float,
@@ -139,7 +143,14 @@ class Lockstep:
         self.grasp = GraspController(plan, {'postures': hand_cfg.postures},
                                      **{'use_tactile': sensor_set == 'ft_tactile',
                                         **dict(grasp_params or {})})
-        self.task = TaskController(plan, self.ee_M_sensor, **dict(task_params or {}))
+        # A plan with a joint path (pick_place) runs the transport as its task phase; the
+        # grasp controller reaches and closes on the selected grasp as for any plan.
+        if plan.joint_path:
+            self.task = TransportController(plan, scene.world_M_base, self.ee_M_sensor,
+                                            **dict(task_params or {}))
+        else:
+            self.task = TaskController(plan, self.ee_M_sensor, **dict(task_params or {}))
+        self.free0 = {name: self.emu.body_pose(name) for name in scene.free_bodies}
         self.h_M_s = self.e_M_h.actInv(self.ee_M_sensor)
         joint = self.success.joint
         self.q0 = self.emu.object_joint_positions().get(joint) if joint else None
@@ -210,7 +221,7 @@ class Lockstep:
         self.phase = phase
         cmd = Commands(twists={'grasp': TwistCommand(g_out.twist_ee, 'ee', t),
                                'task': TwistCommand(t_out.twist_ee, 'ee', t)},
-                       hand=g_out.finger_targets)
+                       hand=getattr(t_out, 'finger_targets', None) or g_out.finger_targets)
         self.sensors = self.emu.step(cmd)
         self.k += 1
 
@@ -277,9 +288,15 @@ class Lockstep:
             checks['force_cap_reached'] = bool(peak['force_task'] >= crit.reach_fraction * cap)
             checks['force_cap_not_exceeded'] = bool(
                 peak['force_task'] <= (1 + crit.max_overshoot) * cap)
+        pose_result = {}
+        if crit.pose_goal is not None:
+            pose_result = self._pose_goal_result(crit)
+            checks['pose_goal'] = pose_result['pose_goal_met']
+            checks['no_unexpected_contact'] = bool(
+                task.phase == 'done' and not pose_result['disturbed'])
         final_phase = task.phase if task.phase in ('done', 'failed') else self.phase
         state = self.state
-        return {
+        return {**pose_result,
             'success': bool(all(checks.values())),
             'reason': self.reason,
             'checks': checks,
@@ -314,6 +331,32 @@ class Lockstep:
         }
 
 
+    def _pose_goal_result(self, crit: SuccessSpec) -> dict:
+        """Ground truth of a pose goal: O's error to the goal (m, deg), and which other
+        free bodies moved (an obstacle knocked is a collision)."""
+        goal = crit.pose_goal
+        model = next(m for m in self.emu.scene.objects if m.name == goal.object)
+        world_M_o = self.emu.body_pose(f'{model.name}/{model.root}')
+        error = goal.world_M_goal.actInv(world_M_o)
+        err_m = float(np.linalg.norm(error.translation))
+        err_deg = float(np.degrees(np.linalg.norm(pin.log3(error.rotation))))
+        disturbed = {}
+        for name, M0 in self.free0.items():
+            if name.split('/')[0] == goal.object:
+                continue
+            moved = float(np.linalg.norm(self.emu.body_pose(name).translation -
+                                         M0.translation))
+            if moved > crit.undisturbed_m:
+                disturbed[name] = moved
+        return {'pose_goal_met': bool(err_m <= goal.position_tol_m and
+                                      err_deg <= goal.rotation_tol_deg),
+                'placement_error_m': err_m, 'placement_error_deg': err_deg,
+                'object_final_xyz': [float(v) for v in world_M_o.translation],
+                'disturbed': disturbed,
+                'peak_contact_force_N': float(getattr(self.task, 'peak_contact_force', 0.0)),
+                'task_stage': getattr(self.task, 'stage', '')}
+
+
 def run_scenario_lockstep(plan: PhysicalInteractionTask,
                           objects: Sequence[str | ObjectModel], **kw) -> dict:
     """Run `plan` against the emulator in lockstep and score it on ground truth.
@@ -338,6 +381,7 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
                        world_M_base: pin.SE3 | None = None, **kw) -> dict:
     """Load a scenario (config/scenarios/), plan its request, run it in lockstep.
     `world_M_base` overrides the scenario's robot base pose."""
+    from physint_ros.core.pick_place import is_pick_place, plan_pick_place
     from physint_ros.core.planner import plan as make_plan
     from physint_ros.core.scenario import load_scenario
 
@@ -346,18 +390,23 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
     if len(steps) != 1:
         raise ValueError(f'{sc.source}: lockstep runs one-step scenarios, got {len(steps)}')
     step = steps[0]
+    base = sc.robot.world_M_base if world_M_base is None else world_M_base
     if isinstance(step, PhysicalInteractionTask):
         plan = step
+    elif is_pick_place(step):
+        plan, _ = plan_pick_place(sc.models, step, _selector(), rng=np.random.default_rng(seed),
+                                  world_M_base=base)
     else:
         plan = make_plan(sc.object(step.object).model, step)
     err = sc.perception_error
     crit = sc.success
     fc = crit.force_cap
     success = SuccessSpec(crit.joint, crit.at_least, fc is not None,
-                          fc.reach_fraction if fc else 0.9, fc.max_overshoot if fc else 0.2)
+                          fc.reach_fraction if fc else 0.9, fc.max_overshoot if fc else 0.2,
+                          crit.pose_goal)
     return run_scenario_lockstep(
         plan, sc.models,
-        world_M_base=sc.robot.world_M_base if world_M_base is None else world_M_base,
+        world_M_base=base,
         q_arm0=sc.robot.joints,
         perception_error={'rotation_deg': err.rotation_deg if rotation_deg is None
                           else rotation_deg,
@@ -366,6 +415,17 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
         seed=seed, timeout_s=sc.timeout_s if timeout_s is None else timeout_s,
         success=success,
         sensor_set=sensor_set or sc.sensor_set, **kw)
+
+
+_SELECTOR = []
+
+
+def _selector():
+    """One GraspSelector per process (building it loads the arm and hand models)."""
+    if not _SELECTOR:
+        from physint_ros.core.grasp_selection import GraspSelector
+        _SELECTOR.append(GraspSelector())
+    return _SELECTOR[0]
 
 
 def summary(result: Mapping[str, Any]) -> dict:
