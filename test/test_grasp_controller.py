@@ -238,3 +238,48 @@ def test_unknown_posture_and_params_are_rejected(barrett):
         GraspController(make_plan(posture='no_such'), barrett)
     with pytest.raises(ValueError, match='unknown parameters'):
         GraspController(make_plan(), barrett, gian=1.0)
+
+
+class SpikeHand(KinematicHand):
+    """The kinematic hand with an extra force along the flange's -Z between t0 and t1:
+    the inertial spike of a watchdog stop (short) or a collision (held)."""
+
+    def __init__(self, *args, spike_N, t0, t1, **kw):
+        super().__init__(*args, **kw)
+        self.spike_N, self.t0, self.t1, self.t = spike_N, t0, t1, 0.0
+
+    def wrench(self):
+        w = super().wrench()
+        if self.t0 <= self.t < self.t1:
+            w[2] -= self.spike_N
+        return w
+
+
+def _reach_with_spike(barrett, duration_s):
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett)
+    hand = SpikeHand(plan, start_pose(), surface_z=1.0, spike_N=20.0, t0=0.5,
+                     t1=0.5 + duration_s)
+    t, out = 0.0, None
+    while t < 1.0:
+        hand.t = t
+        out = ctrl.step(hand.inputs(), t)
+        hand.world_M_ee = integrate(hand.world_M_ee, out.twist_ee, DT)
+        hand.follow(out.finger_targets, DT)
+        t += DT
+        if out.phase == 'failed':
+            break
+    return out
+
+
+def test_a_short_inertial_spike_while_reaching_is_not_a_collision(barrett):
+    """18 N for 8 ms is what a watchdog stop at 0.15 m/s reads (measured in the
+    emulator); 20 N for 10 ms must not end the reach."""
+    out = _reach_with_spike(barrett, 0.010)
+    assert out.phase == 'reaching', out.reason
+
+
+def test_a_held_collision_while_reaching_fails(barrett):
+    out = _reach_with_spike(barrett, 0.2)
+    assert out.phase == 'failed'
+    assert out.reason.startswith('unexpected contact while reaching (20.')

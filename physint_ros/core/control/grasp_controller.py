@@ -128,7 +128,9 @@ class GraspController:
         'blocked_time_s': 0.3,           # lateral contact without motion = goal blocked
         'stall_window_s': 1.0,           # no progress for this long ...
         'stall_tol_factor': 3.0,         # ... within this x the tolerance = arrived
-        'reach_collision_force_N': 15.0, # unexpected contact before the pre-grasp
+        'reach_collision_force_N': 15.0, # unexpected contact before the pre-grasp ...
+        'reach_collision_persist_s': 0.03,  # ... held this long: the inertial spike of a
+                                            # watchdog stop at 0.15 m/s is 18 N for 8 ms
         'close_speed': 1.0,              # finger closing rate (rad/s)
         'tactile_contact_kpa': 5.0,      # a pad taxel above this = finger contact
         'squeeze_rad': 0.08,             # extra closing past the contact (grip force)
@@ -176,6 +178,7 @@ class GraspController:
         self._targets = dict(self.preshape)
         self._settle_since: float | None = None
         self._touch_since: float | None = None
+        self._collision_since: float | None = None
         self._progress: deque = deque()
         self._err_hist: deque = deque()
         self.h_M_s = self.ee_M_hand.actInv(ee_M_sensor)
@@ -347,8 +350,14 @@ class GraspController:
         if t - self._t_phase > prm['reach_timeout_s']:
             self._set_phase('failed', t, f'reach timeout after {prm["reach_timeout_s"]} s')
             return self._out(None, t, hMg_model)
-        if force > prm['reach_collision_force_N']:
-            self._set_phase('failed', t, f'unexpected contact while reaching ({force:.1f} N)')
+        if force <= prm['reach_collision_force_N']:
+            self._collision_since = None
+        elif self._collision_since is None:
+            self._collision_since = t
+        if self._collision_since is not None and \
+                t - self._collision_since >= prm['reach_collision_persist_s']:
+            self._set_phase('failed', t, f'unexpected contact while reaching ({force:.1f} N '
+                                         f'for {1e3 * (t - self._collision_since):.0f} ms)')
             return self._out(None, t, hMg_model)
         self.reason = ''
         f_env = _deadband(w_env_h[:3], prm['reach_deadband_N'])
