@@ -434,22 +434,23 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
 
 # --- believed poses ---------------------------------------------------------------------------
 def perturb_pose(world_M_object: pin.SE3, rotation_deg: float, translation_m: float,
-                 rng: np.random.Generator) -> pin.SE3:
-    """A believed pose: the true `world_M_object` composed with a random error whose
-    rotation angle (about a uniformly random axis through O) is at most `rotation_deg`
-    and whose translation (uniformly random direction, world axes) is at most
-    `translation_m` long. Zero bounds return the true pose; `rng` is the caller's."""
+                 rng: np.random.Generator, exact: bool = False) -> pin.SE3:
+    """A believed pose: the true `world_M_object` composed with an error, a rotation about
+    a uniformly random axis through O and a translation in a uniformly random direction
+    (world axes). Bounded (default): the angle is uniform in +-`rotation_deg` and the
+    length in [0, `translation_m`]; `exact`: exactly those magnitudes (the lockstep tests'
+    "3 deg / 1 cm"). Zero bounds return the true pose; `rng` is the caller's."""
     if rotation_deg < 0 or translation_m < 0:
         raise ValueError(f'perturb_pose: bounds must be >= 0, got {rotation_deg}, '
                          f'{translation_m}')
     axis = rng.normal(size=3)
     axis /= max(np.linalg.norm(axis), 1e-12)
-    angle = math.radians(rotation_deg) * rng.uniform(-1.0, 1.0)
     direction = rng.normal(size=3)
     direction /= max(np.linalg.norm(direction), 1e-12)
-    offset = direction * translation_m * rng.uniform(0.0, 1.0)
-    world_R = pin.exp3(axis * angle) @ world_M_object.rotation
-    return pin.SE3(world_R, world_M_object.translation + offset)
+    angle = math.radians(rotation_deg) * (1.0 if exact else rng.uniform(-1.0, 1.0))
+    length = translation_m * (1.0 if exact else rng.uniform(0.0, 1.0))
+    return pin.SE3(pin.exp3(axis * angle) @ world_M_object.rotation,
+                   world_M_object.translation + length * direction)
 
 
 # --- judging ---------------------------------------------------------------------------------

@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 from dataclasses import dataclass
 import json
-import math
 import sys
 import time
 from typing import Any, Mapping, Sequence
@@ -37,7 +36,7 @@ from physint_ros.core.control.task_controller import TaskController, TaskInputs
 from physint_ros.core.control.transport import TransportController
 from physint_ros.core.estimation.grasp_link import GraspLinkEstimator, GraspLinkInputs
 from physint_ros.core.object_model import ObjectModel
-from physint_ros.core.scenario import PoseGoal
+from physint_ros.core.scenario import perturb_pose, PoseGoal
 from physint_ros.sim.emulator import Commands, Emulator, EmulatorConfig, TwistCommand
 from physint_ros.sim.scene import build_scene, FINGERS
 
@@ -57,21 +56,6 @@ class SuccessSpec:
     max_overshoot: float = 0.2
     pose_goal: PoseGoal | None = None      # pick_place: O within its tolerances of the goal
     undisturbed_m: float = 0.005           # pick_place: other free bodies moved at most this
-
-
-def believed_pose(world_M_object: pin.SE3, rotation_deg: float, translation_m: float,
-                  rng: np.random.Generator, exact: bool = True) -> pin.SE3:
-    """The true pose composed with an error: a rotation of `rotation_deg` about a random
-    axis through O and a translation of `translation_m` in a random world direction
-    (exact magnitudes; `exact=False` draws them uniformly up to the bounds)."""
-    axis = rng.normal(size=3)
-    axis /= max(np.linalg.norm(axis), 1e-12)
-    direction = rng.normal(size=3)
-    direction /= max(np.linalg.norm(direction), 1e-12)
-    angle = math.radians(rotation_deg) * (1.0 if exact else rng.uniform(-1.0, 1.0))
-    dist = translation_m * (1.0 if exact else rng.uniform(0.0, 1.0))
-    return pin.SE3(pin.exp3(axis * angle) @ world_M_object.rotation,
-                   world_M_object.translation + dist * direction)
 
 
 def _series_dict(rows: list[tuple], names: Sequence[str]) -> dict[str, list[float]]:
@@ -127,8 +111,8 @@ class Lockstep:
             raise ValueError(f'Lockstep: the plan is for object {plan.object!r}, the scene has '
                              f'{[m.name for m in scene.objects]}')
         self.world_M_object_true = model.world_M_object()
-        self.world_M_object = believed_pose(self.world_M_object_true, rot_deg, trans_m, rng,
-                                            exact_error)
+        self.world_M_object = perturb_pose(self.world_M_object_true, rot_deg, trans_m, rng,
+                                           exact=exact_error)
         hand_cfg = scene.hand
         self.ee_M_sensor = hand_cfg.ee_M_ft
         self.e_M_h = plan.hand_frame.to_se3()
