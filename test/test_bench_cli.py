@@ -36,9 +36,9 @@ def test_tabulate_counts_by_action_and_sensor_set():
 
     summary = bench.tabulate([
         result('door_handle turn', 'ft', True), result('door_handle turn', 'ft', False,
-                                                       'timeout: 40 s'),
+                                                       'timeout'),
         result('door_handle turn', 'ft_tactile', True),
-        result('button push', 'ft', False, 'timeout: 40 s')])
+        result('button push', 'ft', False, 'timeout')])
     cell = summary['by_action']['door_handle turn']['ft']
     assert (cell['success'], cell['trials'], cell['rate']) == (1, 2, 0.5)
     assert summary['by_action']['door_handle turn']['ft_tactile']['rate'] == 1.0
@@ -55,3 +55,13 @@ def test_unknown_scenario_is_a_one_line_error(capsys):
 
 def test_scenario_action_label():
     assert bench.scenario_action('door_handle_turn') == 'door_handle turn'
+
+
+def test_failure_reasons_group_by_failed_check_or_reason_without_numbers():
+    ended = {'success': False, 'final_phase': 'done', 'reason': 'force cap reached (15.7 N)',
+             'checks': {'task_done': True, 'joint_travel': False, 'force_cap_reached': True}}
+    assert bench.failure_reason(ended) == 'checks failed: joint_travel'
+    crashed = {'success': False, 'final_phase': 'failed', 'checks': {'task_done': False},
+               'reason': 'grasp failed: unexpected contact while reaching (17.3 N for 30 ms)'}
+    assert bench.failure_reason(crashed) == 'grasp failed'
+    assert bench.failure_reason({'success': True}) == ''

@@ -18,6 +18,7 @@ import argparse
 from collections import Counter, defaultdict
 from dataclasses import asdict, dataclass
 import json
+import re
 import subprocess
 import sys
 import time
@@ -109,6 +110,19 @@ def run_ros_trial(trial: Trial, timeout_s: float = 240.0) -> dict:
     return json.loads(lines[-1])
 
 
+def failure_reason(out: dict) -> str:
+    """Why a trial failed, as a label that groups: the scenario's failed success checks
+    when the run ended normally (e.g. `checks failed: joint_travel`), else the run's reason
+    without its numbers (`grasp controller failed`)."""
+    if out.get('success'):
+        return ''
+    failed = sorted(k for k, ok in (out.get('checks') or {}).items() if not ok)
+    if failed and out.get('final_phase', 'done') == 'done':
+        return 'checks failed: ' + ', '.join(failed)
+    reason = re.sub(r'\s*\([^)]*\d[^)]*\)', '', str(out.get('reason', '')))
+    return reason.split(':')[0].strip() or 'unknown'
+
+
 def run_trials(trials: Iterable[Trial], runner: Callable[[Trial], dict],
                progress: bool = True) -> list[TrialResult]:
     trials = list(trials)
@@ -127,7 +141,7 @@ def run_trials(trials: Iterable[Trial], runner: Callable[[Trial], dict],
         except Exception as err:  # a crashed trial is a failed trial, the bench goes on
             out = {'success': False, 'reason': f'{type(err).__name__}: {err}'}
         results.append(TrialResult(
-            trial, actions[trial.scenario], bool(out.get('success')), str(out.get('reason', '')),
+            trial, actions[trial.scenario], bool(out.get('success')), failure_reason(out),
             float(out.get('peak_force_N', 0.0) or 0.0), float(out.get('object_travel', 0.0) or 0.0),
             time.perf_counter() - t0))
         if progress:
@@ -145,7 +159,7 @@ def tabulate(results: Sequence[TrialResult]) -> dict:
         cell[0] += int(r.success)
         cell[1] += 1
         if not r.success:
-            reasons[r.reason.split(':')[0]] += 1
+            reasons[r.reason] += 1
     return {'by_action': {a: {s: {'success': c[0], 'trials': c[1], 'rate': c[0] / c[1]}
                               for s, c in sets.items()} for a, sets in table.items()},
             'failures': dict(reasons.most_common())}
