@@ -89,10 +89,6 @@ def test_lockstep_reaches_and_closes_on_the_selected_grasp(plan, scenario):
     assert ls.task.stage == 'transport'
 
 
-@pytest.mark.xfail(strict=False, reason='measured: the Barrett grasp on the 2.8 cm block '
-                   'does not hold it (f3 pushes the block 1.6 cm into f1/f2 while closing; '
-                   'the transport monitor sees an 18 N change at the lift, and with a 40 N '
-                   'cap the block tips over in the hand)')
 def test_pick_place_lockstep_places_the_block_within_tolerance(plan, scenario):
     ls = Lockstep(plan, scenario.models, world_M_base=scenario.robot.world_M_base,
                   timeout_s=scenario.timeout_s,

@@ -13,16 +13,16 @@ description: pick the block off the table and place it past the pillar
 objects:
   - model: gs_table
   - model: pp_block
-    pose: {xyz: [0.55, -0.25, 0.56], rpy: [0, 0, 0]}
+    pose: {xyz: [0.55, -0.25, 0.57], rpy: [0, 0, 0]}
   - model: gs_pillar_a
 robot: {base: {xyz: [0, 0, 0.5], rpy: [0, 0, 0]}}
 request:
   object: pp_block
   part: block
   action: pick_place
-  goal: {xyz: [0.50, 0.25, 0.56], R: [[0, -1, 0], [1, 0, 0], [0, 0, 1]]}   # yaw +90 deg
+  goal: {xyz: [0.50, 0.25, 0.57], R: [[0, -1, 0], [1, 0, 0], [0, 0, 1]]}   # yaw +90 deg
 perception_error: {rotation_deg: 0, translation_m: 0}
 success:
-  pose_goal: {object: pp_block, xyz: [0.50, 0.25, 0.56], rpy: [0, 0, 1.5707963],
+  pose_goal: {object: pp_block, xyz: [0.50, 0.25, 0.57], rpy: [0, 0, 1.5707963],
               position_tol_m: 0.02, rotation_tol_deg: 10.0}
 timeout_s: 60

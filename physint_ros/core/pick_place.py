@@ -53,7 +53,11 @@ class PickPlaceParams:
     joint_speed: float = 0.5               # rad/s of the fastest joint: the timeout estimate
     timeout_base_s: float = 20.0
     timeout_factor: float = 3.0
-    lift_m: float = 0.05                   # Retreat at pick and place (m, world +Z)
+    lift_m: float = 0.10                   # Retreat at pick and place (m, world +Z);
+                                           # measured: with 0.05 the transfer carries the
+                                           # block's bottom ~2 cm over the table and the
+                                           # block, creeping ~1 cm down in the soft
+                                           # fingertip grip, touches it before the place
     # Measured in the lockstep loop (test_lockstep_pick_place): with the posture's own
     # preshape (cylindrical power prox 0.3 / dist 0.2) the tips of the emulated Barrett
     # land on top of a standing 2.8 cm part ("contact on approach" 11 cm short of the
