@@ -31,7 +31,8 @@ hand exerts along the task direction, the free DOF of the mechanism and what the
 limits), peak_force_constrained_N (|f| across the task direction: the DOFs the mechanism
 constrains), peak_torque_hand_Nm; object_joint, object_travel (largest |q - q0| of the
 success joint, ground truth from `sim/object_joints`, rad or m), object_travel_final;
-control_rate_hz (the lower of the two controllers' twist rates received here while the
+with a pose goal, placement_error_m / placement_error_deg (the object frame O's final
+error to the goal, ground truth from `sim/objects/<name>/pose`); control_rate_hz (the lower of the two controllers' twist rates received here while the
 task ran, per second of the graph's clock: simulated seconds by default) and
 control_rates_hz, control_rates_wall_hz (per wall second); emulator (real-time factor, step time, safety stop);
 domain_id, log_dir, plot, record, shutdown (how each child ended).
@@ -131,7 +132,7 @@ def node_argv(name: str, scenario: Scenario, args, extra: dict[str, list[str]]) 
             params.append(f'seed:={args.seed}')
     if name == 'grasp_controller':
         params.append(f'sensor_set:={args.sensor_set or scenario.sensor_set}')
-    if name == 'interaction_planner':      # pick_place plans the arm path from the base
+    if name in ('interaction_planner', 'task_controller'):   # pick_place: the arm path
         base = [*scenario.robot.base_xyz, *scenario.robot.base_rpy]
         params.append(f'robot_base:=[{", ".join(repr(float(v)) for v in base)}]')
     params += extra.get(name, [])
@@ -243,6 +244,7 @@ class Run:
         self.grasp_status = None
         self.emulator_status: dict | None = None
         self.object_joints: dict[str, float] = {}
+        self.joints_received = False
         self.object_poses: dict[str, Any] = {}
         self.wrench_received = False
         self.hMg = None
@@ -403,6 +405,7 @@ class Run:
             self.object_joints.update(joint_positions(msg))
         except ValueError:
             return
+        self.joints_received = True        # also a scene without moving joints (pick_place)
         if self.measuring:
             stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
             self.sim_span = (self.sim_span[0] if self.sim_span else stamp, stamp)
@@ -479,7 +482,7 @@ class Run:
         missing += [f'node {n}' for n in NODES if n not in names]
         if not self.models_received:
             missing.append('latched objects/models')
-        if not self.object_joints or self.emulator_status is None:
+        if not self.joints_received or self.emulator_status is None:
             missing.append('emulator streams (sim/object_joints, emulator/status)')
         if not self.wrench_received:
             missing.append('ft/wrench_compensated')
@@ -668,6 +671,16 @@ class Run:
             'shutdown': shutdown,
             'children': {c.name: c.pid for c in self.children},
         }
+        goal = sc.success.pose_goal
+        if goal is not None:
+            import numpy as np
+            import pinocchio as pin
+            final = self.object_poses.get(goal.object)
+            error = goal.world_M_goal.actInv(final) if final is not None else None
+            summary['placement_error_m'] = None if error is None else \
+                round(float(np.linalg.norm(error.translation)), 5)
+            summary['placement_error_deg'] = None if error is None else \
+                round(math.degrees(float(np.linalg.norm(pin.log3(error.rotation)))), 3)
         if self.args.plot:
             try:
                 fc = sc.success.force_cap

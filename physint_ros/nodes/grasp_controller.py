@@ -13,7 +13,9 @@ Owns three core objects (docs/control_api.md):
 stepped by a timer at `rate_hz` (the estimate goes out at `estimate_rate_hz`: encoding the
 JSON record costs about as much as a control step) once a plan is latched on `physint/plan`. Inputs:
 `ee_pose`, `hand/joint_states`, `tactile/<finger>`, the believed `objects/<name>/pose`
-and the task controller's `task/status`. A stale ee pose or object pose gives a zero
+and the task controller's `task/status`. Once the grasp is interacting, finger targets
+from the task controller on `task/hand_targets` (a pick_place transport releasing the
+part) replace the grasp controller's on `hand/command` until the next plan. A stale ee pose or object pose gives a zero
 twist; a stale wrench reaches the core as None (it holds still); malformed messages are
 logged and dropped.
 
@@ -121,6 +123,7 @@ class GraspControllerNode(Node):
         self._last_targets: dict[str, float] = {}
         self._last_targets_t = -1e9
         self._last_estimate = (-1e9, False)
+        self._task_fingers: dict[str, float] | None = None   # the transport's release
 
         self._twist_pub = self.create_publisher(TwistStamped, topic('grasp/twist'),
                                                 QOS_COMMAND)
@@ -143,6 +146,8 @@ class GraspControllerNode(Node):
                                      QOS_SENSOR)
         self.create_subscription(String, topic('task/status'), self._on_task_status,
                                  QOS_STATUS)
+        self.create_subscription(JointState, topic('task/hand_targets'),
+                                 self._on_task_fingers, QOS_COMMAND)
         self._timer = self.create_timer(1.0 / self._p['rate_hz'], self._on_timer)
         self.get_logger().info(f'waiting for a plan (rate {self._p["rate_hz"]:g} Hz, '
                                f'sensor set {self.get_parameter("sensor_set").value})')
@@ -193,6 +198,7 @@ class GraspControllerNode(Node):
         self._plan, self._grasp, self._estimator = plan, grasp, estimator
         self._grasp_phase = 'idle'
         self._task_status = None
+        self._task_fingers = None
         if self._object_sub is not None:
             self.destroy_subscription(self._object_sub)
         self._object = Latest()
@@ -252,6 +258,15 @@ class GraspControllerNode(Node):
                 status.request_id == self._plan.request_id:
             self._task_status = status
 
+    def _on_task_fingers(self, msg: JointState) -> None:
+        if self._plan is None or self._grasp_phase not in ('interacting', 'done'):
+            return                  # only a transport holding this plan's grasp releases it
+        try:
+            self._task_fingers = joint_positions(msg)
+        except ValueError as err:
+            self.get_logger().error(f'ignoring task/hand_targets: {err}',
+                                    throttle_duration_sec=1.0)
+
     # --- the control step --------------------------------------------------------------------
     def _on_timer(self) -> None:
         if self._plan is None:
@@ -288,7 +303,7 @@ class GraspControllerNode(Node):
             self._link_pub.publish(pose_stamped_msg(state.hMg, 'hand', t))
             self._estimate_pub.publish(string_msg(state.to_record(t)))
             self._last_estimate = (t, state.engaged)
-        self._publish_targets(out.finger_targets, t)
+        self._publish_targets(self._task_fingers or out.finger_targets, t)
         self._publish_status(TaskStatus(phase=out.phase, reason=out.reason,
                                         request_id=self._plan.request_id, stamp=t), t)
 

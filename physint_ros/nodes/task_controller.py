@@ -7,6 +7,12 @@ phase, TaskStatus JSON) and `ee_pose`. Outputs: `physint/task/twist` (TwistStamp
 `ee`) and `physint/task/status` (TaskStatus JSON: phase, reason, travel; phase changes at
 once, otherwise at `status_rate_hz`).
 
+A pick_place plan (one with a `joint_path`) is executed by the core TransportController
+instead (path following, lower, release, retreat; its default parameters, the arm base
+from `robot_base`); while it releases and after, its finger targets go out on
+`physint/task/hand_targets` (JointState), which the grasp controller then sends to the
+hand instead of its own.
+
 A stale ee pose or grasp status gives a zero twist without stepping the core; a stale
 wrench or grasp link reaches the core as None (it holds still, and its own timeouts
 decide a failure). The twist's header stamp is the stamp of the wrench sample the step
@@ -17,15 +23,19 @@ from __future__ import annotations
 from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 import numpy as np
 from rclpy.node import Node
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from physint_msgs_py.convert import se3_from_pose_msg, twist_stamped_msg, wrench_from_msg
 from physint_msgs_py.records import GraspLinkEstimate, PhysicalInteractionTask, TaskStatus
 from physint_ros.core.control.task_controller import TaskController, TaskInputs
+from physint_ros.core.control.transport import TransportController
 from physint_ros.core.estimation.grasp_link import GraspLinkState
 from physint_ros.core.hands import load_hand
+from physint_ros.core.se3 import se3_from_xyz_rpy
 from physint_ros.nodes.common import (check_startup_parameters, declare, declare_core_params,
-                                      decode_or_log, Latest, now_s, positive, QOS_COMMAND,
+                                      decode_or_log, joint_state_msg, Latest, now_s,
+                                      positive, QOS_COMMAND,
                                       QOS_LATCHED, QOS_SENSOR, QOS_STATUS, run_node, stamp_s,
                                       string_msg, topic, validate_parameters)
 
@@ -59,15 +69,21 @@ class TaskControllerNode(Node):
                 'pose when the plan does not name a hand', read_only=True)
         declare(self, 'hands_dir', '', 'folder of hand configs (empty: config/hands); the '
                 'same as the planner\'s', read_only=True)
+        declare(self, 'robot_base', [0.0, 0.0, 0.5, 0.0, 0.0, 0.0],
+                'world pose of the arm base for pick_place (the transport follows the '
+                'plan\'s joint path from it): x y z roll pitch yaw (m, rad)')
         self._task_params = declare_core_params(self, 'task', TaskController.DEFAULTS)
         self._rules = {name: positive for name in ('rate_hz', 'wrench_timeout_s',
                                                    'pose_timeout_s', 'grasp_link_timeout_s',
                                                    'grasp_status_timeout_s', 'status_rate_hz')}
+        self._rules['robot_base'] = _six_numbers
         check_startup_parameters(self, self._rules)
         self.add_on_set_parameters_callback(
             lambda params: validate_parameters(self._rules, params))
         self.add_post_set_parameters_callback(self._after_set)
         self._p = {name: self.get_parameter(name).value for name in self._rules}
+        self._last_fingers: dict[str, float] | None = None
+        self._last_fingers_t = -1e9
 
         self._ee = Latest()
         self._wrench = Latest()
@@ -80,6 +96,8 @@ class TaskControllerNode(Node):
 
         self._twist_pub = self.create_publisher(TwistStamped, topic('task/twist'), QOS_COMMAND)
         self._status_pub = self.create_publisher(String, topic('task/status'), QOS_STATUS)
+        self._fingers_pub = self.create_publisher(JointState, topic('task/hand_targets'),
+                                                  QOS_COMMAND)
         self.create_subscription(String, topic('plan'), self._on_plan, QOS_LATCHED)
         self.create_subscription(WrenchStamped, topic('ft/wrench_compensated'),
                                  self._on_wrench, QOS_SENSOR)
@@ -108,7 +126,12 @@ class TaskControllerNode(Node):
             hand_name = plan.hand if plan.hand != 'ideal' else self.get_parameter('hand').value
             ee_M_sensor = load_hand(hand_name,
                                     self.get_parameter('hands_dir').value or None).ft_sensor
-            task = TaskController(plan, ee_M_sensor, **self._task_params)
+            if plan.joint_path:
+                base = [float(v) for v in self.get_parameter('robot_base').value]
+                task = TransportController(plan, se3_from_xyz_rpy(base[:3], base[3:]),
+                                           ee_M_sensor)
+            else:
+                task = TaskController(plan, ee_M_sensor, **self._task_params)
         except (ValueError, FileNotFoundError) as err:
             self.get_logger().error(f'cannot execute plan {plan.request_id!r}: {err}')
             self._status_pub.publish(string_msg(TaskStatus(
@@ -119,9 +142,11 @@ class TaskControllerNode(Node):
         self._grasp_status = Latest()
         self._link = Latest()
         self._last_phase = ''
+        self._last_fingers, self._last_fingers_t = None, -1e9
+        what = f'transport along {len(task.waypoints)} waypoints' \
+            if isinstance(task, TransportController) else f'travel {task.travel_goal}'
         self.get_logger().info(f'plan {plan.request_id!r}: {plan.object}/{plan.part} '
-                               f'{plan.action}, force cap {task.force_cap} N, travel '
-                               f'{task.travel_goal}')
+                               f'{plan.action}, force cap {task.force_cap} N, {what}')
 
     def _on_wrench(self, msg: WrenchStamped) -> None:
         try:
@@ -171,11 +196,22 @@ class TaskControllerNode(Node):
         out = self._task.step(TaskInputs(wrench, link, grasp_status.phase, world_M_ee), t)
         stamp = self._wrench.stamp if wrench is not None else t
         self._twist_pub.publish(twist_stamped_msg(out.twist_ee, 'ee', stamp))
+        self._publish_fingers(getattr(out, 'finger_targets', None), t)
         status = out.status
         status.request_id = self._plan.request_id
         status.stamp = t
         status.travel = float(out.travel)
         self._publish_status(status, t)
+
+    def _publish_fingers(self, targets: dict[str, float] | None, t: float) -> None:
+        """The transport's release targets: at once when they change, else at the status
+        rate (the grasp controller keeps the last ones it got for the plan)."""
+        if not targets:
+            return
+        if targets != self._last_fingers or \
+                t - self._last_fingers_t >= 1.0 / self._p['status_rate_hz']:
+            self._fingers_pub.publish(joint_state_msg(targets, t))
+            self._last_fingers, self._last_fingers_t = dict(targets), t
 
     def _final_status(self, t: float) -> TaskStatus:
         return TaskStatus(phase=self._task.phase, reason=self._task.reason,
@@ -187,6 +223,12 @@ class TaskControllerNode(Node):
                 t - self._last_status_t >= 1.0 / self._p['status_rate_hz']:
             self._status_pub.publish(string_msg(status))
             self._last_phase, self._last_status_t = status.phase, t
+
+
+def _six_numbers(value) -> str | None:
+    if len(value) != 6:
+        return f'expected 6 numbers (x y z roll pitch yaw), got {list(value)!r}'
+    return None
 
 
 def main(args=None):

@@ -1,0 +1,60 @@
+"""End to end: `physint-run pick_place` as a subprocess (five node processes through DDS on
+a private domain): the planner selects the grasp and plans the arm path, the grasp
+controller reaches and closes, the task controller's transport follows the path, lowers,
+has the grasp controller release (task/hand_targets) and retreats; judged on the ground
+truth pose of the block (sim/objects/pp_block/pose) within 2 cm / 10 deg of the goal."""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+import time
+
+from ros_helpers import cli_env
+
+DOMAIN = 231                   # apart from the other files' ranges (1-99, 100-230)
+RUN_DEADLINE_S = 240.0
+
+
+def _node_processes(domain: int) -> list[int]:
+    """pids of the live physint node processes on `domain` (scans /proc)."""
+    out = []
+    for entry in os.listdir('/proc'):
+        if not entry.isdigit():
+            continue
+        try:
+            cmdline = Path(f'/proc/{entry}/cmdline').read_bytes()
+            if b'physint_ros.nodes.' not in cmdline:
+                continue
+            environ = Path(f'/proc/{entry}/environ').read_bytes().split(b'\0')
+            stat = Path(f'/proc/{entry}/stat').read_text()
+        except OSError:
+            continue
+        if stat[stat.rfind(')') + 2] != 'Z' and f'ROS_DOMAIN_ID={domain}'.encode() in environ:
+            out.append(int(entry))
+    return out
+
+
+def test_pick_place_succeeds_end_to_end(tmp_path):
+    start = time.monotonic()
+    # rtf 0.5: on 2 shared cores the controllers then get twice the CPU per simulated s
+    cmd = [sys.executable, '-m', 'physint_ros.cli.run', 'pick_place', '--rtf', '0.5',
+           '--domain-id', str(DOMAIN), '--log-dir', str(tmp_path / 'logs')]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=RUN_DEADLINE_S,
+                            env=cli_env(DOMAIN))
+    elapsed = time.monotonic() - start
+    lines = [ln for ln in result.stdout.strip().splitlines() if ln.strip()]
+    assert lines, ('physint-run printed nothing on stdout', result.stderr[-3000:])
+    summary = json.loads(lines[-1])
+    assert summary['success'], (summary, result.stderr[-3000:])
+    assert result.returncode == 0
+    assert summary['checks'] == {'task_done': True, 'pose_goal': True}
+    assert summary['placement_error_m'] <= 0.02
+    assert summary['placement_error_deg'] <= 10.0
+    assert 'placed' in summary['reason'] and 'retreated' in summary['reason']
+    assert summary['peak_force_N'] < 15.0             # no unexpected contact on the way
+    assert summary['duration_sim_s'] < 60.0 and elapsed < RUN_DEADLINE_S
+    assert _node_processes(DOMAIN) == []
+    assert all(how == 'exit 0' for how in summary['shutdown'].values()), summary['shutdown']
