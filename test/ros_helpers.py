@@ -81,3 +81,24 @@ def cli_env(domain: int) -> dict[str, str]:
     env = localhost_env(dict(os.environ), domain_id=domain)
     env['PYTHONUNBUFFERED'] = '1'
     return env
+
+
+def node_processes(domain: int) -> list[tuple[int, str]]:
+    """(pid, cmdline) of every live physint node process on `domain` (scans /proc)."""
+    out = []
+    for entry in os.listdir('/proc'):
+        if not entry.isdigit():
+            continue
+        try:
+            cmdline = Path(f'/proc/{entry}/cmdline').read_bytes().replace(b'\0', b' ')
+            if b'physint_ros.nodes.' not in cmdline:
+                continue
+            environ = Path(f'/proc/{entry}/environ').read_bytes().split(b'\0')
+            stat = Path(f'/proc/{entry}/stat').read_text()
+        except OSError:
+            continue
+        if stat[stat.rfind(')') + 2] == 'Z':
+            continue
+        if f'ROS_DOMAIN_ID={domain}'.encode() in environ:
+            out.append((int(entry), cmdline.decode(errors='replace')))
+    return out

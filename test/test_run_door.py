@@ -4,7 +4,6 @@ behind; Ctrl-C and a graph that never comes up also end with every child stopped
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 import signal
 import subprocess
@@ -13,34 +12,13 @@ import time
 
 import pytest
 
-from ros_helpers import cli_env, file_domain
+from ros_helpers import cli_env, file_domain, node_processes
 
 DOMAIN = file_domain(81, 17)           # 81-97, and +1, +2 for the Ctrl-C and start-up runs
 RUN_DEADLINE_S = 240.0
 SUMMARY_KEYS = {'success', 'reason', 'duration_s', 'phase_durations_s', 'peak_force_N',
                 'peak_force_constrained_N', 'peak_force_free_N', 'object_travel',
                 'control_rate_hz'}
-
-
-def _node_processes(domain: int) -> list[tuple[int, str]]:
-    """(pid, cmdline) of every live physint node process on `domain` (scans /proc)."""
-    out = []
-    for entry in os.listdir('/proc'):
-        if not entry.isdigit():
-            continue
-        try:
-            cmdline = Path(f'/proc/{entry}/cmdline').read_bytes().replace(b'\0', b' ')
-            if b'physint_ros.nodes.' not in cmdline:
-                continue
-            environ = Path(f'/proc/{entry}/environ').read_bytes().split(b'\0')
-            stat = Path(f'/proc/{entry}/stat').read_text()
-        except OSError:
-            continue
-        if stat[stat.rfind(')') + 2] == 'Z':
-            continue
-        if f'ROS_DOMAIN_ID={domain}'.encode() in environ:
-            out.append((int(entry), cmdline.decode(errors='replace')))
-    return out
 
 
 def _run(*args, domain=DOMAIN, timeout=RUN_DEADLINE_S):
@@ -91,7 +69,7 @@ def test_the_run_leaves_no_process_behind(door_run):
     for name, pid in summary['children'].items():
         assert not Path(f'/proc/{pid}').exists() or \
             b'physint_ros.nodes' not in Path(f'/proc/{pid}/cmdline').read_bytes(), name
-    assert _node_processes(DOMAIN) == []
+    assert node_processes(DOMAIN) == []
     assert all(how == 'exit 0' for how in summary['shutdown'].values()), summary['shutdown']
 
 
@@ -123,7 +101,7 @@ def test_ctrl_c_stops_every_child(tmp_path):
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=cli_env(domain))
     deadline = time.monotonic() + 90
-    while len(_node_processes(domain)) < 5:                     # all five are up
+    while len(node_processes(domain)) < 5:                     # all five are up
         assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
         time.sleep(0.1)
     proc.send_signal(signal.SIGINT)
@@ -131,7 +109,7 @@ def test_ctrl_c_stops_every_child(tmp_path):
     assert proc.returncode == 130, stderr[-2000:]
     summary = _summary(stdout)
     assert not summary['success']
-    assert _node_processes(domain) == []
+    assert node_processes(domain) == []
 
 
 def test_a_graph_that_does_not_come_up_fails_within_the_startup_deadline(tmp_path):
@@ -143,7 +121,7 @@ def test_a_graph_that_does_not_come_up_fails_within_the_startup_deadline(tmp_pat
     summary = _summary(result.stdout)
     assert 'graph not ready after 0.5 s' in summary['reason']
     assert time.monotonic() - start < 60
-    assert _node_processes(domain) == []
+    assert node_processes(domain) == []
 
 
 def test_a_bad_scenario_is_refused_before_starting_anything(tmp_path):

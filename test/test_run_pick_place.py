@@ -6,35 +6,14 @@ truth pose of the block (sim/objects/pp_block/pose) within 2 cm / 10 deg of the 
 from __future__ import annotations
 
 import json
-import os
-from pathlib import Path
 import subprocess
 import sys
 import time
 
-from ros_helpers import cli_env
+from ros_helpers import cli_env, node_processes
 
 DOMAIN = 231                   # apart from the other files' ranges (1-99, 100-230)
 RUN_DEADLINE_S = 240.0
-
-
-def _node_processes(domain: int) -> list[int]:
-    """pids of the live physint node processes on `domain` (scans /proc)."""
-    out = []
-    for entry in os.listdir('/proc'):
-        if not entry.isdigit():
-            continue
-        try:
-            cmdline = Path(f'/proc/{entry}/cmdline').read_bytes()
-            if b'physint_ros.nodes.' not in cmdline:
-                continue
-            environ = Path(f'/proc/{entry}/environ').read_bytes().split(b'\0')
-            stat = Path(f'/proc/{entry}/stat').read_text()
-        except OSError:
-            continue
-        if stat[stat.rfind(')') + 2] != 'Z' and f'ROS_DOMAIN_ID={domain}'.encode() in environ:
-            out.append(int(entry))
-    return out
 
 
 def test_pick_place_succeeds_end_to_end(tmp_path):
@@ -61,5 +40,5 @@ def test_pick_place_succeeds_end_to_end(tmp_path):
     assert summary['emulator']['stopped'] is False, summary['emulator']
     assert summary['peak_force_N'] < 40.0, summary['peak_force_N']
     assert summary['duration_sim_s'] < 60.0 and elapsed < RUN_DEADLINE_S
-    assert _node_processes(DOMAIN) == []
+    assert node_processes(DOMAIN) == []
     assert all(how == 'exit 0' for how in summary['shutdown'].values()), summary['shutdown']
