@@ -416,6 +416,23 @@ def scenario_from_dict(data: Any, source: Path | str = '<dict>',
                     str(data.get('description', '')), sensor_set, dict(data))
 
 
+def load_object_models(refs: Sequence[str], poses: Sequence[float] = ()) -> list[ObjectModel]:
+    """Object models by name (config/objects/) or path; `poses` is empty or 6 numbers
+    (x y z roll pitch yaw) per object overriding its world pose (the node parameter form).
+    Raises ValueError on a pose list of the wrong length, ObjectModelError on a bad model."""
+    if poses and len(poses) != 6 * len(refs):
+        raise ValueError(f'object poses: expected 6 numbers (x y z roll pitch yaw) per object '
+                         f'({6 * len(refs)}), got {len(poses)}')
+    models = []
+    for i, ref in enumerate(refs):
+        model = load_object_model(resolve_named('objects', ref))
+        if poses:
+            model = model.with_world_pose(se3_from_xyz_rpy(poses[6 * i:6 * i + 3],
+                                                           poses[6 * i + 3:6 * i + 6]))
+        models.append(model)
+    return models
+
+
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load a scenario by name (config/scenarios/<name>.yaml) or path; errors name the
     file and the field."""

@@ -20,13 +20,12 @@ from std_msgs.msg import String
 
 from physint_msgs_py.convert import pose_stamped_msg
 from physint_msgs_py.records import ObjectModels
-from physint_ros.core.object_model import load_object_model, ObjectModel, ObjectModelError
-from physint_ros.core.scenario import load_scenario, perturb_pose, ScenarioError
-from physint_ros.core.se3 import se3_from_xyz_rpy
+from physint_ros.core.object_model import ObjectModel, ObjectModelError
+from physint_ros.core.scenario import (load_object_models, load_scenario, perturb_pose,
+                                       ScenarioError)
 from physint_ros.nodes.common import (check_startup_parameters, declare, non_negative,
                                       now_s, positive, QOS_LATCHED, QOS_STATE, run_node,
                                       topic, validate_parameters)
-from physint_ros.resources import resolve_named
 
 NODE_NAME = 'object_model_server'
 
@@ -41,17 +40,7 @@ def load_configured_models(scenario: str, objects: list[str],
         return loaded.models, loaded
     if not objects:
         raise ValueError(f'{NODE_NAME}: set parameter "scenario" or "objects"')
-    if poses and len(poses) != 6 * len(objects):
-        raise ValueError(f'{NODE_NAME}: parameter poses: expected 6 numbers (x y z roll '
-                         f'pitch yaw) per object ({6 * len(objects)}), got {len(poses)}')
-    models = []
-    for i, ref in enumerate(objects):
-        model = load_object_model(resolve_named('objects', ref))
-        if poses:
-            xyz, rpy = poses[6 * i:6 * i + 3], poses[6 * i + 3:6 * i + 6]
-            model = model.with_world_pose(se3_from_xyz_rpy(xyz, rpy))
-        models.append(model)
-    return models, None
+    return load_object_models(objects, poses), None
 
 
 class ObjectModelServer(Node):

@@ -14,8 +14,8 @@ from typing import Sequence
 import numpy as np
 import pinocchio as pin
 
-from physint_ros.core.object_model import load_object_model, ObjectModel
-from physint_ros.core.se3 import se3_from_xyz_rpy
+from physint_ros.core.object_model import ObjectModel
+from physint_ros.core.scenario import load_object_models
 from physint_ros.resources import resolve_named
 from physint_ros.sim.scene import DEFAULT_BASE
 
@@ -47,16 +47,7 @@ def from_objects(objects: Sequence[str | Path], poses: Sequence[float] = (),
     """Objects by name or path; `poses` is empty or 6 numbers (x y z roll pitch yaw) per
     object overriding its world pose."""
     objects = [o for o in objects if str(o)]
-    if poses and len(poses) != 6 * len(objects):
-        raise ValueError(f'object poses: expected 6 numbers (x y z roll pitch yaw) per object '
-                         f'({6 * len(objects)}), got {len(poses)}')
-    models = []
-    for i, ref in enumerate(objects):
-        model = load_object_model(resolve_named('objects', ref))
-        if poses:
-            model = model.with_world_pose(se3_from_xyz_rpy(poses[6 * i:6 * i + 3],
-                                                           poses[6 * i + 3:6 * i + 6]))
-        models.append(model)
+    models = load_object_models(objects, poses)
     return SceneSetup(objects=models, world_M_base=world_M_base or DEFAULT_BASE,
                       q_arm0=None if q_arm0 is None else np.asarray(q_arm0, dtype=float),
                       source=', '.join(str(o) for o in objects) or '(no objects)')
