@@ -70,12 +70,20 @@ def _list(node, executor, args) -> int:
     return 0
 
 
-def _echo(node, executor, args) -> int:
-    from physint_ros.introspection import adapted_qos, get_message, message_to_yaml
+def _require_topic(node, executor, args) -> tuple[str, str] | None:
+    """(topic, type) of `args.topic` once the graph shows a publisher, else None after
+    saying so on stderr."""
     found = _resolve_topic(node, executor, args.topic, args.timeout)
     if found is None:
         print(f'error: topic {args.topic!r} not published within {args.timeout:g} s',
               file=sys.stderr)
+    return found
+
+
+def _echo(node, executor, args) -> int:
+    from physint_ros.introspection import adapted_qos, get_message, message_to_yaml
+    found = _require_topic(node, executor, args)
+    if found is None:
         return 1
     topic, type_name = found
     limit = 1 if args.once else args.n
@@ -99,10 +107,8 @@ def _echo(node, executor, args) -> int:
 
 def _hz(node, executor, args) -> int:
     from physint_ros.introspection import adapted_qos, get_message, RateStats
-    found = _resolve_topic(node, executor, args.topic, args.timeout)
+    found = _require_topic(node, executor, args)
     if found is None:
-        print(f'error: topic {args.topic!r} not published within {args.timeout:g} s',
-              file=sys.stderr)
         return 1
     topic, type_name = found
     stats = RateStats(args.window)
