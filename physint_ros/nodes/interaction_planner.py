@@ -188,7 +188,8 @@ def _six_numbers(value) -> str | None:
 
 
 def main(args=None):
-    return run_node(InteractionPlanner, args)
+    # Latency does not matter here: the standard executor (see object_model_server).
+    return run_node(InteractionPlanner, args, executor='single')
 
 
 if __name__ == '__main__':

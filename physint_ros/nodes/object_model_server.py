@@ -141,7 +141,9 @@ class ObjectModelServer(Node):
 
 
 def main(args=None):
-    return run_node(ObjectModelServer, args)
+    # Latency does not matter here: the standard executor, not the experimental
+    # EventsExecutor (one teardown hang seen in ~6 full test runs, not reproduced alone).
+    return run_node(ObjectModelServer, args, executor='single')
 
 
 if __name__ == '__main__':
