@@ -75,6 +75,8 @@ class TaskRequest(Record):
     task_frame: str = 'grasp_frame'
     request_id: str = ''
     goal: Optional[Frame] = None                # pick_place: world pose of O at the place
+    travel: Optional[float] = None              # planned joint travel (rad or m), capped by
+    #                                             the joint range (None: the whole range)
 
     def validate(self, where: str) -> None:
         if self.direction is not None:
@@ -85,6 +87,8 @@ class TaskRequest(Record):
             check_choice(self.sense, ('+', '-'), f'{where}.sense')
         check_choice(self.hand, HANDS, f'{where}.hand')
         check_choice(self.task_frame, TASK_FRAME_PLACEMENTS, f'{where}.task_frame')
+        if self.travel is not None and not self.travel > 0:
+            raise RecordError(f'{where}.travel: must be > 0 (rad or m), got {self.travel!r}')
 
 
 @dataclass
@@ -132,11 +136,19 @@ class PhysicalInteractionTask(Record):
     joint_path: list[list[float]] = field(default_factory=list)
     goal_frame: Optional[Frame] = None
     selection: dict[str, Any] = field(default_factory=dict)
+    # Whole-task feasibility (core.feasibility): the collision-checked arm joint path from
+    # the start configuration to the approved pre-grasp configuration (rad; the grasp
+    # controller reaches along it), and the check's summary (configurations at the
+    # pre-grasp, the grasp and the task samples, margins). Empty when not checked.
+    reach_path: list[list[float]] = field(default_factory=list)
+    feasibility: dict[str, Any] = field(default_factory=dict)
 
     def validate(self, where: str) -> None:
         check_choice(self.preshape, PRESHAPES, f'{where}.preshape')
         for i, q in enumerate(self.joint_path):
             check_len(q, ARM_JOINTS, f'{where}.joint_path[{i}]')
+        for i, q in enumerate(self.reach_path):
+            check_len(q, ARM_JOINTS, f'{where}.reach_path[{i}]')
         check_choice(self.hand, HANDS, f'{where}.hand')
         check_choice(self.task_frame_placement, TASK_FRAME_PLACEMENTS,
                      f'{where}.task_frame_placement')

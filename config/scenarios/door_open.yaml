@@ -8,7 +8,7 @@ description: push the office door open by its handle, following the hinge from f
 objects:
   - {model: office_door, pose: {xyz: [0.75, 0.30, 0.0], rpy: [0, 0, -1.5708]}}
 robot: {base: {xyz: [0, 0, 0.5], rpy: [0, 0, 0]}}
-request: {object: office_door, part: handle, action: push, sense: "+"}
+request: {object: office_door, part: handle, action: push, sense: "+", travel: 0.4}   # 23 deg: the 20 deg goal and a margin
 perception_error: {rotation_deg: 0, translation_m: 0}
 success: {joint: office_door/door, at_least: 0.349}
 timeout_s: 90

@@ -491,6 +491,10 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
         v_ref[:3] = (speed * (oRt.T @ task.t)).tolist()
 
     travel_joint = _travel(model, task, params, request.action, where)
+    if request.travel is not None and request.travel < travel_joint:
+        notes.append(f'planned travel {request.travel:g} from the request (the range allows '
+                     f'{travel_joint:g})')
+        travel_joint = float(request.travel)
     if rotational or request.action == 'lift' or task.dof is None or \
             task.dof_type == 'prismatic':
         travel = travel_joint

@@ -83,7 +83,9 @@ class Lockstep:
                  task_params: Mapping[str, Any] | None = None,
                  estimator_params: Mapping[str, Any] | None = None,
                  emulator_config: EmulatorConfig | None = None,
-                 record_every: int = 5):
+                 record_every: int = 5,
+                 feasibility: 'FeasibilityChecker | None' = None,
+                 others: Sequence[ObjectModel] = ()):
         self.wall0 = time.perf_counter()
         rng = np.random.default_rng(seed)
         if perception_error is None:
@@ -113,6 +115,17 @@ class Lockstep:
         self.world_M_object_true = model.world_M_object()
         self.world_M_object = perturb_pose(self.world_M_object_true, rot_deg, trans_m, rng,
                                            exact=exact_error)
+        self.rejected = ''
+        self.feasibility = None
+        if feasibility is not None and not plan.joint_path and not plan.reach_path:
+            # whole-task check on the believed pose, as the planner node does it
+            self.feasibility = feasibility.check(
+                plan, model, self.world_M_object, scene.world_M_base, scene.q_arm0,
+                others=[m for m in scene.objects if m.name != model.name])
+            if self.feasibility.feasible:
+                plan = self.plan = self.feasibility.plan
+            else:
+                self.rejected = self.feasibility.reason
         hand_cfg = scene.hand
         self.ee_M_sensor = hand_cfg.ee_M_ft
         self.e_M_h = plan.hand_frame.to_se3()
@@ -125,6 +138,7 @@ class Lockstep:
                                             ee_M_sensor=self.ee_M_sensor,
                                             pad_frames=self.pad_frames, **est_params)
         self.grasp = GraspController(plan, {'postures': hand_cfg.postures},
+                                     world_M_base=scene.world_M_base,
                                      **{'use_tactile': sensor_set == 'ft_tactile',
                                         **dict(grasp_params or {})})
         # A plan with a joint path (pick_place) runs the transport as its task phase; the
@@ -250,6 +264,10 @@ class Lockstep:
                               self.state.quality))
 
     def run(self) -> dict:
+        if self.rejected:            # the plan failed its whole-task check: nothing moves
+            self.end_t, self.reason, self.phase = self.sensors.t, \
+                f'plan rejected: {self.rejected}', 'failed'
+            return self.result()
         while not self.finished:
             if self.sensors.t >= self.timeout_s and self.end_t is None:
                 self.end_t = self.sensors.t
@@ -279,6 +297,8 @@ class Lockstep:
             checks['no_unexpected_contact'] = bool(
                 task.phase == 'done' and not pose_result['disturbed'])
         final_phase = task.phase if task.phase in ('done', 'failed') else self.phase
+        if self.rejected:
+            final_phase = 'failed'
         state = self.state
         return {**pose_result,
             'success': bool(all(checks.values())),
@@ -310,6 +330,8 @@ class Lockstep:
             if state is not None else [],
             'perception_error': dict(self.perception),
             'sensor_set': self.sensor_set,
+            'plan_rejected': self.rejected,
+            'feasibility': None if self.feasibility is None else self.feasibility.summary(),
             'wall_time_s': time.perf_counter() - self.wall0,
             'series': _series_dict(self.rows, self.SERIES),
         }
@@ -362,9 +384,12 @@ def run_scenario_lockstep(plan: PhysicalInteractionTask,
 def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
                        translation_m: float | None = None, seed: int = 0,
                        sensor_set: str | None = None, timeout_s: float | None = None,
-                       world_M_base: pin.SE3 | None = None, **kw) -> dict:
+                       world_M_base: pin.SE3 | None = None, check_feasibility: bool = True,
+                       **kw) -> dict:
     """Load a scenario (config/scenarios/), plan its request, run it in lockstep.
-    `world_M_base` overrides the scenario's robot base pose."""
+    `world_M_base` overrides the scenario's robot base pose; `check_feasibility` runs the
+    whole-task check (core.feasibility) on the believed pose before anything moves, as
+    the interaction planner node does (a rejected plan ends the run at t = 0)."""
     from physint_ros.core.pick_place import is_pick_place, plan_pick_place
     from physint_ros.core.planner import plan as make_plan
     from physint_ros.core.scenario import load_scenario
@@ -389,7 +414,7 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
                           fc.reach_fraction if fc else 0.9, fc.max_overshoot if fc else 0.2,
                           crit.pose_goal)
     return run_scenario_lockstep(
-        plan, sc.models,
+        plan, sc.models, feasibility=_checker() if check_feasibility else None,
         world_M_base=base,
         q_arm0=sc.robot.joints,
         perception_error={'rotation_deg': err.rotation_deg if rotation_deg is None
@@ -402,6 +427,15 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
 
 
 _SELECTOR = []
+_CHECKER = []
+
+
+def _checker():
+    """One FeasibilityChecker per process (building it loads the arm model)."""
+    if not _CHECKER:
+        from physint_ros.core.feasibility import FeasibilityChecker
+        _CHECKER.append(FeasibilityChecker())
+    return _CHECKER[0]
 
 
 def _selector():

@@ -7,7 +7,10 @@ about its origin, in hand axes; the origin moves on a straight line in the world
 rate-limited in the hand frame and sent to the flange as `v_E = EWH·v_H`.
 
 Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
-- reaching: to the pre-grasp (hand at OMP·HMG*⁻¹: G moved back along the approach axis),
+- reaching: first (`path`), with a plan whose whole-task check approved a reach path
+  (`plan.reach_path`, core.feasibility) and the arm base given, along that joint path's
+  flange poses (core.control.path_follow) to the approved pre-grasp configuration; then
+  to the pre-grasp (hand at OMP·HMG*⁻¹: G moved back along the approach axis),
   fingers preshaped; then along the approach axis to the grasp (`approach`), and on hook
   and one-finger preshapes a guarded overtravel until the F/T feels the part (`guarded`).
   Reaching uses the model grasp link from the believed object pose.
@@ -29,7 +32,9 @@ import pinocchio as pin
 
 from physint_msgs_py.records import PhysicalInteractionTask
 from physint_ros.core.control.limits import TwistLimiter, TwistLimits
+from physint_ros.core.control.path_follow import flange_waypoints, PathFollower
 from physint_ros.core.estimation.grasp_link import GraspLinkState
+from physint_ros.core.kinematics import ArmKinematics
 
 HOOK_LIKE = ('hook_power', 'hook_precision', 'one_finger_frontal', 'one_finger_precision')
 
@@ -140,10 +145,14 @@ class GraspController:
         'preshape_time_s': 0.0,          # minimum preshape time before the approach
         'close_targets': None,           # override of the posture's `close` targets
         'reach_timeout_s': 30.0, 'grasp_timeout_s': 6.0,
+        'path_gain': 3.0,                # λ of eq. 4 along the reach path (1/s)
+        'path_speed': 0.12,              # feed-forward along the reach path (m/s)
+        'path_resample_rad': 0.05,       # joint step between reach-path waypoints (rad)
     }
 
     def __init__(self, plan: PhysicalInteractionTask, hand: Any = None, *,
                  ee_M_sensor: pin.SE3 = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.03])),
+                 world_M_base: pin.SE3 | None = None, kin: ArmKinematics | None = None,
                  **params):
         unknown = set(params) - set(self.DEFAULTS)
         if unknown:
@@ -182,6 +191,13 @@ class GraspController:
         self._progress: deque = deque()
         self._err_hist: deque = deque()
         self.h_M_s = self.ee_M_hand.actInv(ee_M_sensor)
+        # the approved reach (plan.reach_path) needs the arm base to become flange poses
+        self.path: PathFollower | None = None
+        if plan.reach_path and world_M_base is not None:
+            self.path = PathFollower(
+                flange_waypoints(plan.reach_path, kin or ArmKinematics(), world_M_base,
+                                 prm['path_resample_rad']),
+                gain=prm['path_gain'], v_ff=prm['path_speed'])
 
     # -- helpers -----------------------------------------------------------------------
     def model_hMg(self, world_M_ee: pin.SE3, world_M_object: pin.SE3) -> pin.SE3:
@@ -295,7 +311,7 @@ class GraspController:
             return self._out(None, t, hMg_model)
         if self.phase == 'idle':
             self._set_phase('reaching', t)
-            self._set_stage('pregrasp', t)
+            self._set_stage('path' if self.path is not None else 'pregrasp', t)
             self._targets = dict(self.preshape)
         if inputs.wrench_hand is None:
             self.reason = 'wrench stale: holding still'
@@ -360,6 +376,12 @@ class GraspController:
                                          f'for {1e3 * (t - self._collision_since):.0f} ms)')
             return self._out(None, t, hMg_model)
         self.reason = ''
+        if self.stage == 'path':
+            v_e, arrived = self.path.reference(inputs.world_M_ee)
+            if not arrived:
+                v_h = self.ee_M_hand.inverse().action @ v_e
+                return self._out(v_h, t, hMg_model, self.reach_limits)
+            self._set_stage('pregrasp', t)
         f_env = _deadband(w_env_h[:3], prm['reach_deadband_N'])
         blocked = self._lateral_blocked(world_M_hand, f_env, t)
         if self.stage == 'pregrasp':

@@ -1,0 +1,103 @@
+"""Following a planned arm joint path through the Cartesian twist interface.
+
+The emulator (like a real arm's Cartesian interface) takes flange twists, not joint
+targets. A collision-checked joint path q_0 ... q_N is followed by tracking the flange
+poses FK(q_k) of the path resampled so that no joint moves more than `resample_rad`
+between waypoints: close waypoints keep the arm on the checked path, whatever the
+redundancy resolution of the differential IK does in between. The law is eq. 4 of 001 on
+the pose error to the current waypoint, `v = λ·h(eMe*_k)` (h = translation, axis-angle),
+plus a feed-forward along the segment k -> k+1; k advances on tolerance, or once the next
+waypoint is nearer than the current one (the hand has passed it).
+"""
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from physint_ros.core.kinematics import ArmKinematics
+
+
+def pose_error(iMj: pin.SE3) -> np.ndarray:
+    """h = (t, uθ) of iMj: translation (m) and axis-angle (rad), 001 eq. 4."""
+    return np.concatenate([np.array(iMj.translation), pin.log3(np.array(iMj.rotation))])
+
+
+def flange_waypoints(joint_path: Sequence[Sequence[float]], kin: ArmKinematics,
+                     world_M_base: pin.SE3, resample_rad: float) -> list[pin.SE3]:
+    """world_M_ee of the path resampled so that no joint moves more than `resample_rad`
+    between consecutive waypoints (rad)."""
+    path = np.asarray(joint_path, dtype=float)
+    if path.ndim != 2 or path.shape[1] != kin.nq or len(path) < 1:
+        raise ValueError(f'joint_path: expected (N, {kin.nq}) joint angles, got shape '
+                         f'{path.shape}')
+    dense = [path[0]]
+    for a, b in zip(path[:-1], path[1:]):
+        n = max(1, int(np.ceil(np.max(np.abs(b - a)) / resample_rad)))
+        dense += [a + (b - a) * (i / n) for i in range(1, n + 1)]
+    return [world_M_base * kin.flange_pose(q) for q in dense]
+
+
+class PathFollower:
+    """Waypoint tracking (module docstring). `reference(world_M_ee)` gives the flange twist
+    in ee axes (before any speed limit) and whether the last waypoint is reached within
+    `final_tol_m` / `final_tol_deg`."""
+
+    def __init__(self, waypoints: Sequence[pin.SE3], *, gain: float = 3.0,
+                 v_ff: float = 0.1, switch_tol_m: float = 0.015, switch_tol_deg: float = 5.0,
+                 final_tol_m: float = 0.01, final_tol_deg: float = 3.0,
+                 char_length_m: float = 0.1, ff_fade_m: float = 0.04):
+        if not waypoints:
+            raise ValueError('PathFollower: no waypoints')
+        self.waypoints = list(waypoints)
+        self.gain, self.v_ff = float(gain), float(v_ff)
+        self.switch_tol = (float(switch_tol_m), float(switch_tol_deg))
+        self.final_tol = (float(final_tol_m), float(final_tol_deg))
+        self.char_length, self.ff_fade = float(char_length_m), float(ff_fade_m)
+        self.k = 0
+
+    @property
+    def last(self) -> bool:
+        return self.k == len(self.waypoints) - 1
+
+    def distance(self, world_M_ee: pin.SE3, k: int) -> float:
+        """Pose distance to waypoint k: metres + char_length x radians."""
+        h = pose_error(world_M_ee.actInv(self.waypoints[k]))
+        return float(np.linalg.norm(h[:3]) + self.char_length * np.linalg.norm(h[3:]))
+
+    def _within(self, h: np.ndarray, tol: tuple[float, float]) -> bool:
+        return bool(np.linalg.norm(h[:3]) <= tol[0]
+                    and np.degrees(np.linalg.norm(h[3:])) <= tol[1])
+
+    def feed_forward(self, world_M_ee: pin.SE3, speed: float) -> np.ndarray:
+        """Twist along the segment k -> k+1 at `speed` (m/s, rotations by char_length),
+        in ee axes."""
+        if self.last:
+            return np.zeros(6)
+        a, b = self.waypoints[self.k], self.waypoints[self.k + 1]
+        seg = pose_error(a.actInv(b))                       # in the frame of waypoint k
+        size = max(np.linalg.norm(seg[:3]), np.linalg.norm(seg[3:]) * self.char_length)
+        if size < 1e-9:
+            return np.zeros(6)
+        e_R_a = world_M_ee.rotation.T @ a.rotation         # waypoint axes -> ee axes
+        return np.concatenate([e_R_a @ seg[:3], e_R_a @ seg[3:]]) * (speed / size)
+
+    def advance(self, world_M_ee: pin.SE3) -> np.ndarray:
+        """Switch waypoints as far as the rule allows; the pose error to the current one."""
+        h = pose_error(world_M_ee.actInv(self.waypoints[self.k]))
+        while not self.last and (self._within(h, self.switch_tol) or
+                                 self.distance(world_M_ee, self.k + 1) <=
+                                 self.distance(world_M_ee, self.k)):
+            self.k += 1
+            h = pose_error(world_M_ee.actInv(self.waypoints[self.k]))
+        return h
+
+    def reference(self, world_M_ee: pin.SE3, speed: float | None = None
+                  ) -> tuple[np.ndarray, bool]:
+        """(flange twist [v; w] in ee axes, arrived at the last waypoint)."""
+        h = self.advance(world_M_ee)
+        arrived = self.last and self._within(h, self.final_tol)
+        ff = self.feed_forward(world_M_ee, self.v_ff if speed is None else speed)
+        ff = ff * max(0.0, 1.0 - self.distance(world_M_ee, self.k) / self.ff_fade)
+        return self.gain * h + ff, arrived

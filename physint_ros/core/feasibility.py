@@ -1,0 +1,434 @@
+"""Whole-task feasibility at plan time: can this arm do this plan, from here, all the way?
+
+A plan fixes where the hand must be at the pre-grasp, at the grasp, and all along the task
+motion (the part moved over its planned travel, carrying the grasp frame G). Reaching is a
+Cartesian servo that cannot know it will fail: it stalls at a joint limit, at the edge of
+the workspace or with an arm link against the furniture, and waits for its timeout. So the
+planner asks the arm first (DESIGN.md, Planner contract; issue "every interaction"):
+
+1. Flange poses: `base_M_e = base_M_world · world_M_O · O_M_G(s) · HMG*⁻¹ · EMH⁻¹` for the
+   pre-grasp P, the grasp G and `task_samples` points s of the task motion (G carried by
+   the DOF joint of the plan, `ObjectModel.object_M_part_at`; a lift translates along the
+   world up).
+2. IK at each pose (the shared damped-least-squares solver of `grasp_selection.comfort`),
+   each seeded with the previous solution, as the arm moves continuously from one to the
+   next; the pre-grasp from the start configuration, the ready posture and seeded draws.
+3. Every configuration must keep `joint_margin_rad` from the joint limits, a flange
+   Jacobian whose smallest singular value is at least `min_singular_value` (away from
+   singularities) and its arm links `arm_clearance_m` clear of every box of the scene but
+   the moving part (pinocchio + coal distances, `grasp_selection.collision`), the robot's
+   pedestal and the floor included: the wrist F/T cannot feel an arm link, so this check
+   is the only guard against pushing one into the furniture.
+4. Where the preshape leaves freedom, the rotation of the hand about the approach axis
+   Z_G (a half turn, which keeps every axis of G up to its sign; any quarter turn for
+   one-finger grasps, redundant about Z), every variant is checked and the most
+   comfortable feasible one is kept: the largest worst-case joint-limit margin over its
+   configurations (004's end-state comfort, applied to the whole interaction).
+5. The reach: a joint-space path from the start configuration to the approved pre-grasp
+   configuration, straight when its arm links stay clear, else RRT-Connect
+   (`grasp_selection.path`), so the task starts in the configuration that was approved.
+
+`FeasibilityChecker.check` returns a `Feasibility`: the chosen (possibly rotated) plan with
+`reach_path` and `feasibility` filled in, or `feasible=False` with a reason that names
+what is out of reach (which pose, which joint, how far). Pure numpy + pinocchio + coal.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+import math
+import time
+from typing import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+from physint_msgs_py.records import Frame, PhysicalInteractionTask
+from physint_ros.core import geometry as geo
+from physint_ros.core.grasp_selection.collision import (ArmGeometry, as_obstacles,
+                                                        CollisionScene, Obstacle,
+                                                        SafetyRadii)
+from physint_ros.core.grasp_selection.comfort import ComfortConfig, FlangeIK
+from physint_ros.core.grasp_selection.path import interpolate, PathConfig, plan_path
+from physint_ros.core.kinematics import ArmKinematics, PANDA_READY
+from physint_ros.core.object_model import ObjectModel
+
+ONE_FINGER = ('one_finger_frontal', 'one_finger_precision')
+# The robot's surroundings the scene builder adds (sim/scene.py): the floor plane, as a
+# thick box under z = 0, and the pedestal under a raised base (0.24 m square).
+FLOOR = ('floor', (6.0, 6.0, 0.2), pin.SE3(np.eye(3), np.array([0.0, 0.0, -0.1])))
+PEDESTAL_HALF_WIDTH = 0.12
+
+
+@dataclass(frozen=True)
+class FeasibilityConfig:
+    """Margins of the whole-task check (rad, m)."""
+
+    joint_margin_rad: float = 0.05      # kept from every joint limit
+    min_singular_value: float = 0.02    # smallest singular value of the flange Jacobian
+    arm_clearance_m: float = 0.002      # arm links to every box but the moving part (the
+    #                                     door run passes link6 3-5 mm from the door face)
+    task_samples: int = 4               # points of the task motion (besides its start)
+    ik_seeds: int = 16                  # pre-grasp IK seeds (start, ready, seeded draws)
+    comfortable_margin_rad: float = 0.3  # a chain this far from every limit ends the search
+    path_resolution_rad: float = 0.05   # collision check of the reach path
+    seed: int = 0                       # IK seed draws and RRT (numpy Generator)
+
+
+@dataclass
+class PoseCheck:
+    """One pose of the task: its IK solution and what (if anything) is wrong with it."""
+
+    name: str                           # 'pre-grasp', 'grasp', 'task 50%' ...
+    base_M_e: pin.SE3
+    q: np.ndarray | None = None
+    problem: str = ''                   # '' when the configuration is acceptable
+    margin_rad: float = 0.0             # worst joint-limit margin (rad)
+    sigma_min: float = 0.0
+    clearance_m: float = math.inf
+
+    def to_dict(self) -> dict:
+        return {'name': self.name, 'ok': not self.problem, 'problem': self.problem,
+                'q': None if self.q is None else [float(v) for v in self.q],
+                'margin_rad': float(self.margin_rad), 'sigma_min': float(self.sigma_min),
+                'clearance_m': float(self.clearance_m) if math.isfinite(self.clearance_m)
+                else None}
+
+
+@dataclass
+class Feasibility:
+    """Outcome of the whole-task check (module docstring)."""
+
+    feasible: bool
+    reason: str
+    plan: PhysicalInteractionTask | None = None      # the chosen variant, reach_path set
+    checks: list[PoseCheck] = field(default_factory=list)
+    variant_deg: float = 0.0
+    reach_path: list[np.ndarray] = field(default_factory=list)
+    elapsed_ms: float = 0.0
+    variants: dict[str, str] = field(default_factory=dict)   # variant -> ok / problem
+
+    def summary(self) -> dict:
+        """The plan record's `feasibility` entry (JSON-ready)."""
+        return {'feasible': self.feasible, 'reason': self.reason,
+                'variant_deg': float(self.variant_deg), 'elapsed_ms': float(self.elapsed_ms),
+                'variants': dict(self.variants), 'poses': [c.to_dict() for c in self.checks]}
+
+
+def grasp_variants(preshape: str) -> tuple[float, ...]:
+    """Rotations of the hand about Z_G (deg) that keep the grasp's meaning (step 4): a
+    half turn keeps every axis of G up to sign (the redundant axis stays that axis; a
+    hook then wraps the part from the other side), quarter turns only where Z_G itself is
+    the redundant axis (one-finger grasps)."""
+    if preshape in ONE_FINGER:
+        return (0.0, 90.0, -90.0, 180.0)
+    return (0.0, 180.0)
+
+
+def rotate_about_approach(plan: PhysicalInteractionTask, angle_deg: float
+                          ) -> PhysicalInteractionTask:
+    """The plan with G (and P, and T when T = G) turned by `angle_deg` about Z_G. The
+    references in T are re-expressed so the task motion is unchanged."""
+    if abs(angle_deg) < 1e-9:
+        return plan
+    Rz = pin.utils.rotate('z', math.radians(angle_deg))
+
+    def turned(frame: Frame) -> Frame:
+        M = frame.to_se3()
+        return _frame(pin.SE3(M.rotation @ Rz, M.translation))
+
+    changes = {'grasp_frame': turned(plan.grasp_frame),
+               'pregrasp_frame': turned(plan.pregrasp_frame),
+               'notes': [*plan.notes, f'hand turned {angle_deg:+.0f} deg about Z_G '
+                                      f'(whole-task feasibility)']}
+    if plan.task_frame_placement == 'grasp_frame':
+        changes['task_frame'] = turned(plan.task_frame)
+        for key in ('v_ref', 'f_ref'):
+            v = np.asarray(getattr(plan, key), dtype=float)
+            changes[key] = [float(x) + 0.0 for x in
+                            np.concatenate([Rz.T @ v[:3], Rz.T @ v[3:]])]
+    return replace(plan, **changes)
+
+
+def _frame(M: pin.SE3) -> Frame:
+    return Frame([float(v) + 0.0 for v in M.translation],
+                 [[float(v) + 0.0 for v in row] for row in M.rotation])
+
+
+def dof_part(model: ObjectModel, plan: PhysicalInteractionTask) -> str | None:
+    """The part whose joint the task moves (planner step 2): the grasped part's own joint
+    for turn / move, the door of a door handle push, else the nearest jointed ancestor."""
+    part = model.part(plan.part)
+    if plan.action in ('turn', 'move') and part.joint is not None and part.joint.moves:
+        return part.name
+    start = part.parent if plan.part_class == 'door_handle' and plan.action == 'push' \
+        else part.name
+    if start is None:
+        return None
+    anc = model.jointed_ancestor(start)
+    return None if anc is None else anc.name
+
+
+def task_motion(model: ObjectModel, plan: PhysicalInteractionTask, samples: int
+                ) -> list[tuple[str, pin.SE3]]:
+    """O_M_G at `samples` evenly spaced points of the planned travel, G carried by the
+    task's DOF joint in the sense of the plan's direction (or lifted along world up)."""
+    o_M_g = plan.grasp_frame.to_se3()
+    travel = float(plan.limits.get('travel_joint', plan.limits.get('travel', 0.0)))
+    if samples <= 0 or travel <= 0.0:
+        return []
+    fractions = [(k + 1) / samples for k in range(samples)]
+    if plan.action == 'lift':
+        up = geo.world_up(model)
+        return [(f'task {100 * f:.0f}%',
+                 pin.SE3(o_M_g.rotation, o_M_g.translation + f * travel * up))
+                for f in fractions]
+    dof = dof_part(model, plan)
+    if dof is None:
+        return []
+    o_M_part = model.object_M_part(plan.part)
+    part_M_g = o_M_part.actInv(o_M_g)
+
+    def g_at(q: float) -> pin.SE3:
+        return model.object_M_part_at(plan.part, {dof: q}) * part_M_g
+
+    sign = _joint_sign(model, plan, dof, g_at)
+    lo, hi = model.part(dof).joint.range or (-math.inf, math.inf)
+    out = []
+    for f in fractions:
+        q = float(np.clip(sign * f * travel, lo, hi))
+        out.append((f'task {100 * f:.0f}%', g_at(q)))
+    return out
+
+
+def _joint_sign(model: ObjectModel, plan: PhysicalInteractionTask, dof: str, g_at) -> float:
+    """+1 when the plan's direction moves the DOF joint toward +, else -1 (finite
+    difference of G's motion against the direction; a turn compares rotation axes)."""
+    eps = 1e-4
+    direction = np.asarray(plan.direction, dtype=float)
+    M0, M1 = g_at(0.0), g_at(eps)
+    if plan.part_class == 'knob':
+        along = float(pin.log3(M1.rotation @ M0.rotation.T) @ direction)
+    else:
+        along = float((M1.translation - M0.translation) @ direction)
+    if abs(along) < 1e-12:
+        lo, hi = model.part(dof).joint.range or (0.0, 1.0)
+        return 1.0 if hi > -lo else -1.0
+    return 1.0 if along > 0 else -1.0
+
+
+class _ArmSpace:
+    """Arm links clear of the obstacles: the PathSpace of the reach path (RRT)."""
+
+    def __init__(self, checker: 'FeasibilityChecker', scene: CollisionScene):
+        self.checker, self.scene = checker, scene
+        self.lower, self.upper = scene.kin.lower, scene.kin.upper
+
+    def is_valid(self, q: np.ndarray) -> bool:
+        return self.scene.kin.within_limits(q) and \
+            self.checker.arm_clearance(self.scene, q) >= self.checker.config.arm_clearance_m
+
+    def cost(self, q: np.ndarray) -> float:
+        return 1.0
+
+
+class FeasibilityChecker:
+    """The whole-task check (module docstring). One per process: it loads the arm."""
+
+    def __init__(self, kin: ArmKinematics | None = None,
+                 config: FeasibilityConfig = FeasibilityConfig()):
+        self.kin = kin or ArmKinematics()
+        self.config = config
+        self.ik = FlangeIK(self.kin, ComfortConfig(ik_iterations=100), margin=0.01)
+        self.arm = ArmGeometry(self.kin)
+        # the arm links that move (link0 stands on the pedestal)
+        self._arm_rows = np.array([g.group == 'arm' and g.link != 'link0'
+                                   for g in self.arm.geoms], dtype=bool)
+
+    # --- per configuration ------------------------------------------------------------
+    def arm_clearance(self, scene: CollisionScene, q: np.ndarray) -> float:
+        """Smallest distance (m) from an arm link to an obstacle box at q."""
+        d = scene.min_distances(q)
+        arm = d[self._arm_rows[:d.shape[0]]]
+        return float(np.min(arm)) if arm.size else math.inf
+
+    def _judge(self, check: PoseCheck, scene: CollisionScene) -> None:
+        cfg = self.config
+        q = check.q
+        lower, upper = self.kin.lower, self.kin.upper
+        room = np.minimum(q - lower, upper - q)
+        j = int(np.argmin(room))
+        check.margin_rad = float(room[j])
+        check.sigma_min = float(np.linalg.svd(self.ik.jacobian(q), compute_uv=False)[-1])
+        check.clearance_m = self.arm_clearance(scene, q)
+        if check.margin_rad < cfg.joint_margin_rad:
+            side = 'lower' if q[j] - lower[j] < upper[j] - q[j] else 'upper'
+            check.problem = (f'{check.name}: {self.kin.joint_names[j]} at {q[j]:.3f} rad, '
+                             f'{check.margin_rad:.3f} rad from its {side} limit (margin '
+                             f'{cfg.joint_margin_rad:g})')
+        elif check.sigma_min < cfg.min_singular_value:
+            check.problem = (f'{check.name}: arm near a singularity (smallest singular value '
+                             f'{check.sigma_min:.3f} < {cfg.min_singular_value:g})')
+        elif check.clearance_m < cfg.arm_clearance_m:
+            check.problem = (f'{check.name}: an arm link {1e3 * check.clearance_m:.0f} mm '
+                             f'from {self._nearest_obstacle(scene, q)} (clearance '
+                             f'{1e3 * cfg.arm_clearance_m:.0f} mm)')
+
+    def _nearest_obstacle(self, scene: CollisionScene, q: np.ndarray) -> str:
+        d = scene.pair_distances(q)
+        best, name = math.inf, '?'
+        gm = scene.geom_model
+        for k in range(scene.n_pairs):
+            if scene.pair_self[k] or not self._arm_rows[scene.pair_robot[k]]:
+                continue
+            if d[k] < best:
+                pair = gm.collisionPairs[k]
+                best = d[k]
+                name = (f'{gm.geometryObjects[pair.second].name.removeprefix("obstacle/")} '
+                        f'({gm.geometryObjects[pair.first].name})')
+        return name
+
+    def _unreachable(self, name: str, base_M_e: pin.SE3) -> str:
+        shoulder = np.array([0.0, 0.0, 0.333])
+        dist = float(np.linalg.norm(base_M_e.translation - shoulder))
+        xyz = ', '.join(f'{v:.2f}' for v in base_M_e.translation)
+        return (f'{name}: no IK solution for the flange at ({xyz}) m in the base frame, '
+                f'{dist:.2f} m from the shoulder (the arm reaches about 0.85 m)')
+
+    # --- the check ----------------------------------------------------------------------
+    def scene(self, world_M_base: pin.SE3, models: Sequence[ObjectModel],
+              world_M_object: dict[str, pin.SE3], moving: dict[str, set[str]],
+              extra: Sequence[Obstacle] = ()) -> CollisionScene:
+        """Collision scene: every box of `models` at its (believed) pose but the parts in
+        `moving[name]`, the floor, the pedestal under a raised base, and `extra`."""
+        obstacles = [Obstacle(FLOOR[0], ((FLOOR[0], np.asarray(FLOOR[1]), FLOOR[2]),))]
+        z = float(world_M_base.translation[2])
+        if z > 0.02:
+            # the pedestal's top is the base plane: keep 1 cm under it (link0 sits on it)
+            xy = world_M_base.translation[:2]
+            obstacles.append(Obstacle.box(
+                'pedestal', (2 * PEDESTAL_HALF_WIDTH, 2 * PEDESTAL_HALF_WIDTH, z - 0.01),
+                pin.SE3(np.eye(3), np.array([xy[0], xy[1], (z - 0.01) / 2]))))
+        for model in models:
+            wMo = world_M_object.get(model.name, model.world_M_object())
+            skip = moving.get(model.name, set())
+            boxes = tuple((p.name, np.asarray(p.size, dtype=float),
+                           wMo * model.object_M_part(p.name)) for p in model
+                          if p.name not in skip)
+            if boxes:
+                obstacles.append(Obstacle(model.name, boxes))
+        obstacles += as_obstacles(list(extra))
+        return CollisionScene(self.arm, obstacles, world_M_base,
+                              radii=SafetyRadii(arm=0.0, hand=0.0, object=0.0))
+
+    def check(self, plan: PhysicalInteractionTask, model: ObjectModel,
+              world_M_object: pin.SE3, world_M_base: pin.SE3,
+              q_start: Sequence[float] | None = None,
+              others: Sequence[ObjectModel] = ()) -> Feasibility:
+        """Check `plan` on `model` (believed at `world_M_object`) for the arm at
+        `world_M_base` starting from `q_start` (default: the ready posture), with the
+        other object models `others` as obstacles (module docstring)."""
+        t0 = time.perf_counter()
+        cfg = self.config
+        q_start = np.asarray(PANDA_READY if q_start is None else q_start, dtype=float)
+        moving_root = dof_part(model, plan) or plan.part
+        moving = {model.name: {moving_root, *(p.name for p in model.descendants(moving_root))}}
+        models = [model, *[m for m in others if m.name != model.name]]
+        scene = self.scene(world_M_base, models, {model.name: world_M_object}, moving)
+        base_M_o = world_M_base.actInv(world_M_object)
+        rng = np.random.default_rng(cfg.seed)
+        seeds = [q_start, PANDA_READY.copy()] + [rng.uniform(self.kin.lower, self.kin.upper)
+                                                 for _ in range(max(0, cfg.ik_seeds - 2))]
+        best: tuple[float, PhysicalInteractionTask, list[PoseCheck], float] | None = None
+        variants: dict[str, str] = {}
+        first_problem = ''
+        for angle in grasp_variants(plan.preshape):
+            variant = rotate_about_approach(plan, angle)
+            checks = self._chain(variant, model, base_M_o, seeds, scene)
+            problems = [c.problem for c in checks if c.problem]
+            label = f'{angle:+.0f} deg'
+            variants[label] = problems[0] if problems else 'ok'
+            if problems:
+                first_problem = first_problem or problems[0]
+                continue
+            comfort = min(c.margin_rad for c in checks)
+            if best is None or comfort > best[0] + 1e-9:
+                best = (comfort, variant, checks, angle)
+        elapsed = lambda: (time.perf_counter() - t0) * 1e3   # noqa: E731
+        if best is None:
+            where = f'{plan.object}/{plan.part} {plan.action}'
+            result = Feasibility(False, f'{where}: out of reach: {first_problem}',
+                                 variants=variants)
+            result.elapsed_ms = elapsed()
+            return result
+        _, variant, checks, angle = best
+        path = self._reach_path(scene, q_start, checks[0].q, rng)
+        if path is None:
+            where = f'{plan.object}/{plan.part} {plan.action}'
+            result = Feasibility(False, f'{where}: no collision-free arm path from the start '
+                                        f'configuration to the pre-grasp', checks=checks,
+                                 variant_deg=angle, variants=variants)
+            result.elapsed_ms = elapsed()
+            return result
+        result = Feasibility(True, 'feasible', None, checks, angle, path, variants=variants)
+        result.elapsed_ms = elapsed()
+        result.plan = replace(variant, reach_path=[[float(v) for v in q] for q in path],
+                              feasibility=result.summary())
+        return result
+
+    def _chain(self, plan: PhysicalInteractionTask, model: ObjectModel, base_M_o: pin.SE3,
+               seeds: Sequence[np.ndarray], scene: CollisionScene) -> list[PoseCheck]:
+        """IK along pre-grasp -> grasp -> task samples from each pre-grasp seed in turn; the
+        acceptable chain with the largest worst joint-limit margin wins (the search stops
+        at the first one `comfortable_margin_rad` from every limit), else the chain that
+        got furthest (its problem is the reason)."""
+        h_M_e = plan.HMG_star.to_se3().inverse() * plan.hand_frame.to_se3().inverse()
+        poses = [('pre-grasp', plan.pregrasp_frame.to_se3()), ('grasp', plan.grasp_frame.to_se3()),
+                 *task_motion(model, plan, self.config.task_samples)]
+        targets = [(name, base_M_o * o_M_g * h_M_e) for name, o_M_g in poses]
+        furthest: list[PoseCheck] | None = None
+        best: tuple[float, list[PoseCheck]] | None = None
+        for seed in seeds:
+            checks = []
+            q_prev = seed
+            for name, base_M_e in targets:
+                check = PoseCheck(name, base_M_e)
+                checks.append(check)
+                q = self.ik.solve(base_M_e, q_prev)
+                if q is None and name != 'pre-grasp':
+                    q = self.ik.solve(base_M_e, seed)
+                if q is None:
+                    check.problem = self._unreachable(name, base_M_e)
+                    break
+                check.q = q
+                self._judge(check, scene)
+                if check.problem:
+                    break
+                q_prev = q
+            if not any(c.problem for c in checks):
+                comfort = min(c.margin_rad for c in checks)
+                if best is None or comfort > best[0] + 1e-9:
+                    best = (comfort, checks)
+                if comfort >= self.config.comfortable_margin_rad:
+                    break
+            elif furthest is None or len(checks) > len(furthest):
+                furthest = checks
+        if best is not None:
+            return best[1]
+        return furthest or [PoseCheck('pre-grasp', targets[0][1], problem='no IK seeds')]
+
+    def _reach_path(self, scene: CollisionScene, q_start: np.ndarray, q_goal: np.ndarray,
+                    rng: np.random.Generator) -> list[np.ndarray] | None:
+        """Straight joint-space segment when its arm links stay clear, else RRT-Connect."""
+        space = _ArmSpace(self, scene)
+        pts = interpolate(q_start, q_goal, self.config.path_resolution_rad)
+        if all(space.is_valid(q) for q in pts[1:]):
+            return [q_start.copy(), q_goal.copy()]
+        result = plan_path(space, q_start, q_goal, rng,
+                           PathConfig(resolution=self.config.path_resolution_rad,
+                                      fine_resolution=self.config.path_resolution_rad / 2,
+                                      shortcut_rounds=20))
+        return result.path
+
+
+__all__ = ['Feasibility', 'FeasibilityChecker', 'FeasibilityConfig', 'PoseCheck',
+           'dof_part', 'grasp_variants', 'rotate_about_approach', 'task_motion']
