@@ -19,6 +19,7 @@ from std_msgs.msg import String
 from physint_msgs_py.convert import pose_stamped_msg, se3_from_pose_msg
 from physint_msgs_py.records import (ObjectModels, PhysicalInteractionTask, TaskRequest,
                                      TaskStatus)
+from physint_ros.core.kinematics import PANDA_READY
 from physint_ros.core.planner import plan as make_plan
 from physint_ros.core.scenario import load_scenario, perturb_pose
 from physint_ros.nodes.common import (QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATE,
@@ -43,7 +44,8 @@ def servers(tmp_path_factory):
     nodes = Nodes(DOMAIN, tmp_path_factory.mktemp('servers'))
     nodes.start('object_model_server', 'scenario:=door_handle_turn',
                 'rotation_error_deg:=5.0', 'translation_error_m:=0.02', 'seed:=3')
-    nodes.start('interaction_planner')
+    # the scenario's arm base (0.7 m): the planner's whole-task check approves the plan
+    nodes.start('interaction_planner', 'robot_base:=[0.0, 0.0, 0.7, 0.0, 0.0, 0.0]')
     yield nodes
     how = nodes.stop()
     assert all(v == 'exit 0' for v in how.values()), how
@@ -107,6 +109,10 @@ def test_planner_answers_and_the_plan_is_latched_for_a_late_subscriber(graph, se
     assert plan.request_id == 'latched-1'
     assert (plan.object, plan.part, plan.preshape) == ('office_door', 'handle', 'hook_power')
     assert plan.limits['force_cap_N'] == pytest.approx(15.0)
+    # approved on the believed pose: a reach path from the ready posture, every pose ok
+    assert plan.feasibility['feasible'] and len(plan.reach_path) >= 2
+    assert np.allclose(plan.reach_path[0], PANDA_READY)
+    assert all(p['ok'] for p in plan.feasibility['poses'])
 
 
 def test_malformed_request_is_answered_and_the_planner_keeps_serving(graph, servers):

@@ -19,3 +19,4 @@ grasp_controller:
     status_rate_hz: 10.0          # grasp/status republish rate; phase changes at once
     hand_command_rate_hz: 10.0    # hand/command republish rate; changes at once
     estimate_rate_hz: 100.0       # grasp_link and grasp_link/estimate rate (the lock at once)
+    robot_base: [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]   # the reach follows the plan's reach_path

@@ -8,3 +8,6 @@ interaction_planner:
     linear_speed: 0.03            # m/s, v* along a translational task DOF
     angular_speed: 0.3            # rad/s, v* about a rotational task DOF
     pregrasp_offset_m: 0.10       # pre-grasp back along the approach (000 §V-A)
+    robot_base: [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]   # world pose of the arm base (m, rad)
+    robot_joints: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]   # where the reach starts
+    check_feasibility: true       # IK, joint margins, arm clearance over the whole task

@@ -53,6 +53,7 @@ import tempfile
 import time
 from typing import Any
 
+from physint_ros.core.kinematics import PANDA_READY
 from physint_ros.core.scenario import load_scenario, Scenario, ScenarioError, success_checks
 from physint_ros.dds import localhost_env
 from physint_ros import procs
@@ -132,9 +133,13 @@ def node_argv(name: str, scenario: Scenario, args, extra: dict[str, list[str]]) 
             params.append(f'seed:={args.seed}')
     if name == 'grasp_controller':
         params.append(f'sensor_set:={args.sensor_set or scenario.sensor_set}')
-    if name in ('interaction_planner', 'task_controller'):   # pick_place: the arm path
+    if name in ('interaction_planner', 'task_controller', 'grasp_controller'):
+        # the arm paths: pick_place's transport, every plan's approved reach
         base = [*scenario.robot.base_xyz, *scenario.robot.base_rpy]
         params.append(f'robot_base:=[{", ".join(repr(float(v)) for v in base)}]')
+    if name == 'interaction_planner':
+        q0 = scenario.robot.joints if scenario.robot.joints is not None else PANDA_READY
+        params.append(f'robot_joints:=[{", ".join(repr(float(v)) for v in q0)}]')
     params += extra.get(name, [])
     for param in params:
         argv += ['-p', param]

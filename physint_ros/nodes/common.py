@@ -111,6 +111,27 @@ def positive(value: Any) -> str | None:
     return None
 
 
+def robot_pose(value: Any) -> str | None:
+    """A `robot_base` parameter: x y z roll pitch yaw (m, rad)."""
+    if len(value) != 6:
+        return f'expected 6 numbers (x y z roll pitch yaw), got {list(value)!r}'
+    return None
+
+
+def arm_joints(value: Any) -> str | None:
+    """A `robot_joints` parameter: the 7 arm joint angles (rad)."""
+    if len(value) != 7:
+        return f'expected 7 joint angles (rad), got {list(value)!r}'
+    return None
+
+
+def robot_base_se3(node) -> 'pin.SE3':
+    """world_M_base from the node's `robot_base` parameter."""
+    from physint_ros.core.se3 import se3_from_xyz_rpy
+    base = [float(v) for v in node.get_parameter('robot_base').value]
+    return se3_from_xyz_rpy(base[:3], base[3:])
+
+
 def non_negative(value: Any) -> str | None:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or \
             not math.isfinite(value) or value < 0:

@@ -38,11 +38,13 @@ from physint_ros.core.control.ft import FTConditioner
 from physint_ros.core.control.grasp_controller import GraspController, GraspInputs
 from physint_ros.core.estimation.grasp_link import GraspLinkEstimator, GraspLinkInputs
 from physint_ros.core.hands import load_hand
+from physint_ros.core.kinematics import ArmKinematics
 from physint_ros.core.pad_frames import FINGERS, PadFrames
 from physint_ros.nodes.common import (check_startup_parameters, declare, declare_core_params,
                                       decode_or_log, joint_positions, joint_state_msg, Latest,
                                       now_s, one_of, positive, QOS_COMMAND, QOS_LATCHED,
-                                      QOS_SENSOR, QOS_STATE, QOS_STATUS, run_node, stamp_s,
+                                      QOS_SENSOR, QOS_STATE, QOS_STATUS, robot_base_se3,
+                                      robot_pose, run_node, stamp_s,
                                       string_msg, tactile_from_image, topic,
                                       validate_parameters)
 
@@ -89,7 +91,11 @@ class GraspControllerNode(Node):
                                                    'wrench_timeout_s',
                                                    'pose_timeout_s', 'tactile_timeout_s',
                                                    'object_pose_timeout_s')}
+        declare(self, 'robot_base', [0.0, 0.0, 0.5, 0.0, 0.0, 0.0],
+                'world pose of the arm base: the reach follows the plan\'s approved joint '
+                'path (reach_path) from it: x y z roll pitch yaw (m, rad)')
         self._rules['sensor_set'] = one_of(*SENSOR_SETS)
+        self._rules['robot_base'] = robot_pose
         check_startup_parameters(self, self._rules)
         self.add_on_set_parameters_callback(
             lambda params: validate_parameters(self._rules, params))
@@ -97,6 +103,7 @@ class GraspControllerNode(Node):
         self._p = {name: self.get_parameter(name).value for name in self._rules}
 
         self._hands_dir = self.get_parameter('hands_dir').value or None
+        self._kin: ArmKinematics | None = None   # loaded on the first plan with a reach path
         try:
             hand = load_hand(self.get_parameter('hand').value, self._hands_dir)
         except (ValueError, FileNotFoundError) as err:
@@ -159,6 +166,12 @@ class GraspControllerNode(Node):
         ft.tare(self.get_parameter('tare_samples').value)
         return ft
 
+    def _kinematics(self, plan: PhysicalInteractionTask):
+        """The arm kinematics (loaded once, on the first plan with a reach path)."""
+        if plan.reach_path and self._kin is None:
+            self._kin = ArmKinematics()
+        return self._kin
+
     def _after_set(self, params) -> None:
         for param in params:
             if param.name in self._p:
@@ -178,8 +191,10 @@ class GraspControllerNode(Node):
             hand = load_hand(plan.hand, self._hands_dir) if plan.hand != self._hand.name \
                 else self._hand
             sensor_set = self.get_parameter('sensor_set').value
-            grasp = GraspController(plan, hand, **{'use_tactile': sensor_set == 'ft_tactile',
-                                                   **self._grasp_params})
+            grasp = GraspController(plan, hand, world_M_base=robot_base_se3(self),
+                                    kin=self._kinematics(plan),
+                                    **{'use_tactile': sensor_set == 'ft_tactile',
+                                       **self._grasp_params})
             estimator = GraspLinkEstimator(plan, sensor_set=sensor_set,
                                            ee_M_sensor=hand.ft_sensor,
                                            pad_frames=PadFrames(plan.hand_frame.to_se3()),

@@ -13,6 +13,11 @@ selection of 004 (core.pick_place) with the other object models as obstacles and
 believed pose of the object from `physint/objects/<name>/pose` (the model's pose until
 one arrives); the plan carries the chosen grasp, the arm joint path, the goal and the
 per-candidate breakdown. No feasible candidate: a failed status with the breakdown.
+
+Every other plan passes the whole-task check (core.feasibility) on the believed pose for
+the arm at `robot_base` starting from `robot_joints`: the plan that goes out carries the
+approved reach path; an infeasible one is a failed status whose reason names what is out
+of reach (parameter `check_feasibility` false skips the check).
 """
 from __future__ import annotations
 
@@ -27,12 +32,14 @@ from physint_msgs_py.convert import se3_from_pose_msg
 from physint_msgs_py.records import ObjectModels, TaskRequest, TaskStatus
 from physint_msgs_py.strict import RecordError
 from physint_ros.core.object_model import object_model_from_dict, ObjectModelError
+from physint_ros.core.feasibility import FeasibilityChecker
 from physint_ros.core.grasp_selection import GraspSelector
+from physint_ros.core.kinematics import PANDA_READY
 from physint_ros.core.pick_place import is_pick_place, plan_pick_place, PickPlaceParams
-from physint_ros.core.planner import PLANNERS, plan, PlannerParams
-from physint_ros.core.se3 import se3_from_xyz_rpy
-from physint_ros.nodes.common import (check_startup_parameters, declare, non_negative, now_s,
-                                      one_of, positive, QOS_LATCHED, QOS_STATE, QOS_STATUS,
+from physint_ros.core.planner import PLANNERS, plan, PlannerParams, PlanningError
+from physint_ros.nodes.common import (arm_joints, check_startup_parameters, declare,
+                                      non_negative, now_s, one_of, positive, QOS_LATCHED,
+                                      QOS_STATE, QOS_STATUS, robot_base_se3, robot_pose,
                                       run_node,
                                       string_msg, topic, validate_parameters)
 
@@ -58,10 +65,17 @@ class InteractionPlanner(Node):
                 'pre-grasp distance back along the approach (m)', minimum=0.0)
         declare(self, 'robot_base', [0.0, 0.0, 0.5, 0.0, 0.0, 0.0],
                 'world pose of the arm base for pick_place: x y z roll pitch yaw (m, rad)')
+        declare(self, 'robot_joints', [float(v) for v in PANDA_READY],
+                'arm joints (rad) where the reach starts: the whole-task check plans the '
+                'reach path from them')
+        declare(self, 'check_feasibility', True,
+                'check IK, joint margins and arm clearance over the whole task before a '
+                'plan goes out')
         declare(self, 'selection_seed', 0, 'seed of the grasp selection (IK seeds, RRT)')
         self._rules = {'planner': one_of(*PLANNERS), 'force_cap_N': positive,
                        'linear_speed': positive, 'angular_speed': positive,
-                       'pregrasp_offset_m': non_negative, 'robot_base': _six_numbers}
+                       'pregrasp_offset_m': non_negative, 'robot_base': robot_pose,
+                       'robot_joints': arm_joints}
         check_startup_parameters(self, self._rules)
         self.add_on_set_parameters_callback(
             lambda params: validate_parameters(self._rules, params))
@@ -70,6 +84,7 @@ class InteractionPlanner(Node):
         self._poses: dict = {}            # believed world_M_object from objects/<name>/pose
         self._pose_subs: dict = {}
         self._selector = None             # GraspSelector, built on the first pick_place
+        self._checker = None              # FeasibilityChecker, built on the first plan
         self._pending: list[TaskRequest] = []
         self._plan_pub = self.create_publisher(String, topic('plan'), QOS_LATCHED)
         self._status_pub = self.create_publisher(String, topic('planner/status'), QOS_STATUS)
@@ -140,6 +155,8 @@ class InteractionPlanner(Node):
         try:
             task = plan(model, request, hands_dir, planner=self.get_parameter('planner').value,
                         params=self._params())
+            if self.get_parameter('check_feasibility').value:
+                task = self._check(task, model)
         except ValueError as err:   # PlanningError, HandConfigError, RecordError
             self._fail(request.request_id, str(err))
             return
@@ -151,8 +168,19 @@ class InteractionPlanner(Node):
             phase='done', reason=reason, request_id=request.request_id, stamp=now_s(self))))
         self.get_logger().info(f'{request.request_id or "request"}: {reason}')
 
+    def _check(self, task, model):
+        """The whole-task check on the believed pose; PlanningError when infeasible."""
+        if self._checker is None:
+            self._checker = FeasibilityChecker()
+        result = self._checker.check(
+            task, model, self._poses.get(model.name, model.world_M_object()),
+            robot_base_se3(self), self.get_parameter('robot_joints').value,
+            others=[m for m in self._models.values() if m.name != model.name])
+        if not result.feasible:
+            raise PlanningError(result.reason)
+        return result.plan
+
     def _serve_pick_place(self, request: TaskRequest, start: float) -> None:
-        base = [float(v) for v in self.get_parameter('robot_base').value]
         try:
             if self._selector is None:
                 self._selector = GraspSelector()
@@ -160,7 +188,7 @@ class InteractionPlanner(Node):
                 self._models, request, self._selector,
                 rng=np.random.default_rng(self.get_parameter('selection_seed').value),
                 world_M_object=self._poses.get(request.object),
-                world_M_base=se3_from_xyz_rpy(base[:3], base[3:]),
+                world_M_base=robot_base_se3(self),
                 params=PickPlaceParams(contact_force_N=self.get_parameter('force_cap_N').value))
         except ValueError as err:   # PickPlaceError (with the breakdown), RecordError
             self._fail(request.request_id, str(err))
@@ -181,10 +209,6 @@ class InteractionPlanner(Node):
             phase='failed', reason=reason, request_id=request_id, stamp=now_s(self))))
 
 
-def _six_numbers(value) -> str | None:
-    if len(value) != 6:
-        return f'expected 6 numbers (x y z roll pitch yaw), got {list(value)!r}'
-    return None
 
 
 def main(args=None):

@@ -32,10 +32,9 @@ from physint_ros.core.control.task_controller import TaskController, TaskInputs
 from physint_ros.core.control.transport import TransportController
 from physint_ros.core.estimation.grasp_link import GraspLinkState
 from physint_ros.core.hands import load_hand
-from physint_ros.core.se3 import se3_from_xyz_rpy
 from physint_ros.nodes.common import (check_startup_parameters, declare, declare_core_params,
                                       decode_or_log, joint_state_msg, Latest, now_s,
-                                      positive, QOS_COMMAND,
+                                      positive, QOS_COMMAND, robot_base_se3, robot_pose,
                                       QOS_LATCHED, QOS_SENSOR, QOS_STATUS, run_node, stamp_s,
                                       string_msg, topic, validate_parameters)
 
@@ -76,7 +75,7 @@ class TaskControllerNode(Node):
         self._rules = {name: positive for name in ('rate_hz', 'wrench_timeout_s',
                                                    'pose_timeout_s', 'grasp_link_timeout_s',
                                                    'grasp_status_timeout_s', 'status_rate_hz')}
-        self._rules['robot_base'] = _six_numbers
+        self._rules['robot_base'] = robot_pose
         check_startup_parameters(self, self._rules)
         self.add_on_set_parameters_callback(
             lambda params: validate_parameters(self._rules, params))
@@ -127,8 +126,7 @@ class TaskControllerNode(Node):
             ee_M_sensor = load_hand(hand_name,
                                     self.get_parameter('hands_dir').value or None).ft_sensor
             if plan.joint_path:
-                base = [float(v) for v in self.get_parameter('robot_base').value]
-                task = TransportController(plan, se3_from_xyz_rpy(base[:3], base[3:]),
+                task = TransportController(plan, robot_base_se3(self),
                                            ee_M_sensor)
             else:
                 task = TaskController(plan, ee_M_sensor, **self._task_params)
@@ -224,11 +222,6 @@ class TaskControllerNode(Node):
             self._status_pub.publish(string_msg(status))
             self._last_phase, self._last_status_t = status.phase, t
 
-
-def _six_numbers(value) -> str | None:
-    if len(value) != 6:
-        return f'expected 6 numbers (x y z roll pitch yaw), got {list(value)!r}'
-    return None
 
 
 def main(args=None):

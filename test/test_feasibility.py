@@ -1,0 +1,131 @@
+"""Whole-task feasibility (core.feasibility) against hand-checkable cases: a reachable
+door handle (every approved configuration really puts the flange where the plan needs it,
+within the margins), the same door out of reach (rejected at once, the reason names the
+pose), a margin no configuration can keep, an obstacle on the arm, and the variant and
+task-motion algebra."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from physint_ros.core.feasibility import (FeasibilityChecker, FeasibilityConfig,
+                                          rotate_about_approach, task_motion)
+from physint_ros.core.kinematics import PANDA_READY
+from physint_ros.core.object_model import object_model_from_dict
+from physint_ros.core.planner import plan as make_plan
+from physint_ros.core.scenario import load_scenario
+from physint_ros.core.se3 import se3_from_xyz_rpy
+
+
+@pytest.fixture(scope='module')
+def checker():
+    return FeasibilityChecker()
+
+
+@pytest.fixture(scope='module')
+def door():
+    sc = load_scenario('door_handle_turn')
+    step = sc.steps()[0]
+    model = sc.object(step.object).model
+    return sc, model, make_plan(model, step)
+
+
+def _flange_targets(plan, model, world_M_object, world_M_base, samples):
+    h_M_e = plan.HMG_star.to_se3().inverse() * plan.hand_frame.to_se3().inverse()
+    base_M_o = world_M_base.actInv(world_M_object)
+    poses = [plan.pregrasp_frame.to_se3(), plan.grasp_frame.to_se3(),
+             *(M for _, M in task_motion(model, plan, samples))]
+    return [base_M_o * M * h_M_e for M in poses]
+
+
+def test_reachable_door_handle_is_approved_with_real_configurations(checker, door):
+    sc, model, plan = door
+    result = checker.check(plan, model, model.world_M_object(), sc.robot.world_M_base,
+                           sc.robot.joints, others=sc.models)
+    assert result.feasible, result.reason
+    cfg = checker.config
+    names = [c.name for c in result.checks]
+    assert names[:2] == ['pre-grasp', 'grasp'] and len(names) == 2 + cfg.task_samples
+    targets = _flange_targets(result.plan, model, model.world_M_object(),
+                              sc.robot.world_M_base, cfg.task_samples)
+    for check, target in zip(result.checks, targets):
+        # the approved joint vector puts the flange on the plan's pose ...
+        err = pin.log6(checker.kin.flange_pose(check.q).actInv(target)).vector
+        assert np.linalg.norm(err) < 1e-5, check.name
+        # ... within the limits' margin, away from singularities and the furniture
+        assert np.all(check.q >= checker.kin.lower + cfg.joint_margin_rad - 1e-9)
+        assert np.all(check.q <= checker.kin.upper - cfg.joint_margin_rad + 1e-9)
+        assert check.sigma_min >= cfg.min_singular_value
+        assert check.clearance_m >= cfg.arm_clearance_m
+    # the reach starts where the robot starts and ends in the approved pre-grasp posture
+    path = result.plan.reach_path
+    assert np.allclose(path[0], PANDA_READY if sc.robot.joints is None else sc.robot.joints)
+    assert np.allclose(path[-1], result.checks[0].q)
+    assert result.plan.feasibility['feasible'] is True
+
+
+def test_door_out_of_reach_is_rejected_at_once_with_the_pose_named(checker, door):
+    sc, model, plan = door
+    far = se3_from_xyz_rpy([1.60, 0.30, 0.0], [0.0, 0.0, -math.pi / 2])
+    result = checker.check(plan, model, far, sc.robot.world_M_base, None)
+    assert not result.feasible
+    assert 'office_door/handle turn: out of reach: pre-grasp: no IK solution' in result.reason
+    assert result.plan is None
+    assert result.elapsed_ms < 1000.0
+
+
+def test_a_margin_no_configuration_keeps_names_the_joint(door):
+    sc, model, plan = door
+    strict = FeasibilityChecker(config=FeasibilityConfig(joint_margin_rad=1.5))
+    result = strict.check(plan, model, model.world_M_object(), sc.robot.world_M_base, None)
+    assert not result.feasible
+    assert 'panda_joint' in result.reason and 'from its' in result.reason
+    assert 'margin 1.5' in result.reason
+
+
+def test_an_obstacle_on_the_elbow_is_avoided_or_named(checker, door):
+    sc, model, plan = door
+    ok = checker.check(plan, model, model.world_M_object(), sc.robot.world_M_base, None)
+    q_grasp = ok.checks[1].q
+    elbow = sc.robot.world_M_base * checker.kin.fk(q_grasp, 'link4')
+    block = object_model_from_dict({
+        'name': 'block_on_elbow', 'pose': {'xyz': [float(v) for v in elbow.translation],
+                                           'rpy': [0, 0, 0]},
+        'parts': [{'name': 'box', 'size': [0.12, 0.12, 0.12]}]}, '<test>')
+    result = checker.check(plan, model, model.world_M_object(), sc.robot.world_M_base, None,
+                           others=[block])
+    if result.feasible:        # another arm posture: it must keep clear of the block
+        scene = checker.scene(sc.robot.world_M_base, [block], {}, {})
+        for check in result.checks:
+            assert checker.arm_clearance(scene, check.q) >= checker.config.arm_clearance_m
+    else:
+        assert 'block_on_elbow' in result.reason or 'no collision-free' in result.reason
+
+
+def test_rotating_about_the_approach_keeps_the_task_motion(door):
+    _, _, plan = door
+    turned = rotate_about_approach(plan, 180.0)
+    G0, G1 = plan.grasp_frame.to_se3(), turned.grasp_frame.to_se3()
+    assert np.allclose(G0.translation, G1.translation)
+    assert np.allclose(G0.rotation[:, 2], G1.rotation[:, 2])          # same approach
+    assert np.allclose(G0.rotation[:, 0], -G1.rotation[:, 0])
+    T0, T1 = plan.task_frame.to_se3(), turned.task_frame.to_se3()
+    v0 = T0.rotation @ np.asarray(plan.v_ref[:3])
+    v1 = T1.rotation @ np.asarray(turned.v_ref[:3])
+    assert np.allclose(v0, v1) and np.linalg.norm(v0) > 0            # same motion in O
+
+
+def test_task_motion_turns_g_about_the_handle_axis(door):
+    _, model, plan = door
+    samples = task_motion(model, plan, 4)
+    assert [n for n, _ in samples] == ['task 25%', 'task 50%', 'task 75%', 'task 100%']
+    G0 = plan.grasp_frame.to_se3()
+    G1 = samples[-1][1]
+    angle = np.linalg.norm(pin.log3(G1.rotation @ G0.rotation.T))
+    assert angle == pytest.approx(plan.limits['travel_joint'], abs=1e-9)
+    # the handle goes down (sense '-'), G moves along the plan's direction at the start
+    first = samples[0][1].translation - G0.translation
+    assert float(first @ np.asarray(plan.direction)) > 0
