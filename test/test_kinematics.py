@@ -159,3 +159,23 @@ def test_ik_stays_bounded_at_a_singularity(kin):
     res = ik.step(q, [0.0, 0.0, 0.5, 0.0, 0.0, 0.0], 0.002, 'base')
     assert np.all(np.isfinite(res.dq))
     assert np.all(np.abs(res.dq) <= kin.velocity_limits + 1e-9)
+
+
+def test_saturation_never_moves_the_flange_against_the_command():
+    """Joints at their margins: whatever the command, the achieved flange twist never points
+    against it, and a zero command moves nothing (the posture term stays in the exact
+    null space). Before the fix, 95 of these 3000 draws moved backward and 951 moved on a
+    zero command."""
+    kin = ArmKinematics()
+    ik = DifferentialIK(kin)
+    rng = np.random.default_rng(1)
+    backward = moved_on_zero = 0
+    for _ in range(3000):
+        q = rng.uniform(kin.lower, kin.upper)
+        for j in rng.choice(7, 2, replace=False):
+            q[j] = kin.lower[j] + 0.021 if rng.random() < 0.5 else kin.upper[j] - 0.021
+        v = rng.normal(size=6) * 10 ** rng.uniform(-4, 0) * np.array([.1, .1, .1, .5, .5, .5])
+        achieved = ik.step(q, v, 0.002).twist_achieved
+        backward += float(achieved @ v) < 0.0
+        moved_on_zero += np.linalg.norm(ik.step(q, np.zeros(6), 0.002).twist_achieved) > 1e-6
+    assert backward == 0 and moved_on_zero == 0

@@ -161,7 +161,10 @@ class DifferentialIK:
     [lower + margin, upper - margin] (a joint already inside the margin may only move back).
     A violated bound saturates that joint and the task is re-solved with the others
     (saturation in the null space, Flacco et al. 2012); if nothing is left, the result is
-    clipped into the bounds.
+    clipped into the bounds. A result whose flange twist points against the command (the
+    remaining joints cannot produce it) is replaced by holding still, and the posture term
+    goes in the null space of the free joints' task afterwards, scaled so that it never
+    saturates a joint: saturation never moves the flange the wrong way.
 
     `frame`: the controlled frame (default the flange `ee`).
     `posture`: comfortable joint vector (rad; default the Panda ready pose).
@@ -236,13 +239,12 @@ class DifferentialIK:
         dq_fixed = np.zeros(n)
         dq = np.zeros(n)
         tol = 1e-9
+        # 1. the task, with saturation in the null space: a joint that would leave its
+        #    bounds is fixed at the bound and the task re-solved with the others
         for _ in range(n):
             Jf = J[:, free]
-            Jp = self.pinv(Jf)
             dq = dq_fixed.copy()
-            dq_free = Jp @ (v - J @ dq_fixed)
-            dq_free += dq_posture[free] - Jp @ (Jf @ dq_posture[free])
-            dq[free] = dq_free
+            dq[free] = self.pinv(Jf) @ (v - J @ dq_fixed)
             excess = np.maximum(lo - dq, dq - hi)
             excess[~free] = 0.0
             if np.all(excess <= tol):
@@ -254,6 +256,27 @@ class DifferentialIK:
                 dq = dq_fixed.copy()
                 break
         dq = np.clip(dq, lo, hi)
+        # 2. the posture term only in the exact null space of the free joints' task, scaled
+        #    so that it saturates nothing (a secondary task must not disturb the first)
+        if free.any() and np.any(dq_posture):
+            _, sv, Vt = np.linalg.svd(J[:, free])
+            rank = int(np.sum(sv > 1e-6 * max(1.0, float(sv[0]) if sv.size else 1.0)))
+            basis = Vt[rank:]                       # rows span the null space
+            null = basis.T @ (basis @ dq_posture[free])
+            step = np.zeros(n)
+            step[free] = null
+            scale = 1.0
+            for k in np.nonzero(np.abs(step) > 1e-12)[0]:
+                room = (hi[k] - dq[k]) if step[k] > 0 else (lo[k] - dq[k])
+                scale = min(scale, max(0.0, room / step[k]))
+            dq = dq + scale * step
+        # 3. never a motion against the command: when the saturated joints leave the others
+        #    unable to produce the twist, a least-squares answer can point backward (or
+        #    move the flange on a zero command); then the arm holds still instead
+        achieved = J @ dq
+        if float(achieved @ v) < -tol * max(1.0, float(v @ v)) or \
+                (not np.any(v) and np.any(np.abs(achieved) > tol)):
+            dq = np.zeros(n)
         saturated = (dq <= lo + tol) & (lo < 0) | (dq >= hi - tol) & (hi > 0) | \
             ((lo == 0) & (hi == 0))
         return IKResult(dq=dq, q_next=q + dq * dt, twist_achieved=J @ dq, saturated=saturated)
