@@ -233,3 +233,31 @@ def test_real_time_pacer_keeps_the_factor():
     n = len(slept)
     fast.wait(5.0)
     assert len(slept) == n
+
+
+def test_an_arm_link_pressed_on_the_world_stops_the_arm_although_the_wrist_feels_nothing():
+    """A shelf 3 cm above the elbow (link4 at the ready pose): raising the flange lifts the
+    elbow into it. The wrist F/T sees nothing of that contact; the arm-contact cap does."""
+    kin = ArmKinematics()
+    elbow = DEFAULT_BASE * kin.fk(kin.check_q(emu_ready()), 'link4')
+    top = float(elbow.translation[2]) + 0.045 + 0.03          # capsule radius + 3 cm
+    shelf = object_model_from_dict({
+        'name': 'shelf', 'pose': {'xyz': [float(elbow.translation[0]), 0.0, top + 0.01]},
+        'parts': [{'name': 'board', 'size': [0.3, 0.4, 0.02], 'class': 'fixed'}]})
+    cap = 25.0
+    emu = Emulator.from_objects([shelf], config=EmulatorConfig(arm_contact_cap=cap, **QUIET))
+    peak_ft = 0.0
+    for _ in range(4000):
+        s = emu.step(_twist([0.0, 0.0, 0.06, 0.0, 0.0, 0.0], 'base', emu.t))
+        if s.stopped:
+            break
+        peak_ft = max(peak_ft, float(np.linalg.norm(s.wrench_external[:3])))
+    assert s.stopped and 'arm link link' in s.stop_reason and 'shelf/board' in s.stop_reason
+    assert f'cap {cap:.1f} N' in s.stop_reason
+    # up to the stop the wrist sensor read far less than the contact (and its own cap)
+    assert peak_ft < cap < emu.config.safety_force_cap
+
+
+def emu_ready():
+    from physint_ros.core.kinematics import PANDA_READY
+    return PANDA_READY

@@ -127,7 +127,9 @@ class EmulatorConfig:
 
     control_period: s per step() (a whole multiple of the physics timestep);
     watchdog: per-channel timeout (s); safety_force_cap (N) / safety_torque_cap (N m) on
-    the external wrench; ft_force_noise (N) / ft_torque_noise (N m): standard deviations
+    the external wrench; arm_contact_cap (N) on the contact force between an arm link
+    (link1-link7, before the wrist sensor, which cannot feel them) and the world;
+    ft_force_noise (N) / ft_torque_noise (N m): standard deviations
     of the white noise on the raw F/T; ft_bias: constant offset [f; m];
     tactile_noise (kPa std); seed of the numpy Generator; IK settings; max_following_error
     (rad) bounds how far the servo reference may lead the measured joints; finger_speed
@@ -139,6 +141,7 @@ class EmulatorConfig:
     watchdog: dict[str, float] = field(default_factory=lambda: {c: 0.05 for c in CHANNELS})
     safety_force_cap: float = 80.0
     safety_torque_cap: float = 12.0
+    arm_contact_cap: float = 25.0
     ft_force_noise: float = 0.05
     ft_torque_noise: float = 0.002
     ft_bias: Sequence[float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -166,7 +169,8 @@ class EmulatorConfig:
         unknown = sorted(set(self.watchdog) - set(CHANNELS))
         if unknown:
             raise ConfigError(f'watchdog: unknown channels {unknown} (known: {CHANNELS})')
-        for name in ('safety_force_cap', 'safety_torque_cap', 'ft_force_noise',
+        for name in ('safety_force_cap', 'safety_torque_cap', 'arm_contact_cap',
+                     'ft_force_noise',
                      'ft_torque_noise', 'tactile_noise', 'max_following_error',
                      'finger_speed', 'finger_accel'):
             value = getattr(self, name)
@@ -217,6 +221,9 @@ class Emulator:
         self._active: tuple[str, ...] = ()
         self._bias = np.asarray(self.config.ft_bias, dtype=float)
         self._palm = scene.body_id('palm')
+        # arm links the wrist F/T cannot feel (link0 stands on the pedestal)
+        self._arm_bodies = {scene.body_id(f'link{i}'): f'link{i}' for i in range(1, 8)}
+        self._contact_force = np.zeros(6)
         self._dt = scene.timestep
         self._hand_qpos = np.array([scene.hand_qpos[n] for n in HAND_JOINTS])
         self._hand_dof = np.array([scene.hand_dof[n] for n in HAND_JOINTS])
@@ -405,6 +412,11 @@ class Emulator:
         elif m > self.config.safety_torque_cap:
             reason = (f'safety stop: external torque {m:.2f} N m exceeds the cap '
                       f'{self.config.safety_torque_cap:.2f} N m')
+        if not reason:
+            link, other, force = self.arm_contact()
+            if force > self.config.arm_contact_cap:
+                reason = (f'safety stop: arm link {link} pressed on {other} at {force:.1f} N '
+                          f'(cap {self.config.arm_contact_cap:.1f} N)')
         if reason:
             self._stopped = True
             self._stop_reason = f'{reason} at t = {s.t:.3f} s'
@@ -413,6 +425,29 @@ class Emulator:
             self._sensors = _replace(s, stopped=True, stop_reason=self._stop_reason,
                                      active_channels=(), arm_q_command=self._q_des.copy(),
                                      arm_dq_command=self._dq_des.copy())
+
+    def arm_contact(self) -> tuple[str, str, float]:
+        """(arm link, what it touches, N) of the largest contact force on an arm link
+        (link1-link7) from the world: what the wrist sensor cannot see."""
+        model, data = self.model, self.data
+        best = ('', '', 0.0)
+        for k in range(data.ncon):
+            c = data.contact[k]
+            b1, b2 = int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])
+            link = self._arm_bodies.get(b1) or self._arm_bodies.get(b2)
+            if link is None or (b1 in self._arm_bodies and b2 in self._arm_bodies):
+                continue
+            mujoco.mj_contactForce(model, data, k, self._contact_force)
+            force = float(np.linalg.norm(self._contact_force[:3]))
+            if force > best[2]:
+                other = b2 if b1 in self._arm_bodies else b1
+                geom = c.geom2 if b1 in self._arm_bodies else c.geom1
+                name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, other) or \
+                    mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom) or 'the world'
+                if other == 0:
+                    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom) or 'world'
+                best = (link, name, force)
+        return best
 
     # --- sensors --------------------------------------------------------------------------
     def hand_gravity_wrench(self, R_world_ft: np.ndarray) -> np.ndarray:
