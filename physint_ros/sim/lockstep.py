@@ -385,9 +385,11 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
                        translation_m: float | None = None, seed: int = 0,
                        sensor_set: str | None = None, timeout_s: float | None = None,
                        world_M_base: pin.SE3 | None = None, check_feasibility: bool = True,
-                       **kw) -> dict:
+                       object_poses: Mapping[str, pin.SE3] | None = None, **kw) -> dict:
     """Load a scenario (config/scenarios/), plan its request, run it in lockstep.
-    `world_M_base` overrides the scenario's robot base pose; `check_feasibility` runs the
+    `world_M_base` overrides the scenario's robot base pose; `object_poses` the world pose
+    of objects by name (the model's frame, as a scenario's `pose:`: furniture elsewhere);
+    `check_feasibility` runs the
     whole-task check (core.feasibility) on the believed pose before anything moves, as
     the interaction planner node does (a rejected plan ends the run at t = 0)."""
     from physint_ros.core.pick_place import is_pick_place, plan_pick_place
@@ -400,13 +402,21 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
         raise ValueError(f'{sc.source}: lockstep runs one-step scenarios, got {len(steps)}')
     step = steps[0]
     base = sc.robot.world_M_base if world_M_base is None else world_M_base
+    models = list(sc.models)
+    for name, M in (object_poses or {}).items():
+        k = next((i for i, m in enumerate(models) if m.name == name), None)
+        if k is None:
+            raise ValueError(f'{sc.source}: object_poses names {name!r}, the scene has '
+                             f'{[m.name for m in models]}')
+        models[k] = models[k].with_world_pose(M)
+    by_name = {m.name: m for m in models}
     if isinstance(step, PhysicalInteractionTask):
         plan = step
     elif is_pick_place(step):
-        plan, _ = plan_pick_place(sc.models, step, _selector(), rng=np.random.default_rng(seed),
+        plan, _ = plan_pick_place(models, step, _selector(), rng=np.random.default_rng(seed),
                                   world_M_base=base)
     else:
-        plan = make_plan(sc.object(step.object).model, step)
+        plan = make_plan(by_name[step.object], step)
     err = sc.perception_error
     crit = sc.success
     fc = crit.force_cap
@@ -414,7 +424,7 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
                           fc.reach_fraction if fc else 0.9, fc.max_overshoot if fc else 0.2,
                           crit.pose_goal)
     return run_scenario_lockstep(
-        plan, sc.models, feasibility=_checker() if check_feasibility else None,
+        plan, models, feasibility=_checker() if check_feasibility else None,
         world_M_base=base,
         q_arm0=sc.robot.joints,
         perception_error={'rotation_deg': err.rotation_deg if rotation_deg is None
