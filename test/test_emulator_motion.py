@@ -261,3 +261,24 @@ def test_an_arm_link_pressed_on_the_world_stops_the_arm_although_the_wrist_feels
 def emu_ready():
     from physint_ros.core.kinematics import PANDA_READY
     return PANDA_READY
+
+
+def test_a_twist_blocked_by_a_joint_limit_ends_in_a_stop_that_names_the_joint():
+    """Spinning about the flange axis drives the wrist joints into their limits: once the
+    flange has followed less than half the command for limit_stop_s, the arm stops and
+    says which joints; with limit_stop_s = 0 it never stops."""
+    emu = Emulator.from_objects([], config=EmulatorConfig(limit_stop_s=0.3, **QUIET))
+    t_blocked = None
+    for _ in range(3000):
+        s = emu.step(_twist([0, 0, 0, 0, 0, 2.0], 'ee', emu.t))
+        if t_blocked is None and s.t > 0.2 and abs(s.ee_twist[5]) < 1.0:
+            t_blocked = s.t
+        if s.stopped:
+            break
+    assert s.stopped and s.stop_reason.startswith('kinematic limit: ')
+    assert 'panda_joint7' in s.stop_reason and 'position limit' in s.stop_reason
+    assert t_blocked is not None and 0.25 <= s.t - t_blocked <= 0.6
+    off = Emulator.from_objects([], config=EmulatorConfig(limit_stop_s=0.0, **QUIET))
+    for _ in range(1500):
+        s = off.step(_twist([0, 0, 0, 0, 0, 2.0], 'ee', off.t))
+    assert not s.stopped

@@ -129,6 +129,9 @@ class EmulatorConfig:
     watchdog: per-channel timeout (s); safety_force_cap (N) / safety_torque_cap (N m) on
     the external wrench; arm_contact_cap (N) on the contact force between an arm link
     (link1-link7, before the wrist sensor, which cannot feel them) and the world;
+    limit_stop_s (s): a commanded twist the arm cannot follow for this long because a joint
+    sits at its position limit latches a stop that names the joint (as a real arm's
+    joint-limit reflex does; 0 disables it);
     ft_force_noise (N) / ft_torque_noise (N m): standard deviations
     of the white noise on the raw F/T; ft_bias: constant offset [f; m];
     tactile_noise (kPa std); seed of the numpy Generator; IK settings; max_following_error
@@ -142,6 +145,7 @@ class EmulatorConfig:
     safety_force_cap: float = 80.0
     safety_torque_cap: float = 12.0
     arm_contact_cap: float = 25.0
+    limit_stop_s: float = 0.3
     ft_force_noise: float = 0.05
     ft_torque_noise: float = 0.002
     ft_bias: Sequence[float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -169,7 +173,7 @@ class EmulatorConfig:
         unknown = sorted(set(self.watchdog) - set(CHANNELS))
         if unknown:
             raise ConfigError(f'watchdog: unknown channels {unknown} (known: {CHANNELS})')
-        for name in ('safety_force_cap', 'safety_torque_cap', 'arm_contact_cap',
+        for name in ('safety_force_cap', 'safety_torque_cap', 'arm_contact_cap', 'limit_stop_s',
                      'ft_force_noise',
                      'ft_torque_noise', 'tactile_noise', 'max_following_error',
                      'finger_speed', 'finger_accel'):
@@ -224,6 +228,8 @@ class Emulator:
         # arm links the wrist F/T cannot feel (link0 stands on the pedestal)
         self._arm_bodies = {scene.body_id(f'link{i}'): f'link{i}' for i in range(1, 8)}
         self._contact_force = np.zeros(6)
+        self._limited_since: float | None = None
+        self._limited = ''
         self._dt = scene.timestep
         self._hand_qpos = np.array([scene.hand_qpos[n] for n in HAND_JOINTS])
         self._hand_dof = np.array([scene.hand_dof[n] for n in HAND_JOINTS])
@@ -274,6 +280,7 @@ class Emulator:
         """Release a latched safety stop (the arm holds where it is)."""
         self._stopped = False
         self._stop_reason = ''
+        self._limited_since = None
         self._q_des = self.data.qpos[self.scene.arm_qpos].copy()
 
     def object_joint_positions(self) -> dict[str, float]:
@@ -358,8 +365,11 @@ class Emulator:
             twist = self._twist_base()
         if self._stopped or not self._active:
             dq = np.zeros(7)      # no live channel: hold (no null-space drift either)
+            self._limited = ''
         else:
-            dq = self.ik.step(self._q_des, twist, dt, reference='base').dq
+            result = self.ik.step(self._q_des, twist, dt, reference='base')
+            dq = result.dq
+            self._limited = self._limit_blocking(twist, result)
         q_start = self._q_des
         q_end = q_start + dq * dt
         lead = self.config.max_following_error
@@ -412,6 +422,16 @@ class Emulator:
         elif m > self.config.safety_torque_cap:
             reason = (f'safety stop: external torque {m:.2f} N m exceeds the cap '
                       f'{self.config.safety_torque_cap:.2f} N m')
+        if not reason and self._limited and self.config.limit_stop_s > 0:
+            self._limited_since = s.t if self._limited_since is None else self._limited_since
+            if s.t - self._limited_since >= self.config.limit_stop_s:
+                joints = self._limited.split(', ')
+                where = 'at its position limit' if len(joints) == 1 else \
+                    'at their position limits'
+                reason = (f'kinematic limit: {self._limited} {where}, the commanded motion '
+                          f'cannot be followed')
+        elif not self._limited:
+            self._limited_since = None
         if not reason:
             link, other, force = self.arm_contact()
             if force > self.config.arm_contact_cap:
@@ -425,6 +445,23 @@ class Emulator:
             self._sensors = _replace(s, stopped=True, stop_reason=self._stop_reason,
                                      active_channels=(), arm_q_command=self._q_des.copy(),
                                      arm_dq_command=self._dq_des.copy())
+
+    def _limit_blocking(self, twist: np.ndarray, result) -> str:
+        """The arm joint at its position limit (within the IK margin) that keeps the flange
+        from following less than half of a non-trivial commanded twist, else ''."""
+        v = np.asarray(twist, dtype=float)
+        size = float(np.linalg.norm(v[:3]) + 0.1 * np.linalg.norm(v[3:]))
+        if size < 1e-3:
+            return ''
+        got = result.twist_achieved
+        along = float(got[:3] @ v[:3] + 0.01 * got[3:] @ v[3:]) / \
+            float(v[:3] @ v[:3] + 0.01 * v[3:] @ v[3:])
+        if along >= 0.5:
+            return ''
+        kin, margin = self.kinematics, self.config.joint_margin + 1e-3
+        q = self._q_des
+        at = np.nonzero((q <= kin.lower + margin) | (q >= kin.upper - margin))[0]
+        return ', '.join(kin.joint_names[j] for j in at)
 
     def arm_contact(self) -> tuple[str, str, float]:
         """(arm link, what it touches, N) of the largest contact force on an arm link
