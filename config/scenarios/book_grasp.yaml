@@ -1,0 +1,56 @@
+# Tip a book out of the shelf with one finger (001 §6.3, 002 §V: the book grasp). The task
+# is written by hand, as in the papers: the fingertip pad of f1 (straight, its 8 x 5 tactile
+# pad facing down; f2 and f3 curled away) presses the top of the book behind its spine with
+# f* = 10 N along Z
+# (Sf = diag(0, 0, 1, 0, 0, 0)) while the hand moves toward the robot; friction at the pad
+# tips the book about the bottom edge of its spine. The tactile quadrant rule aligns the
+# pad with the top face as it tilts (one-finger grasp: the rotation about Z_H is free).
+#
+# Frames (object frame O = the bookshelf's bottom board; book_red's top face at O z = 1.09,
+# its spine at O y = -0.14): G on the top face 45 mm behind the spine, Z_G down into the
+# book, X_G along the finger into the shelf (+y of O); H on the f1 pad of the straight
+# finger (ee (0.015, 0.025, 0.208): the pad site of physint_ros/models/panda_barrett.xml),
+# Z_H = the pad normal (-x of ee), X_H along the finger (+z of ee), so HMG* = I.
+# Measured choices (whole-task check and lockstep runs): the f3 pad needs the wrist rolled
+# the other way, which puts panda_joint5 and panda_joint6 at their limits as the book tips;
+# pressing 15 mm behind the spine, the pad slid off the tipping top edge at 4 deg, 45 mm
+# behind it holds to the end. travel_joint 0.30 rad: the samples of the whole-task check
+# (0.35 rad took panda_joint5 within 0.04 rad of its limit).
+# Success (DESIGN.md): the book tipped by at least 15 deg (its joint, ground truth).
+name: book_grasp
+description: tip the red book out of the shelf with one finger pressing on its top
+objects:
+  - {model: bookshelf, pose: {xyz: [0.85, 0.0, 0.0], rpy: [0, 0, -1.5708]}}
+robot: {base: {xyz: [0, 0, 0.5], rpy: [0, 0, 0]}}
+task:
+  object: bookshelf
+  part: book_red
+  class: door
+  action: push
+  preshape: one_finger_precision
+  hand: barrett
+  hand_posture: one_finger_precision
+  hand_joint_targets: {spread: 0.0, f1_prox: 0.0, f1_dist: 0.0, f2_prox: 2.4, f2_dist: 0.84,
+                       f3_prox: 2.4, f3_dist: 0.84}
+  hand_frame: {xyz: [0.015, 0.025, 0.208], R: [[0, 0, -1], [0, 1, 0], [1, 0, 0]]}
+  grasp_frame: {xyz: [-0.10, -0.095, 1.09], R: [[0, 1, 0], [1, 0, 0], [0, 0, -1]]}
+  HMG_star: {xyz: [0, 0, 0], R: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}
+  Sc: [1, 1, 1, 1, 1, 0]
+  task_frame: {xyz: [-0.10, -0.095, 1.09], R: [[0, 1, 0], [1, 0, 0], [0, 0, -1]]}
+  v_ref: [-0.02, 0, 0, 0, 0, 0]          # toward the robot (-X_T), m/s
+  f_ref: [0, 0, 10.0, 0, 0, 0]           # 10 N into the top face (002 §V)
+  Sf: [0, 0, 1, 0, 0, 0]
+  stiffness: [500, 500, 500, 20, 20, 20]
+  limits: {force_cap_N: 15.0, torque_cap_Nm: 1.5, travel: 0.08, travel_joint: 0.30,
+           timeout_s: 30.0}
+  pregrasp_offset_m: 0.10
+  pregrasp_frame: {xyz: [-0.10, -0.095, 1.19], R: [[0, 1, 0], [1, 0, 0], [0, 0, -1]]}
+  approach: -Z_G
+  direction: [0, -1, 0]
+  sense_known: true
+  gap: false
+  size_class: large
+  notes: ['hand-written book grasp (001 §6.3, 002 §V)']
+perception_error: {rotation_deg: 0, translation_m: 0}
+success: {joint: bookshelf/book_red, at_least: 0.2618}
+timeout_s: 50
