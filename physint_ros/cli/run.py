@@ -293,7 +293,7 @@ class Run:
         node = rclpy.create_node('physint_run', start_parameter_services=False)
         self.node = node
         self.request_pub = node.create_publisher(String, topic('task_request'), QOS_STATUS)
-        self.plan_pub = node.create_publisher(String, topic('plan'), QOS_LATCHED)
+        self.spec_pub = node.create_publisher(String, topic('task_spec'), QOS_STATUS)
         node.create_subscription(String, topic('objects/models'), self._on_models, QOS_LATCHED)
         node.create_subscription(String, topic('plan'), self._on_plan, QOS_LATCHED)
         node.create_subscription(String, topic('planner/status'), self._on_planner_status,
@@ -493,6 +493,8 @@ class Run:
             missing.append('ft/wrench_compensated')
         if self.request_pub.get_subscription_count() < 1:
             missing.append('planner on task_request')
+        if self.spec_pub.get_subscription_count() < 1:
+            missing.append('planner on task_spec')
         plan_subs = {i.node_name for i in node.get_subscriptions_info_by_topic('/physint/plan')}
         missing += [f'{n} on plan' for n in ('grasp_controller', 'task_controller')
                     if n not in plan_subs]
@@ -524,8 +526,9 @@ class Run:
         self.plan, self.task_status, self.grasp_status = None, None, None
         self.planner_error = None
         if isinstance(step, PhysicalInteractionTask):
-            self.plan_pub.publish(String(data=step.to_json()))
-            log(f'published hand-written plan {self.request_id}')
+            # through the planner: the same whole-task check as every planned task
+            self.spec_pub.publish(String(data=step.to_json()))
+            log(f'sent hand-written task {self.request_id}: {step.object}/{step.part}')
         else:
             self.request_pub.publish(String(data=step.to_json()))
             log(f'sent request {self.request_id}: {step.object}/{step.part} {step.action}')

@@ -14,6 +14,9 @@ believed pose of the object from `physint/objects/<name>/pose` (the model's pose
 one arrives); the plan carries the chosen grasp, the arm joint path, the goal and the
 per-candidate breakdown. No feasible candidate: a failed status with the breakdown.
 
+A hand-written task (`physint/task_spec`, a PhysicalInteractionTask JSON: the book grasp)
+is not planned but goes through the same check before it is published as the plan.
+
 Every other plan passes the whole-task check (core.feasibility) on the believed pose for
 the arm at `robot_base` starting from `robot_joints`: the plan that goes out carries the
 approved reach path; an infeasible one is a failed status whose reason names what is out
@@ -29,7 +32,8 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from physint_msgs_py.convert import se3_from_pose_msg
-from physint_msgs_py.records import ObjectModels, TaskRequest, TaskStatus
+from physint_msgs_py.records import (ObjectModels, PhysicalInteractionTask, TaskRequest,
+                                     TaskStatus)
 from physint_msgs_py.strict import RecordError
 from physint_ros.core.object_model import object_model_from_dict, ObjectModelError
 from physint_ros.core.feasibility import FeasibilityChecker
@@ -91,6 +95,7 @@ class InteractionPlanner(Node):
         self.create_subscription(String, topic('objects/models'), self._on_models,
                                  QOS_LATCHED)
         self.create_subscription(String, topic('task_request'), self._on_request, QOS_STATUS)
+        self.create_subscription(String, topic('task_spec'), self._on_task_spec, QOS_STATUS)
         self.get_logger().info('waiting for object models and task requests')
 
     def _params(self) -> PlannerParams:
@@ -141,6 +146,35 @@ class InteractionPlanner(Node):
             return
         self._serve(request)
 
+    def _on_task_spec(self, msg: String) -> None:
+        try:
+            task = PhysicalInteractionTask.from_json(msg.data)
+        except RecordError as err:
+            self._fail('', f'malformed task_spec: {err}')
+            return
+        model = self._models.get(task.object)
+        if model is None:
+            self._fail(task.request_id, f'task_spec for unknown object {task.object!r} '
+                                        f'(known: {", ".join(self._models) or "none yet"})')
+            return
+        start = time.perf_counter()
+        try:
+            if self.get_parameter('check_feasibility').value and not task.joint_path:
+                task = self._check(task, model)
+        except ValueError as err:
+            self._fail(task.request_id, str(err))
+            return
+        self._publish(task, f'hand-written {task.object}/{task.part} {task.action}: '
+                            f'{task.preshape} ({task.hand_posture})', start)
+
+    def _publish(self, task: PhysicalInteractionTask, what: str, start: float) -> None:
+        elapsed_ms = (time.perf_counter() - start) * 1e3
+        self._plan_pub.publish(string_msg(task))
+        reason = f'{what} in {elapsed_ms:.2f} ms'
+        self._status_pub.publish(string_msg(TaskStatus(
+            phase='done', reason=reason, request_id=task.request_id, stamp=now_s(self))))
+        self.get_logger().info(f'{task.request_id or "request"}: {reason}')
+
     def _serve(self, request: TaskRequest) -> None:
         model = self._models.get(request.object)
         if model is None:
@@ -160,13 +194,8 @@ class InteractionPlanner(Node):
         except ValueError as err:   # PlanningError, HandConfigError, RecordError
             self._fail(request.request_id, str(err))
             return
-        elapsed_ms = (time.perf_counter() - start) * 1e3
-        self._plan_pub.publish(string_msg(task))
-        reason = (f'planned {task.object}/{task.part} {task.action}: {task.preshape} '
-                  f'({task.hand_posture}) in {elapsed_ms:.2f} ms')
-        self._status_pub.publish(string_msg(TaskStatus(
-            phase='done', reason=reason, request_id=request.request_id, stamp=now_s(self))))
-        self.get_logger().info(f'{request.request_id or "request"}: {reason}')
+        self._publish(task, f'planned {task.object}/{task.part} {task.action}: '
+                            f'{task.preshape} ({task.hand_posture})', start)
 
     def _check(self, task, model):
         """The whole-task check on the believed pose; PlanningError when infeasible."""

@@ -1,0 +1,64 @@
+"""Every scenario end to end through the five ROS processes (`physint-run NAME`), judged on
+the emulator's ground truth, plus a plan the planner rejects through DDS before anything
+moves. One domain, used by one run at a time (each run must leave no process behind)."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+import pytest
+import yaml
+
+from physint_ros.resources import config_dir
+from ros_helpers import cli_env, node_processes
+
+DOMAIN = 99                    # apart from the other files' ranges (1-98, 100-231)
+RUN_DEADLINE_S = 240.0
+# The scenarios that succeed in process (test_lockstep_*.py) and through ROS; the door
+# handle and pick and place have their own files (test_run_door.py, test_run_pick_place.py).
+SCENARIOS = ['book_grasp']
+
+
+def _run(scenario: str, tmp_path) -> tuple[dict, subprocess.CompletedProcess, float]:
+    start = time.monotonic()
+    # rtf 0.5: on 2 shared cores the controllers then get twice the CPU per simulated s
+    cmd = [sys.executable, '-m', 'physint_ros.cli.run', scenario, '--rtf', '0.5',
+           '--domain-id', str(DOMAIN), '--log-dir', str(tmp_path / 'logs')]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=RUN_DEADLINE_S,
+                            env=cli_env(DOMAIN))
+    lines = [ln for ln in result.stdout.strip().splitlines() if ln.strip()]
+    assert lines, ('physint-run printed nothing on stdout', result.stderr[-3000:])
+    return json.loads(lines[-1]), result, time.monotonic() - start
+
+
+@pytest.mark.parametrize('scenario', SCENARIOS)
+def test_scenario_succeeds_through_ros(scenario, tmp_path):
+    summary, result, elapsed = _run(scenario, tmp_path)
+    assert summary['success'], (summary, result.stderr[-3000:])
+    assert result.returncode == 0
+    assert all(summary['checks'].values()), summary['checks']
+    at_least = yaml.safe_load((config_dir() / 'scenarios' / f'{scenario}.yaml').read_text()
+                              )['success']['at_least']
+    assert summary['object_travel'] >= at_least            # ground truth, sim/object_joints
+    assert summary['emulator']['stopped'] is False, summary['emulator']
+    assert elapsed < RUN_DEADLINE_S and node_processes(DOMAIN) == []
+    assert all(how == 'exit 0' for how in summary['shutdown'].values()), summary['shutdown']
+
+
+def test_an_unreachable_plan_is_rejected_through_ros_before_anything_moves(tmp_path):
+    """The door-handle scenario on the default 0.5 m pedestal: the pre-grasp above the
+    handle is out of the arm's reach (the scenario raises the base for that reason)."""
+    data = yaml.safe_load((config_dir() / 'scenarios' / 'door_handle_turn.yaml').read_text())
+    data['robot'] = {'base': {'xyz': [0.0, 0.0, 0.5], 'rpy': [0, 0, 0]}}
+    data['objects'][0]['model'] = str(config_dir() / 'objects' / 'office_door.yaml')
+    path = tmp_path / 'door_low_base.yaml'
+    path.write_text(yaml.safe_dump(data))
+    summary, result, elapsed = _run(str(path), tmp_path)
+    assert not summary['success'] and result.returncode != 0
+    assert summary['reason'].startswith('planning failed: office_door/handle turn: out of '
+                                        'reach: '), summary['reason']
+    assert 'no IK solution' in summary['reason'] or 'limit' in summary['reason']
+    assert summary['object_travel'] == pytest.approx(0.0, abs=1e-4)
+    assert node_processes(DOMAIN) == []
