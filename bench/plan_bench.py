@@ -8,6 +8,9 @@ are filled (the planner node re-planning on a latched model); `first` = the firs
 freshly built model (geometry of the grasped part's chain, the classification and the
 collision arrays computed on the way). Trees: a wall with (n-1)/2 drawers, each with a pull,
 planning a push on the last pull (its pre-grasp is checked against every box).
+`+ feasibility` = the plan and the whole-task check the planner node runs before a plan
+goes out (core.feasibility: IK at the pre-grasp, the grasp and 4 task samples, margins,
+arm clearance, the variants about Z_G, the reach path), on the door_handle_turn scene.
 """
 from __future__ import annotations
 
@@ -18,7 +21,9 @@ import time
 
 from physint_msgs_py.records import TaskRequest
 from physint_ros.core.object_model import load_object_model, object_model_from_dict
+from physint_ros.core.feasibility import FeasibilityChecker
 from physint_ros.core.planner import plan
+from physint_ros.core.scenario import load_scenario
 from physint_ros.resources import resolve_named
 
 
@@ -78,6 +83,22 @@ def main() -> None:
                'door_plan_p95_us': round(_p95(warm), 1),
                'door_first_plan_median_us': round(statistics.median(first), 1),
                'door_load_and_plan_ms': round(first_door[0] * 1e-3, 3)}
+    sc = load_scenario('door_handle_turn')
+    scene_door = sc.object('office_door').model
+    checker = FeasibilityChecker()
+
+    def plan_and_check():
+        task = plan(scene_door, request)
+        return checker.check(task, scene_door, scene_door.world_M_object(),
+                             sc.robot.world_M_base, sc.robot.joints, others=sc.models)
+
+    if not plan_and_check().feasible:
+        raise SystemExit('plan_bench: the door_handle_turn plan failed its whole-task check')
+    checked = _time(plan_and_check, max(20, args.repeat // 100))
+    rows.append(('door handle turn + feasibility', statistics.median(checked),
+                 _p95(checked), len(checked)))
+    summary['door_plan_feasibility_median_ms'] = round(statistics.median(checked) * 1e-3, 2)
+    summary['door_plan_feasibility_p95_ms'] = round(_p95(checked) * 1e-3, 2)
     for n in (10, 100, 1000):
         data = _tree(n)
         models = [object_model_from_dict(data) for _ in range(5 if n < 1000 else 3)]

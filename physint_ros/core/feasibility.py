@@ -25,7 +25,9 @@ planner asks the arm first (DESIGN.md, Planner contract; issue "every interactio
    comfortable feasible one is kept: the largest worst-case joint-limit margin over its
    configurations (004's end-state comfort, applied to the whole interaction).
 5. The reach: a joint-space path from the start configuration to the approved pre-grasp
-   configuration, straight when its arm links stay clear, else RRT-Connect
+   configuration, straight when the arm and the hand (flange and palm) stay clear of
+   every box (the pre-grasp itself is checked so, the grasped part included), else
+   RRT-Connect
    (`grasp_selection.path`), so the task starts in the configuration that was approved.
 
 `FeasibilityChecker.check` returns a `Feasibility`: the chosen (possibly rotated) plan with
@@ -217,7 +219,7 @@ def _joint_sign(model: ObjectModel, plan: PhysicalInteractionTask, dof: str, g_a
 
 
 class _ArmSpace:
-    """Arm links clear of the obstacles: the PathSpace of the reach path (RRT)."""
+    """Arm and hand clear of the obstacles: the PathSpace of the reach path (RRT)."""
 
     def __init__(self, checker: 'FeasibilityChecker', scene: CollisionScene):
         self.checker, self.scene = checker, scene
@@ -225,7 +227,8 @@ class _ArmSpace:
 
     def is_valid(self, q: np.ndarray) -> bool:
         return self.scene.kin.within_limits(q) and \
-            self.checker.arm_clearance(self.scene, q) >= self.checker.config.arm_clearance_m
+            self.checker.arm_clearance(self.scene, q, self.checker._robot_rows) >= \
+            self.checker.config.arm_clearance_m
 
     def cost(self, q: np.ndarray) -> float:
         return 1.0
@@ -239,19 +242,47 @@ class FeasibilityChecker:
         self.kin = kin or ArmKinematics()
         self.config = config
         self.ik = FlangeIK(self.kin, ComfortConfig(ik_iterations=100), margin=0.01)
+        self._data = self.kin.model.createData()
+        self._ee = self.kin.frame_id('ee')
         self.arm = ArmGeometry(self.kin)
-        # the arm links that move (link0 stands on the pedestal)
+        # the arm links that move (link0 stands on the pedestal); with the hand (flange and
+        # palm) for the pre-grasp and the reach, which must clear everything
         self._arm_rows = np.array([g.group == 'arm' and g.link != 'link0'
                                    for g in self.arm.geoms], dtype=bool)
+        self._robot_rows = np.array([g.link != 'link0' for g in self.arm.geoms], dtype=bool)
 
     # --- per configuration ------------------------------------------------------------
-    def arm_clearance(self, scene: CollisionScene, q: np.ndarray) -> float:
-        """Smallest distance (m) from an arm link to an obstacle box at q."""
+    def follow(self, base_M_e: pin.SE3, q_near: np.ndarray, iterations: int = 12,
+               max_step: float = 0.4) -> np.ndarray | None:
+        """IK of a flange pose near the previous one (the next sample of a continuous
+        motion): plain Newton steps with damped least squares from `q_near` (pinocchio's
+        CLIK), a few iterations; the limit-aware shared solver when that does not converge
+        inside the joint limits."""
+        model, data, fid = self.kin.model, self._data, self._ee
+        q = np.asarray(q_near, dtype=float).copy()
+        for _ in range(iterations):
+            pin.framesForwardKinematics(model, data, q)
+            err = pin.log6(data.oMf[fid].actInv(base_M_e)).vector
+            if float(np.linalg.norm(err)) < 1e-6:
+                if self.kin.within_limits(q, -0.01):
+                    return q
+                break
+            J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
+            dq = J.T @ np.linalg.solve(J @ J.T + 1e-8 * np.eye(6), err)
+            peak = float(np.max(np.abs(dq)))
+            q = q + (dq if peak <= max_step else dq * (max_step / peak))   # linear range
+        return self.ik.solve(base_M_e, q_near)
+
+    def arm_clearance(self, scene: CollisionScene, q: np.ndarray,
+                      rows: np.ndarray | None = None) -> float:
+        """Smallest distance (m) from an arm link (or the robot geometries `rows`) to an
+        obstacle box at q."""
         d = scene.min_distances(q)
-        arm = d[self._arm_rows[:d.shape[0]]]
+        rows = self._arm_rows if rows is None else rows
+        arm = d[rows[:d.shape[0]]]
         return float(np.min(arm)) if arm.size else math.inf
 
-    def _judge(self, check: PoseCheck, scene: CollisionScene) -> None:
+    def _judge(self, check: PoseCheck, scene: CollisionScene, rows: np.ndarray) -> None:
         cfg = self.config
         q = check.q
         lower, upper = self.kin.lower, self.kin.upper
@@ -259,7 +290,7 @@ class FeasibilityChecker:
         j = int(np.argmin(room))
         check.margin_rad = float(room[j])
         check.sigma_min = float(np.linalg.svd(self.ik.jacobian(q), compute_uv=False)[-1])
-        check.clearance_m = self.arm_clearance(scene, q)
+        check.clearance_m = self.arm_clearance(scene, q, rows)
         if check.margin_rad < cfg.joint_margin_rad:
             side = 'lower' if q[j] - lower[j] < upper[j] - q[j] else 'upper'
             check.problem = (f'{check.name}: {self.kin.joint_names[j]} at {q[j]:.3f} rad, '
@@ -269,16 +300,18 @@ class FeasibilityChecker:
             check.problem = (f'{check.name}: arm near a singularity (smallest singular value '
                              f'{check.sigma_min:.3f} < {cfg.min_singular_value:g})')
         elif check.clearance_m < cfg.arm_clearance_m:
-            check.problem = (f'{check.name}: an arm link {1e3 * check.clearance_m:.0f} mm '
-                             f'from {self._nearest_obstacle(scene, q)} (clearance '
+            what = 'an arm link' if rows is self._arm_rows else 'the arm or the hand'
+            check.problem = (f'{check.name}: {what} {1e3 * check.clearance_m:.0f} mm '
+                             f'from {self._nearest_obstacle(scene, q, rows)} (clearance '
                              f'{1e3 * cfg.arm_clearance_m:.0f} mm)')
 
-    def _nearest_obstacle(self, scene: CollisionScene, q: np.ndarray) -> str:
+    def _nearest_obstacle(self, scene: CollisionScene, q: np.ndarray,
+                          rows: np.ndarray) -> str:
         d = scene.pair_distances(q)
         best, name = math.inf, '?'
         gm = scene.geom_model
         for k in range(scene.n_pairs):
-            if scene.pair_self[k] or not self._arm_rows[scene.pair_robot[k]]:
+            if scene.pair_self[k] or not rows[scene.pair_robot[k]]:
                 continue
             if d[k] < best:
                 pair = gm.collisionPairs[k]
@@ -333,7 +366,9 @@ class FeasibilityChecker:
         moving_root = dof_part(model, plan) or plan.part
         moving = {model.name: {moving_root, *(p.name for p in model.descendants(moving_root))}}
         models = [model, *[m for m in others if m.name != model.name]]
-        scene = self.scene(world_M_base, models, {model.name: world_M_object}, moving)
+        poses = {model.name: world_M_object}
+        scene = self.scene(world_M_base, models, poses, moving)     # the task: arm links
+        scene_all = self.scene(world_M_base, models, poses, {})     # reach: arm and hand
         base_M_o = world_M_base.actInv(world_M_object)
         rng = np.random.default_rng(cfg.seed)
         seeds = [q_start, PANDA_READY.copy()] + [rng.uniform(self.kin.lower, self.kin.upper)
@@ -343,7 +378,7 @@ class FeasibilityChecker:
         first_problem = ''
         for angle in grasp_variants(plan.preshape):
             variant = rotate_about_approach(plan, angle)
-            checks = self._chain(variant, model, base_M_o, seeds, scene)
+            checks = self._chain(variant, model, base_M_o, seeds, scene, scene_all)
             problems = [c.problem for c in checks if c.problem]
             label = f'{angle:+.0f} deg'
             variants[label] = problems[0] if problems else 'ok'
@@ -353,6 +388,8 @@ class FeasibilityChecker:
             comfort = min(c.margin_rad for c in checks)
             if best is None or comfort > best[0] + 1e-9:
                 best = (comfort, variant, checks, angle)
+            if comfort >= cfg.comfortable_margin_rad:
+                break              # comfortable enough: the other variants cannot matter
         elapsed = lambda: (time.perf_counter() - t0) * 1e3   # noqa: E731
         if best is None:
             where = f'{plan.object}/{plan.part} {plan.action}'
@@ -361,7 +398,7 @@ class FeasibilityChecker:
             result.elapsed_ms = elapsed()
             return result
         _, variant, checks, angle = best
-        path = self._reach_path(scene, q_start, checks[0].q, rng)
+        path = self._reach_path(scene_all, q_start, checks[0].q, rng)
         if path is None:
             where = f'{plan.object}/{plan.part} {plan.action}'
             result = Feasibility(False, f'{where}: no collision-free arm path from the start '
@@ -376,7 +413,8 @@ class FeasibilityChecker:
         return result
 
     def _chain(self, plan: PhysicalInteractionTask, model: ObjectModel, base_M_o: pin.SE3,
-               seeds: Sequence[np.ndarray], scene: CollisionScene) -> list[PoseCheck]:
+               seeds: Sequence[np.ndarray], scene: CollisionScene,
+               scene_all: CollisionScene) -> list[PoseCheck]:
         """IK along pre-grasp -> grasp -> task samples from each pre-grasp seed in turn; the
         acceptable chain with the largest worst joint-limit margin wins (the search stops
         at the first one `comfortable_margin_rad` from every limit), else the chain that
@@ -393,14 +431,21 @@ class FeasibilityChecker:
             for name, base_M_e in targets:
                 check = PoseCheck(name, base_M_e)
                 checks.append(check)
-                q = self.ik.solve(base_M_e, q_prev)
+                # the pre-grasp from the seed with the limit-aware solver (its damped steps
+                # stay on the seed's branch, as the arm's own differential IK does); the
+                # rest of the motion by continuation from the previous configuration
+                q = self.ik.solve(base_M_e, q_prev) if name == 'pre-grasp' else \
+                    self.follow(base_M_e, q_prev)
                 if q is None and name != 'pre-grasp':
                     q = self.ik.solve(base_M_e, seed)
                 if q is None:
                     check.problem = self._unreachable(name, base_M_e)
                     break
                 check.q = q
-                self._judge(check, scene)
+                if name == 'pre-grasp':      # the hand clears everything, the part too
+                    self._judge(check, scene_all, self._robot_rows)
+                else:
+                    self._judge(check, scene, self._arm_rows)
                 if check.problem:
                     break
                 q_prev = q
