@@ -54,14 +54,80 @@ class SizeThresholds:
     handle_max: float = 0.45
 
 
+CONTACTS = ('enclose', 'hook', 'face', 'point')
+# Postures that touch the part with a surface (several contact points) or enclose it can
+# turn it about the approach axis by friction; a hook or one fingertip (one point of a
+# condim-3 box contact, no torsional friction) cannot.
+TWIST_CONTACTS = ('enclose', 'face')
+
+
+class GraspInfeasible(ValueError):
+    """No posture of the hand can make the grasp; the message gives every reason."""
+
+
+@dataclass(frozen=True)
+class GraspFit:
+    """What a posture must accommodate at a grasp (the planner measures it, 001 §5.4.1).
+
+    width: the part's extent along X_G (the fingers' closing axis, X_H with HMG* = I);
+    depth: its extent along Z_G (the approach axis); behind: the grasp face faces the part's
+    parent, so the hand must reach into the clearance `gap` behind the part; twist: the task
+    turns the part about Z_G (a knob), so the contact must carry a torque about its normal.
+    Lengths in metres.
+    """
+
+    width: float
+    depth: float
+    behind: bool = False
+    gap: float = math.inf
+    twist: bool = False
+
+
 @dataclass(frozen=True)
 class Posture:
-    """One real posture: preshape joint targets, closing targets (rad or m), EMH."""
+    """One real posture: preshape joint targets, closing targets (rad or m), EMH, and what
+    the hand can do in it (None = no limit, the ideal hand).
+
+    contact: how the posture touches the part (CONTACTS): `enclose` (fingers close on it:
+    the grasp needs finger contact), `hook` (pads hooked behind it), `face` (the palm face
+    pushes), `point` (one fingertip pushes). opening: the widest part along X_H it takes;
+    depth: the deepest along Z_H; reach_behind: the clearance the posture needs to reach
+    behind a part (None: it cannot, e.g. a palm push).
+    """
 
     name: str
     joints: Mapping[str, float]
     close: Mapping[str, float]
     eMh: pin.SE3
+    contact: str | None = None
+    opening: float | None = None
+    depth: float | None = None
+    reach_behind: float | None = None
+
+    @property
+    def needs_finger_contact(self) -> bool:
+        """An enclosing grasp is made only when fingers close on the part."""
+        return self.contact == 'enclose' or (self.contact is None and bool(self.close))
+
+    def misfit(self, fit: GraspFit) -> str | None:
+        """Why this posture cannot make the grasp `fit`, or None when it can."""
+        tol = 1e-9
+        if self.opening is not None and fit.width > self.opening + tol:
+            return (f'the part is {1e3 * fit.width:.0f} mm wide along X_G, wider than its '
+                    f'{1e3 * self.opening:.0f} mm opening')
+        if self.depth is not None and fit.depth > self.depth + tol:
+            return (f'the part is {1e3 * fit.depth:.0f} mm deep along Z_G, deeper than the '
+                    f'{1e3 * self.depth:.0f} mm it takes')
+        if fit.behind and self.contact is not None:
+            if self.reach_behind is None:
+                return 'the grasp face faces the parent and this posture cannot reach behind it'
+            if fit.gap < self.reach_behind - tol:
+                return (f'the {1e3 * fit.gap:.0f} mm gap behind the part is narrower than the '
+                        f'{1e3 * self.reach_behind:.0f} mm it needs to reach behind')
+        if fit.twist and self.contact is not None and self.contact not in TWIST_CONTACTS:
+            return (f'a {self.contact} contact carries no torque about the approach axis '
+                    f'(a turn needs {" or ".join(TWIST_CONTACTS)})')
+        return None
 
 
 @dataclass(frozen=True)
@@ -74,19 +140,41 @@ class HandAdaptor:
     thresholds: SizeThresholds
     mass: float                                   # kg beyond the F/T sensor
     center_of_mass: np.ndarray                    # m, in the ft_sensor frame
-    mapping: Mapping[str, str]                    # ideal preshape -> posture name
+    mapping: Mapping[str, str | tuple[str, ...]]  # ideal preshape -> posture name(s)
     postures: Mapping[str, Posture]
     ft_sensor: pin.SE3 = field(default_factory=pin.SE3.Identity)  # eeMft
 
-    def posture_name(self, preshape: str) -> str:
-        """The posture this hand adopts for an ideal preshape."""
+    def posture_names(self, preshape: str) -> tuple[str, ...]:
+        """The postures this hand may adopt for an ideal preshape, in preference order."""
         try:
-            return self.mapping[preshape]
+            names = self.mapping[preshape]
         except KeyError:
             raise ValueError(f'{self.source}: hand {self.name!r} has no mapping for preshape '
                              f'{preshape!r} (mapped: {", ".join(self.mapping)})') from None
+        return (names,) if isinstance(names, str) else tuple(names)
+
+    def posture_name(self, preshape: str) -> str:
+        """The posture this hand adopts for an ideal preshape when nothing rules it out
+        (the first of `adaptor.<preshape>`)."""
+        return self.posture_names(preshape)[0]
+
+    def select(self, preshape: str, fit: GraspFit) -> tuple[Posture, list[str]]:
+        """The first posture of `adaptor.<preshape>` that can make the grasp `fit` (001
+        §5.1: the adaptor maps the ideal preshape onto what the real hand can do), and one
+        note per posture passed over. Raises GraspInfeasible naming every reason."""
+        reasons = []
+        for name in self.posture_names(preshape):
+            why = self.postures[name].misfit(fit)
+            if why is None:
+                return self.postures[name], [f'{self.name} posture {n!r} passed over: {w}'
+                                             for n, w in reasons]
+            reasons.append((name, why))
+        raise GraspInfeasible(f'hand {self.name!r} ({self.source}) cannot make the '
+                              f'{preshape} grasp: ' +
+                              '; '.join(f'posture {n!r}: {w}' for n, w in reasons))
 
     def posture(self, preshape: str) -> Posture:
+        """The default posture of an ideal preshape (the first alternative)."""
         return self.postures[self.posture_name(preshape)]
 
     def joint_targets(self, preshape: str) -> dict[str, float]:
@@ -163,6 +251,34 @@ def _targets(source: str, value: Any, where: str) -> dict[str, float]:
     return out
 
 
+def _capabilities(source: str, raw: Mapping, where: str) -> dict[str, Any]:
+    """The optional capability fields of a posture (Posture docstring)."""
+    out: dict[str, Any] = {}
+    if 'contact' in raw:
+        if raw['contact'] not in CONTACTS:
+            _fail(source, f'{where}.contact', f'expected one of {", ".join(CONTACTS)}, got '
+                                              f'{raw["contact"]!r}')
+        out['contact'] = raw['contact']
+    for key in ('opening', 'depth', 'reach_behind'):
+        if raw.get(key) is not None:
+            out[key] = _number(source, raw[key], f'{where}.{key}', positive=True)
+    return out
+
+
+def _adaptor_entry(source: str, names: Any, postures: Mapping[str, Posture],
+                   where: str) -> str | tuple[str, ...]:
+    """A posture name, or a non-empty list of them (alternatives in preference order)."""
+    listed = [names] if isinstance(names, str) else names
+    if not isinstance(listed, (list, tuple)) or not listed:
+        _fail(source, where, f'expected a posture name or a non-empty list of them, got '
+                             f'{names!r}')
+    for posture in listed:
+        if posture not in postures:
+            _fail(source, where, f'unknown posture {posture!r} '
+                                 f'(postures: {", ".join(postures)})')
+    return names if isinstance(names, str) else tuple(listed)
+
+
 def hand_from_dict(data: Any, source: str = '<dict>') -> HandAdaptor:
     """Validate a hand config mapping and build its adaptor.
 
@@ -212,7 +328,8 @@ def hand_from_dict(data: Any, source: str = '<dict>') -> HandAdaptor:
         joints = _targets(source, raw['joints'], f'{where}.joints')
         close = _targets(source, raw.get('close') or {}, f'{where}.close')
         postures[str(pname)] = Posture(str(pname), joints, close,
-                                       _pose(source, raw['hand_frame'], f'{where}.hand_frame'))
+                                       _pose(source, raw['hand_frame'], f'{where}.hand_frame'),
+                                       **_capabilities(source, raw, where))
 
     raw_adaptor = _mapping(source, data['adaptor'], 'adaptor')
     unknown = sorted(set(raw_adaptor) - set(IDEAL_PRESHAPES))
@@ -222,13 +339,12 @@ def hand_from_dict(data: Any, source: str = '<dict>') -> HandAdaptor:
     missing = [p for p in IDEAL_PRESHAPES if p not in raw_adaptor]
     if missing:
         _fail(source, 'adaptor', f'no posture for ideal preshape(s) {", ".join(missing)}')
-    for preshape, posture in raw_adaptor.items():
-        if posture not in postures:
-            _fail(source, f'adaptor.{preshape}', f'unknown posture {posture!r} '
-                                                 f'(postures: {", ".join(postures)})')
+    adaptor = {}
+    for preshape, names in raw_adaptor.items():
+        adaptor[preshape] = _adaptor_entry(source, names, postures, f'adaptor.{preshape}')
     ft_sensor = _pose(source, data['ft_sensor'], 'ft_sensor') if 'ft_sensor' in data \
         else pin.SE3.Identity()
-    return HandAdaptor(name, source, thickness, thresholds, mass, com, dict(raw_adaptor),
+    return HandAdaptor(name, source, thickness, thresholds, mass, com, adaptor,
                        postures, ft_sensor)
 
 

@@ -54,7 +54,7 @@ import numpy as np
 from physint_msgs_py.records import Frame, PhysicalInteractionTask, TaskRequest
 from physint_ros.core import geometry as geo
 from physint_ros.core.classify import classify
-from physint_ros.core.hands import HandAdaptor, load_hand
+from physint_ros.core.hands import GraspFit, GraspInfeasible, HandAdaptor, Posture, load_hand
 from physint_ros.core.object_model import ObjectModel
 from physint_ros.core.preshapes import IDEAL_PRESHAPES
 
@@ -89,6 +89,8 @@ class PlannerParams:
     force_cap_N: float = 15.0              # 000 §VI: 15 N for the Barrett hand
     torque_cap_Nm: float = 1.5             # cap on torques about the task axes
     button_force_N: float = 5.0            # f* of button push, along +Z_T
+    twist_press_force_N: float = 6.0       # f* along Z_G of a turn by a face contact: the
+    #                                        normal force friction turns the part with
     pregrasp_offset_m: float = 0.10        # 000 §V-A: 100 mm back along the approach
     stiffness: tuple[float, ...] = (500.0, 500.0, 500.0, 20.0, 20.0, 20.0)  # K of eq. 5-6
     lift_height_m: float = 0.10
@@ -459,6 +461,56 @@ def _travel(model: ObjectModel, task: _Task, params: PlannerParams, action: str,
     return travel
 
 
+def _extent(g: geo.PartGeometry, u: np.ndarray) -> float:
+    """Full extent of the part's box along the unit vector u (m)."""
+    return float(2.0 * (np.abs(g.R.T @ u) @ g.half))
+
+
+def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
+           origin: np.ndarray, oRg: np.ndarray, where: str) -> tuple[Posture, np.ndarray]:
+    """The hand adaptor step (001 §5.1): the first posture of the preshape that fits the
+    grasp, and the grasp origin for it.
+
+    The fit is measured on the grasp frame: the part's width along X_G and depth along
+    Z_G, whether the grasp face faces the parent (its outward normal opposed to the support
+    face normal: the hand must reach behind the part, into the clearance `g.clearance`),
+    and whether the task turns the part about Z_G. A non-enclosing posture standing in for
+    a prehensile preshape touches the part from the approach side, so G moves from the box
+    centre to the centre of the face the approach meets (normal most opposed to Z_G), as
+    001 §5.4.1 places G for hook and one-finger grasps. No fitting posture: PlanningError
+    with the hand's reasons.
+    """
+    z = oRg[:, 2]
+    behind = False
+    if g.support is not None and not IDEAL_PRESHAPES[preshape].prehensile:
+        face = _opposed_face(g, task.t)
+        behind = float(face.normal @ g.support.normal) < -0.5
+    twist = task.rotation and abs(float(task.t @ z)) > 0.9
+    fit = GraspFit(_extent(g, oRg[:, 0]), _extent(g, z), behind, float(g.clearance), twist)
+    try:
+        posture, skipped = hand.select(preshape, fit)
+    except GraspInfeasible as err:
+        raise PlanningError(f'{where}: {err}') from None
+    task.notes.extend(skipped)
+    if IDEAL_PRESHAPES[preshape].prehensile and posture.contact in ('face', 'point'):
+        face = _opposed_face(g, z)
+        task.notes.append(f'{posture.name} pushes on face {face.label}: G on its centre')
+        origin = np.array(face.center)
+    return posture, np.asarray(origin)
+
+
+def _press(oRt: np.ndarray, z_g: np.ndarray, force: float, f_ref: list[float],
+           Sf: list[int], notes: list[str]) -> None:
+    """A turn by a face contact (palm press): friction at the face carries the torque, so
+    the hand must hold a normal force: f* = `force` along Z_G on the T axis parallel to
+    it, Sf = 1 there (001 eq. 6 mixes it with the angular v*)."""
+    along = oRt.T @ z_g
+    k = int(np.argmax(np.abs(along)))
+    f_ref[k] = float(force * np.sign(along[k]))
+    Sf[k] = 1
+    notes.append(f'turn by friction on the face: f* = {force:g} N along Z_G (press)')
+
+
 def _frame(M_R: np.ndarray, M_t: np.ndarray) -> Frame:
     return Frame((M_t + 0.0).tolist(), (M_R + 0.0).tolist())   # + 0.0: no -0.0 in the JSON
 
@@ -470,6 +522,7 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
     """Steps 5-8 shared by both planners: Sc, task frame, references, limits, pre-grasp."""
     g = geo.part_geometry(model, grasped)
     notes = task.notes
+    posture, origin = _adapt(hand, preshape, g, task, origin, oRg, where)
     oRt, ot, rotational = _task_frame(model, request, task, oRg, origin, where)
     v_ref = [0.0] * 6
     f_ref = [0.0] * 6
@@ -490,6 +543,9 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
     else:
         v_ref[:3] = (speed * (oRt.T @ task.t)).tolist()
 
+    if rotational and posture.contact == 'face':
+        _press(oRt, oRg[:, 2], params.twist_press_force_N, f_ref, Sf, notes)
+
     travel_joint = _travel(model, task, params, request.action, where)
     if rotational or request.action == 'lift' or task.dof is None or \
             task.dof_type == 'prismatic':
@@ -504,7 +560,6 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
               'timeout_s': params.timeout_base_s + params.timeout_factor * travel / rate}
     approach, p_origin = _pregrasp(model, g, oRg, origin, params.pregrasp_offset_m, notes,
                                    where)
-    posture = hand.posture(preshape)
     eMh = posture.eMh
     hand_frame = Frame(eMh.translation.tolist(), eMh.rotation.tolist())
     return PhysicalInteractionTask(
