@@ -10,7 +10,7 @@ size_thresholds:                 # DESIGN.md, size classes
   liftable_max: 0.30
   small_max: 0.06
 mass: 1.2                        # kg of everything beyond the F/T sensor (palm + fingers)
-center_of_mass: [0.0, 0.0, 0.085]  # in the ft_sensor frame (m), fingers straight
+center_of_mass: [0.0, 0.0, 0.085]  # in the ft_sensor frame (m), fingers straight; postures give their own
 ft_sensor: {xyz: [0, 0, 0.03], rpy: [0, 0, 0]}
 geometry:
   palm: {size: [0.09, 0.09, 0.08], center: [0, 0, 0.07]}     # palm box; surface at z = 0.11
@@ -67,21 +67,35 @@ postures:
     joints: &curled {spread: 0.0, f1_prox: 2.3, f1_dist: 0.8, f2_prox: 2.3, f2_dist: 0.8, f3_prox: 2.3, f3_dist: 0.8}
     close: {}
     hand_frame: {xyz: [0.0, 0.0, 0.11], rpy: [0, 0, 0]}
+    center_of_mass: [-0.0056, 0.0, 0.0386]   # measured on the model (F/T gravity compensation)
   pull_hook:         # hook power behind a part (a drawer's bar pull), from the distal links
-    # f1/f2 proximal straight along the palm normal, distal bent 90 degrees toward -x of
-    # ee: the distal pads (ee (-0.003, +-0.025, 0.17), measured) face back toward the palm;
-    # f3 curled away as in the palm push. The part sits between the palm (z = 0.11) and
-    # the pads, under the proximal links (their inner faces at ee x = 0.015): pulling the
-    # hand pushes the pads onto the part's far face, so Z_H = -z of ee (rpy: pi about x;
-    # X_H = x of ee, the side the proximal links are on: the hook opens toward -X_H, and the
-    # pre-grasp must be on +X_H). The distal links (20 mm thick) go into the gap behind.
+    # f1/f2 proximal straight along the palm normal, distal bent 30 degrees toward -x of
+    # ee, f3 curled away as in the palm push. The distal pads (ee (0.0023, +-0.025,
+    # 0.1992), normal (-0.866, 0, -0.5), measured on the model) face back toward the palm:
+    # Z_H = the pad normal (the direction the pads push when the hand pulls), X_H = the
+    # side of the proximal links (the hook opens toward -X_H, so the pre-grasp must be on
+    # +X_H), Y_H = -y of ee. At the grasp the flange points 60 degrees down toward the part
+    # and the distal links hang straight down into the gap behind it.
+    # Why 30 degrees (pinocchio IK, drawer_pull, Panda on the 0.5 m pedestal): a 90-degree
+    # distal hook holds the flange horizontal, which puts the wrist at the shoulder
+    # (panda_joint5 near -2.5 rad, panda_joint6 at its limit: the approach stalls); with
+    # 45 degrees (flange 45 degrees down) the hand loses reach after 0.3 m of pull
+    # (panda_joint4 at its limit: "lost contact" at 0.34 m); with 30 degrees the whole
+    # 0.35 m of the drawer is in reach (panda_joint4 >= -2.74 rad).
+    # In H (measured): distal links X in [-0.028, 0.028], Z in [-0.020, 0] (pads on Z = 0);
+    # proximal links from X = 0.023 up; the palm from X = 0.054 up. So the part must be at
+    # most 46 mm high along X_H, and 20 mm of fingers go into the clearance behind it.
     contact: hook
-    opening: 0.036     # along X_H, centred on H: 18 mm to the proximal links' inner faces
-    depth: 0.060       # along Z_H: palm face to the pads
+    opening: 0.044     # along X_H, centred on H: 23 mm to the proximal links' inner faces
     reach_behind: 0.025  # the distal links' 20 mm plus 5 mm clearance
-    joints: {spread: 0.0, f1_prox: 0.0, f1_dist: 1.57, f2_prox: 0.0, f2_dist: 1.57, f3_prox: 2.3, f3_dist: 0.8}
+    joints: {spread: 0.0, f1_prox: 0.0, f1_dist: 0.5236, f2_prox: 0.0, f2_dist: 0.5236, f3_prox: 2.3, f3_dist: 0.8}
     close: {}
-    hand_frame: {xyz: [-0.003, 0.0, 0.17], rpy: [3.14159265, 0, 0]}
+    # H sits 5 mm in front of the pads along Z_H, so at the grasp pose the pads clear the
+    # part's far face by 5 mm on the way down (with H on the pads the distal tips catch
+    # the bar's top edge: 20 N, 35 mm above the grasp, measured); the guarded overtravel
+    # along +Z_H then brings the pads onto the face (contact ends it).
+    hand_frame: {xyz: [-0.0020, 0.0, 0.1967], rpy: [3.14159265, 1.0472, 0]}
+    center_of_mass: [0.0040, 0.0, 0.0691]   # measured on the model (F/T gravity compensation)
   palm_press:        # the palm face pressed on a part's front face (a knob: press and turn)
     # The curled fingers of the palm push; the 90 mm palm covers the part's face, so
     # the box-box contact has several points and friction carries a torque about the
@@ -90,29 +104,35 @@ postures:
     joints: *curled
     close: {}
     hand_frame: {xyz: [0.0, 0.0, 0.11], rpy: [0, 0, 0]}
+    center_of_mass: [-0.0056, 0.0, 0.0386]   # measured on the model (F/T gravity compensation)
   hook_precision:    # fingertips of f1/f2 hooked at 90 degrees, contact on the tips
     joints: {spread: 0.0, f1_prox: 0.0, f1_dist: 1.57, f2_prox: 0.0, f2_dist: 1.57, f3_prox: 1.6, f3_dist: 0.8}
     close: {}
     hand_frame: {xyz: [0.0, 0.0, 0.17], rpy: [0, 0, 0]}     # f1/f2 pads of the hooked tips
+    center_of_mass: [0.0053, 0.0, 0.0715]   # measured on the model (F/T gravity compensation)
   cylindrical_power: # f1/f2 opposing f3, enveloping; H at the palm-fingertip polyhedron
     contact: enclose
     opening: 0.033     # the aperture with straight fingers (grasp_selection/hand_geometry.py)
     joints: {spread: 0.0, f1_prox: 0.3, f1_dist: 0.2, f2_prox: 0.3, f2_dist: 0.2, f3_prox: 0.3, f3_dist: 0.2}
     close: {f1_prox: 1.6, f1_dist: 0.84, f2_prox: 1.6, f2_dist: 0.84, f3_prox: 1.6, f3_dist: 0.84}
     hand_frame: {xyz: [0.0, 0.0, 0.15], rpy: [0, 0, 0]}
+    center_of_mass: [-0.0029, 0.0, 0.0834]   # measured on the model (F/T gravity compensation)
   cylindrical_precision:  # fingertips opposing; H at the fingertip centroid
     contact: enclose
     opening: 0.033     # the aperture with straight fingers (grasp_selection/hand_geometry.py)
     joints: {spread: 0.0, f1_prox: 0.2, f1_dist: 0.5, f2_prox: 0.2, f2_dist: 0.5, f3_prox: 0.2, f3_dist: 0.5}
     close: {f1_prox: 1.2, f1_dist: 0.84, f2_prox: 1.2, f2_dist: 0.84, f3_prox: 1.2, f3_dist: 0.84}
     hand_frame: {xyz: [0.0, 0.0, 0.19], rpy: [0, 0, 0]}     # pad centroid of the preshape
+    center_of_mass: [-0.0025, 0.0, 0.0835]   # measured on the model (F/T gravity compensation)
   one_finger_frontal:     # f3 straight, f1/f2 closed away; H at the f3 fingertip end
     contact: point
     joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 0.0}
     close: {}
     hand_frame: {xyz: [-0.030, 0.0, 0.236], rpy: [0, 0, 0]}
+    center_of_mass: [-0.0097, 0.0, 0.0530]   # measured on the model (F/T gravity compensation)
   one_finger_precision:   # f3 bent at the distal joint; H on its pad, Z out of the pad
     contact: point
     joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 1.57}
     close: {}
     hand_frame: {xyz: [-0.002, 0.0, 0.19], rpy: [0, 0, 0]}  # back face of the bent f3 distal
+    center_of_mass: [-0.0081, 0.0, 0.0515]   # measured on the model (F/T gravity compensation)

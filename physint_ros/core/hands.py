@@ -92,7 +92,9 @@ class Posture:
     the grasp needs finger contact), `hook` (pads hooked behind it), `face` (the palm face
     pushes), `point` (one fingertip pushes). opening: the widest part along X_H it takes;
     depth: the deepest along Z_H; reach_behind: the clearance the posture needs to reach
-    behind a part (None: it cannot, e.g. a palm push).
+    behind a part (None: it cannot, e.g. a palm push); center_of_mass: the hand's centre
+    of mass in this posture (ft_sensor frame), for the F/T gravity compensation (curled
+    fingers move it by up to 5 cm from the straight-finger value).
     """
 
     name: str
@@ -103,6 +105,7 @@ class Posture:
     opening: float | None = None
     depth: float | None = None
     reach_behind: float | None = None
+    center_of_mass: np.ndarray | None = None   # m, ft_sensor frame; None: the hand's
 
     @property
     def needs_finger_contact(self) -> bool:
@@ -185,6 +188,12 @@ class HandAdaptor:
         """Where the fingers go when told to close (they stop on contact)."""
         return dict(self.posture(preshape).close)
 
+    def posture_center_of_mass(self, posture: str) -> np.ndarray:
+        """Centre of mass (ft_sensor frame, m) of the hand in `posture`: the posture's own
+        when the config gives it, else the hand's (fingers straight)."""
+        com = self.postures[posture].center_of_mass if posture in self.postures else None
+        return np.array(self.center_of_mass if com is None else com, dtype=float)
+
     def eMh(self, preshape: str) -> pin.SE3:
         """Hand frame H of the adapted posture in the flange frame `ee`."""
         return self.posture(preshape).eMh
@@ -262,6 +271,9 @@ def _capabilities(source: str, raw: Mapping, where: str) -> dict[str, Any]:
     for key in ('opening', 'depth', 'reach_behind'):
         if raw.get(key) is not None:
             out[key] = _number(source, raw[key], f'{where}.{key}', positive=True)
+    if raw.get('center_of_mass') is not None:
+        out['center_of_mass'] = _vector(source, raw['center_of_mass'], 3,
+                                        f'{where}.center_of_mass')
     return out
 
 

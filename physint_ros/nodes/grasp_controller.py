@@ -195,6 +195,12 @@ class GraspControllerNode(Node):
             self._ft = self._make_conditioner(hand)
         elif self.get_parameter('tare_on_plan').value:
             self._ft.tare(self.get_parameter('tare_samples').value)
+        if plan.hand_posture in getattr(hand, 'postures', {}) and dict(
+                hand.postures[plan.hand_posture].joints) == dict(plan.hand_joint_targets):
+            # gravity compensation with the posture's centre of mass (curled fingers move it)
+            self._ft.com_sensor = hand.posture_center_of_mass(plan.hand_posture)
+        else:
+            self._ft.com_sensor = np.asarray(hand.center_of_mass, dtype=float)
         self._plan, self._grasp, self._estimator = plan, grasp, estimator
         self._grasp_phase = 'idle'
         self._task_status = None

@@ -65,6 +65,20 @@ def _series_dict(rows: list[tuple], names: Sequence[str]) -> dict[str, list[floa
     return {n: [float(v) for v in c] for n, c in zip(names, cols)}
 
 
+def _hand_com(hand_cfg, plan: PhysicalInteractionTask) -> np.ndarray:
+    """Centre of mass of the hand for the F/T gravity compensation (ft_sensor frame): the
+    plan's posture's own (config/hands/<hand>.yaml: postures.<p>.center_of_mass) when the
+    plan preshapes the fingers as that posture does, else the hand's (fingers straight).
+    Curled fingers move it by up to 5 cm; with the straight-finger value a hand pitched
+    135 degrees from its tare reads a phantom 0.15 N m (measured, pull hook)."""
+    entry = hand_cfg.postures.get(plan.hand_posture) or {}
+    joints = {k: float(v) for k, v in (entry.get('joints') or {}).items()}
+    planned = {k: float(v) for k, v in plan.hand_joint_targets.items()}
+    if entry.get('center_of_mass') is not None and joints == planned:
+        return np.asarray(entry['center_of_mass'], dtype=float)
+    return np.asarray(hand_cfg.center_of_mass, dtype=float)
+
+
 class Lockstep:
     """The lockstep loop as an object: `step()` runs one control period, `run()` until the
     task ends (plus `settle_s`) or `timeout_s`, then `result()` scores it. The emulator
@@ -116,7 +130,7 @@ class Lockstep:
         hand_cfg = scene.hand
         self.ee_M_sensor = hand_cfg.ee_M_ft
         self.e_M_h = plan.hand_frame.to_se3()
-        self.ft = FTConditioner(hand_cfg.mass, hand_cfg.center_of_mass, cutoff_hz=ft_cutoff_hz)
+        self.ft = FTConditioner(hand_cfg.mass, _hand_com(hand_cfg, plan), cutoff_hz=ft_cutoff_hz)
         self.ft.tare(samples=50)
         est_params = {'pad_pitch_m': hand_cfg.pad.pitch,
                       'pad_stiffness_kpa_per_mm': hand_cfg.pad.stiffness_kpa_per_mm,
