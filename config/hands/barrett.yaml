@@ -124,12 +124,18 @@ postures:
     close: {f1_prox: 1.2, f1_dist: 0.84, f2_prox: 1.2, f2_dist: 0.84, f3_prox: 1.2, f3_dist: 0.84}
     hand_frame: {xyz: [0.0, 0.0, 0.19], rpy: [0, 0, 0]}     # pad centroid of the preshape
     center_of_mass: [-0.0025, 0.0, 0.0835]   # measured on the model (F/T gravity compensation)
-  one_finger_frontal:     # f3 straight, f1/f2 closed away; H at the f3 fingertip end
+  one_finger_frontal:     # f3 pushes with its tip, f1/f2 closed away; H at the f3 tip end
+    # f3 bent 60 degrees at the proximal joint (toward +x of ee), distal straight: the tip
+    # end face (ee (0.0791, 0, 0.173), measured) pushes along Z_H = (0.866, 0, 0.5) of ee,
+    # so the flange points 60 degrees away from the push. Measured on the 0.5 m pedestal
+    # (button_push): with f3 straight the flange is horizontal at the mushroom button and
+    # panda_joint6 sits at its limit (3.73 rad), so the push stalls at 4.6 N of its 5 N.
+    # In H every other part of the hand is at Z <= -0.056 (behind the tip).
     contact: point
-    joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 0.0}
+    joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 1.0472, f3_dist: 0.0}
     close: {}
-    hand_frame: {xyz: [-0.030, 0.0, 0.236], rpy: [0, 0, 0]}
-    center_of_mass: [-0.0097, 0.0, 0.0530]   # measured on the model (F/T gravity compensation)
+    hand_frame: {xyz: [0.0791, 0.0, 0.173], rpy: [0, 1.0472, 0]}
+    center_of_mass: [-0.0019, 0.0, 0.0485]   # measured on the model (F/T gravity compensation)
   one_finger_precision:   # f3 bent at the distal joint; H on its pad, Z out of the pad
     contact: point
     joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 1.57}

@@ -18,7 +18,8 @@ Every step, with f the wrench the hand exerts on the object in the task frame T
 
 The twist is rate-limited in the hand frame (the hand's point keeps its direction).
 Phases: idle, reaching, grasping (mirroring the grasp controller), interacting, done
-(force cap reached along the task direction, or the planned travel done), failed
+(force cap reached along the task direction, or the planned travel done, or on a
+force-reference task the reference held past most of the travel), failed
 (timeout, lost contact, safety stop, grasp failure). A stale wrench gives a zero twist.
 """
 from __future__ import annotations
@@ -87,6 +88,11 @@ class TaskController:
         #                                  (or 5 N·m)
         'require_grasp_link': True,      # stop when no estimate arrives (else use HMG*)
         'relieve_after_done': True,      # done: back off while the force exceeds the cap
+        'force_hold_s': 1.0,             # a force-reference task (button push) is done
+        'force_hold_tol': 0.1,           # when |f - f*| <= tol x |f*| along the task axis
+        #                                  has held this long past end_fraction of the
+        #                                  planned travel (DESIGN.md: "pressed through its
+        #                                  travel with the force reference held")
         'travel_margin': 1.5,            # done on travel at margin x the planned travel:
         #                                  the estimate comes from the hand, which slides
         #                                  and rolls on the part (a stop ends it on the cap)
@@ -150,6 +156,7 @@ class TaskController:
         self._t_start: float | None = None
         self._engaged = False
         self._low_since: float | None = None
+        self._held_since: float | None = None
         self._last_world_M_hand: pin.SE3 | None = None
         self.last_wrench_t = np.zeros(6)     # f (hand on object) in T, last step
 
@@ -248,6 +255,23 @@ class TaskController:
         v_h = self.limiter.step((hMg * self.gMt).action @ v_t, t)
         return self._status(self.ee_M_hand.action @ v_h, t, f_task)
 
+    def _force_held(self, f_task: float, t: float) -> bool:
+        """Done test of a force-reference task (001 eq. 6 with Sf on the task axis): the
+        force along the task direction within `force_hold_tol`·|f*| of f* for
+        `force_hold_s`, once the hand has moved `end_fraction` of the planned travel (a
+        button pressed through its travel, held at its reference). Velocity tasks end on
+        the cap or the travel instead."""
+        prm = self.params
+        if self.kind != 'force':
+            return False
+        f_star = float(self.f_ref[:3] @ self.dir_t)
+        far = not self.travel_goal or self.travel >= prm['end_fraction'] * self.travel_goal
+        if not far or abs(f_task - f_star) > prm['force_hold_tol'] * abs(f_star):
+            self._held_since = None
+            return False
+        self._held_since = t if self._held_since is None else self._held_since
+        return t - self._held_since >= prm['force_hold_s']
+
     # -- step --------------------------------------------------------------------------
     def step(self, inputs: TaskInputs, t: float) -> TaskOutputs:
         """One control step at time t (s)."""
@@ -306,6 +330,10 @@ class TaskController:
         if self.travel_goal and self.travel >= prm['travel_margin'] * self.travel_goal:
             return self._finish('done', f'travel done ({self.travel:.3f} >= '
                                         f'{self.travel_goal:.3f})', t, f_task)
+        if self._force_held(f_task, t):
+            return self._finish('done', f'force reference held ({f_task:.2f} N for '
+                                        f'{prm["force_hold_s"]:.1f} s, travel '
+                                        f'{self.travel:.4f})', t, f_task)
         # lost contact: force had been established and has vanished for a while
         if f_norm > prm['engaged_force_N']:
             self._engaged = True
