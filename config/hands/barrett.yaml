@@ -49,10 +49,19 @@ adaptor:
   # unknown sense). The Barrett hand has no thumb to press against the side of an index,
   # so it encloses the part between f1/f2 and f3 when the part fits the 33 mm opening;
   # a wider part (the 40 mm mushroom cap, the 40 mm knob) cannot be enclosed, and what the
-  # lateral grasp was for must be done by a push: a fingertip presses a button (one finger
-  # frontal: the task is a force along the approach axis), the palm face presses a knob
-  # and turns it by friction (a point contact carries no torque about its normal).
-  lateral: [cylindrical_precision, one_finger_frontal, palm_press]
+  # lateral grasp was for is done by a push of the f3 tip's end face (one finger frontal):
+  # a button is pressed along the approach axis, a knob is pressed and turned by friction
+  # on its face (f* along the approach axis). A palm press would carry more torque, but
+  # it needs the flange horizontal at the panel, which the Panda on the 0.5 m pedestal
+  # reaches only with its wrist flipped (panda_joint5 near +-2.5 rad: the reaching
+  # differential IK from the ready pose stalls with panda_joint6 at its limit, measured).
+  lateral: [cylindrical_precision, one_finger_frontal]
+# One grasp turns a part at most this much (rad): the hand must then let go and regrasp,
+# which the planner does not plan. Measured (pinocchio IK, knob_turn, one_finger_frontal):
+# the wrist follows a turn about the knob axis for 150 degrees in the + sense of the
+# knob; the task controller ends a turn at 1.5x the planned travel (travel_margin), so
+# a quarter turn per grasp (135 degrees of hand rotation) stays inside it.
+max_turn_rad: 1.5708
 # Each posture: the preshape joint targets (set before the approach), the closing
 # targets (where the fingers go when told to close; they stop on contact), and the hand
 # frame EMH of the posture (Z = the direction the hand pushes / approaches).
@@ -64,7 +73,7 @@ postures:
     # the palm) hit the handle or the door during the approach. The Barrett hook power
     # here is therefore a palm push with every finger curled away (measured in the
     # lockstep and end-to-end door runs); the palm face is the contact, H sits on it.
-    joints: &curled {spread: 0.0, f1_prox: 2.3, f1_dist: 0.8, f2_prox: 2.3, f2_dist: 0.8, f3_prox: 2.3, f3_dist: 0.8}
+    joints: {spread: 0.0, f1_prox: 2.3, f1_dist: 0.8, f2_prox: 2.3, f2_dist: 0.8, f3_prox: 2.3, f3_dist: 0.8}
     close: {}
     hand_frame: {xyz: [0.0, 0.0, 0.11], rpy: [0, 0, 0]}
     center_of_mass: [-0.0056, 0.0, 0.0386]   # measured on the model (F/T gravity compensation)
@@ -96,15 +105,6 @@ postures:
     # along +Z_H then brings the pads onto the face (contact ends it).
     hand_frame: {xyz: [-0.0020, 0.0, 0.1967], rpy: [3.14159265, 1.0472, 0]}
     center_of_mass: [0.0040, 0.0, 0.0691]   # measured on the model (F/T gravity compensation)
-  palm_press:        # the palm face pressed on a part's front face (a knob: press and turn)
-    # The curled fingers of the palm push; the 90 mm palm covers the part's face, so
-    # the box-box contact has several points and friction carries a torque about the
-    # normal (robot geoms condim 4).
-    contact: face
-    joints: *curled
-    close: {}
-    hand_frame: {xyz: [0.0, 0.0, 0.11], rpy: [0, 0, 0]}
-    center_of_mass: [-0.0056, 0.0, 0.0386]   # measured on the model (F/T gravity compensation)
   hook_precision:    # fingertips of f1/f2 hooked at 90 degrees, contact on the tips
     joints: {spread: 0.0, f1_prox: 0.0, f1_dist: 1.57, f2_prox: 0.0, f2_dist: 1.57, f3_prox: 1.6, f3_dist: 0.8}
     close: {}
@@ -131,13 +131,16 @@ postures:
     # (button_push): with f3 straight the flange is horizontal at the mushroom button and
     # panda_joint6 sits at its limit (3.73 rad), so the push stalls at 4.6 N of its 5 N.
     # In H every other part of the hand is at Z <= -0.056 (behind the tip).
-    contact: point
+    # The contact is the tip's 22 x 20 mm end face: a box face on the part's face (several
+    # contact points, robot geoms condim 4), so pressed on a knob it turns it by friction
+    # (about 0.08 N m at 6 N against the knob's 0.02 N m).
+    contact: face
     joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 1.0472, f3_dist: 0.0}
     close: {}
     hand_frame: {xyz: [0.0791, 0.0, 0.173], rpy: [0, 1.0472, 0]}
     center_of_mass: [-0.0019, 0.0, 0.0485]   # measured on the model (F/T gravity compensation)
   one_finger_precision:   # f3 bent at the distal joint; H on its pad, Z out of the pad
-    contact: point
+    contact: face      # the back face of the bent distal link
     joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 1.57}
     close: {}
     hand_frame: {xyz: [-0.002, 0.0, 0.19], rpy: [0, 0, 0]}  # back face of the bent f3 distal

@@ -146,6 +146,7 @@ class HandAdaptor:
     mapping: Mapping[str, str | tuple[str, ...]]  # ideal preshape -> posture name(s)
     postures: Mapping[str, Posture]
     ft_sensor: pin.SE3 = field(default_factory=pin.SE3.Identity)  # eeMft
+    max_turn_rad: float | None = None             # the most one grasp turns a part (rad)
 
     def posture_names(self, preshape: str) -> tuple[str, ...]:
         """The postures this hand may adopt for an ideal preshape, in preference order."""
@@ -296,7 +297,8 @@ def hand_from_dict(data: Any, source: str = '<dict>') -> HandAdaptor:
 
     Required: finger_thickness (> 0), mass (>= 0), center_of_mass [3], adaptor (every ideal
     preshape -> a posture name defined in postures), postures (each with joints, optional
-    close, hand_frame {xyz, rpy}). Optional: name, size_thresholds, ft_sensor.
+    close, hand_frame {xyz, rpy}, and the capabilities of Posture). Optional: name,
+    size_thresholds, ft_sensor, max_turn_rad.
     Raises HandConfigError naming `source` and the field.
     """
     data = _mapping(source, data, 'hand config')
@@ -356,8 +358,10 @@ def hand_from_dict(data: Any, source: str = '<dict>') -> HandAdaptor:
         adaptor[preshape] = _adaptor_entry(source, names, postures, f'adaptor.{preshape}')
     ft_sensor = _pose(source, data['ft_sensor'], 'ft_sensor') if 'ft_sensor' in data \
         else pin.SE3.Identity()
+    max_turn = None if data.get('max_turn_rad') is None else \
+        _number(source, data['max_turn_rad'], 'max_turn_rad', positive=True)
     return HandAdaptor(name, source, thickness, thresholds, mass, com, adaptor,
-                       postures, ft_sensor)
+                       postures, ft_sensor, max_turn)
 
 
 _CACHE: dict[tuple, tuple[tuple, HandAdaptor]] = {}

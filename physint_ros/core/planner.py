@@ -511,6 +511,18 @@ def _press(oRt: np.ndarray, z_g: np.ndarray, force: float, f_ref: list[float],
     notes.append(f'turn by friction on the face: f* = {force:g} N along Z_G (press)')
 
 
+def _turn_per_grasp(hand: HandAdaptor, task: _Task, travel: float) -> float:
+    """A turn of the part itself (a knob) is planned for at most the hand's `max_turn_rad`
+    per grasp: the wrist cannot follow a longer one, and regrasping is not planned (the
+    rest of the range needs a new request)."""
+    limit = hand.max_turn_rad
+    if not task.rotation or limit is None or travel <= limit:
+        return travel
+    task.notes.append(f'turn limited to {limit:.3f} rad of the joint\'s {travel:.3f} rad: '
+                      f'the most one {hand.name} grasp turns ({hand.source}: max_turn_rad)')
+    return float(limit)
+
+
 def _frame(M_R: np.ndarray, M_t: np.ndarray) -> Frame:
     return Frame((M_t + 0.0).tolist(), (M_R + 0.0).tolist())   # + 0.0: no -0.0 in the JSON
 
@@ -546,7 +558,8 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
     if rotational and posture.contact == 'face':
         _press(oRt, oRg[:, 2], params.twist_press_force_N, f_ref, Sf, notes)
 
-    travel_joint = _travel(model, task, params, request.action, where)
+    travel_joint = _turn_per_grasp(hand, task, _travel(model, task, params, request.action,
+                                                       where))
     if rotational or request.action == 'lift' or task.dof is None or \
             task.dof_type == 'prismatic':
         travel = travel_joint
