@@ -492,6 +492,8 @@ def test_furniture_plans_have_free_pre_grasps(config_dir):
         model = load_object_model(config_dir / 'objects' / f'{name}.yaml')
         for part in model.part_names:
             for action in ACTIONS[_plan_class(model, part)]:
+                if (name, part) in BARRETT_CANNOT:
+                    continue
                 task = _plan(model, part, action, hand='barrett')
                 _assert_pregrasp_free(model, task)
                 R = _R(task.grasp_frame)
@@ -502,34 +504,76 @@ def _plan_class(model, part):
     return classify(model, part)
 
 
+# (object, part) -> (action, ideal preshape, direction, Barrett posture). The posture is the
+# first of config/hands/barrett.yaml's adaptor alternatives that fits (changed with the
+# pull hook and the lateral stand-ins: the drawer bars are pulled by the pull hook, the
+# 40 mm mushroom cap and knob are pushed by the f3 tip instead of enclosed).
 FURNITURE = {
-    ('sliding_cabinet', 'handle_left'): ('push', 'hook_precision', [1, 0, 0]),
-    ('sliding_cabinet', 'handle_right'): ('push', 'hook_precision', [-1, 0, 0]),
-    ('chest_of_drawers', 'handle_top'): ('push', 'hook_power', [0, -1, 0]),
-    ('chest_of_drawers', 'handle_middle'): ('push', 'hook_power', [0, -1, 0]),
-    ('chest_of_drawers', 'handle_bottom'): ('push', 'cylindrical_precision', [0, -1, 0]),
-    ('control_panel', 'flush_button'): ('push', 'one_finger_frontal', [0, 1, 0]),
-    ('control_panel', 'mushroom_button'): ('push', 'lateral', [0, 1, 0]),
-    ('control_panel', 'knob'): ('turn', 'lateral', [0, -1, 0]),
-    ('control_panel', 'slider'): ('move', 'one_finger_precision', [1, 0, 0]),
-    ('small_box', 'box'): ('lift', 'cylindrical_precision', [0, 0, 1]),
-    ('large_box', 'box'): ('lift', 'cylindrical_power', [0, 0, 1]),
-    ('office_door', 'handle'): ('turn', 'hook_power', [0, 0, -1]),
+    ('sliding_cabinet', 'handle_left'): ('push', 'hook_precision', [1, 0, 0], 'hook_precision'),
+    ('sliding_cabinet', 'handle_right'): ('push', 'hook_precision', [-1, 0, 0],
+                                          'hook_precision'),
+    ('chest_of_drawers', 'handle_top'): ('push', 'hook_power', [0, -1, 0], 'pull_hook'),
+    ('chest_of_drawers', 'handle_middle'): ('push', 'hook_power', [0, -1, 0], 'pull_hook'),
+    ('chest_of_drawers', 'handle_bottom'): ('push', 'cylindrical_precision', [0, -1, 0],
+                                            'cylindrical_precision'),
+    ('control_panel', 'flush_button'): ('push', 'one_finger_frontal', [0, 1, 0],
+                                        'one_finger_frontal'),
+    ('control_panel', 'mushroom_button'): ('push', 'lateral', [0, 1, 0], 'one_finger_frontal'),
+    ('control_panel', 'knob'): ('turn', 'lateral', [0, -1, 0], 'one_finger_frontal'),
+    ('control_panel', 'slider'): ('move', 'one_finger_precision', [1, 0, 0],
+                                  'one_finger_precision'),
+    ('office_door', 'handle'): ('turn', 'hook_power', [0, 0, -1], 'hook_power'),
 }
+# Grasps the emulated Barrett hand cannot make (the planner rejects them).
+BARRETT_CANNOT = {('small_box', 'box'): ('lift', r'50 mm wide along X_G, wider than its '
+                                                 r'33 mm opening'),
+                  ('large_box', 'box'): ('lift', r'cylindrical_power grasp: .*80 mm wide')}
 
 
 @pytest.mark.parametrize('name, part', sorted(FURNITURE))
 def test_furniture_plans_as_intended(config_dir, name, part):
-    action, preshape, direction = FURNITURE[(name, part)]
+    action, preshape, direction, posture = FURNITURE[(name, part)]
     model = load_object_model(config_dir / 'objects' / f'{name}.yaml')
     task = _plan(model, part, action, hand='barrett')
     assert task.preshape == preshape
     np.testing.assert_allclose(task.direction, direction, atol=1e-12)
     assert task.sense_known
-    if preshape in ('pinch', 'lateral'):
-        assert task.hand_posture == 'cylindrical_precision'     # 001 Fig. 10
-    else:
-        assert task.hand_posture == preshape
+    assert task.hand_posture == posture
+
+
+@pytest.mark.parametrize('name, part', sorted(BARRETT_CANNOT))
+def test_grasps_the_hand_cannot_make_are_rejected_with_the_reason(config_dir, name, part):
+    action, reason = BARRETT_CANNOT[(name, part)]
+    model = load_object_model(config_dir / 'objects' / f'{name}.yaml')
+    with pytest.raises(PlanningError, match=reason):
+        _plan(model, part, action, hand='barrett')
+    _plan(model, part, action, hand='ideal')          # the ideal hand has no such limit
+
+
+def test_drawer_pull_uses_the_pull_hook_behind_the_bar(config_dir):
+    """The bar's far face faces the drawer: the palm push cannot reach it, the pull hook
+    can (35 mm gap >= its 25 mm); G on the far face, Z_G the pull, pre-grasp above."""
+    model = load_object_model(config_dir / 'objects' / 'chest_of_drawers.yaml')
+    task = _plan(model, 'handle_top', 'push', sense='+', hand='barrett')
+    assert task.hand_posture == 'pull_hook'
+    assert any("'hook_power' passed over" in n and 'cannot reach behind' in n
+               for n in task.notes)
+    np.testing.assert_allclose(task.grasp_frame.xyz, [0.0, -0.28, 0.29], atol=1e-9)
+    np.testing.assert_allclose(_R(task.grasp_frame)[:, 2], [0, -1, 0], atol=1e-9)
+    assert task.approach == '+X_G'
+
+
+def test_knob_turn_is_a_press_and_twist_with_the_barrett(config_dir):
+    """The 40 mm knob does not fit the 33 mm opening; a tip press turns it by friction:
+    G on the front face, f* along Z_G with Sf on it, v* about Z_G, one grasp's turn."""
+    model = load_object_model(config_dir / 'objects' / 'control_panel.yaml')
+    task = _plan(model, 'knob', 'turn', sense='+', hand='barrett')
+    assert task.hand_posture == 'one_finger_frontal'
+    np.testing.assert_allclose(task.grasp_frame.xyz, [0.10, -0.05, 0.06], atol=1e-9)
+    assert task.Sf == [0, 0, 1, 0, 0, 0] and task.f_ref[2] > 0
+    assert task.v_ref[5] != 0 and task.limits['travel'] == pytest.approx(1.5708)
+    ideal = _plan(model, 'knob', 'turn', sense='+', hand='ideal')
+    assert ideal.Sf == [0] * 6 and ideal.limits['travel'] == pytest.approx(4.71)
 
 
 # --- errors --------------------------------------------------------------------------------------

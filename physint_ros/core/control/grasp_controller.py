@@ -12,7 +12,10 @@ Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
   and one-finger preshapes a guarded overtravel until the F/T feels the part (`guarded`).
   Reaching uses the model grasp link from the believed object pose.
 - grasping: the arm holds the pose where the approach ended; each finger closes toward its
-  `close` target until its tactile pad reports contact or its joint stalls.
+  `close` target until its tactile pad reports contact or its joint stalls. An enclosing
+  posture (hand config `contact: enclose`) whose fingers all closed on air is a failed
+  grasp, not an interaction. Hook, face and point postures (and hook / one-finger
+  preshapes) get the guarded overtravel.
 - interacting: keeps HMG at HMG* on the DOFs Sc constrains, from the *estimated* grasp
   link, until the task controller reports done or failed; the free DOFs are left alone
   within `free_limit_deg` / `free_limit_m` of HMG* and pulled back to that edge beyond.
@@ -89,6 +92,22 @@ def close_targets_from_hand(hand: Any, posture: str) -> dict[str, float]:
     return {k: float(v) for k, v in (close or {}).items()}
 
 
+def posture_contact_from_hand(hand: Any, posture: str) -> str | None:
+    """The `contact` of `posture` (config/hands/*.yaml: postures.<p>.contact: enclose, hook,
+    face, point) from a hand config mapping or a HandAdaptor-like object; None when the
+    config does not say."""
+    if hand is None:
+        return None
+    cfg = hand if isinstance(hand, Mapping) else getattr(hand, 'config', None)
+    postures = cfg.get('postures') if isinstance(cfg, Mapping) else None
+    if postures is None:
+        postures = getattr(hand, 'postures', None)
+    entry = postures.get(posture) if isinstance(postures, Mapping) else None
+    if entry is None:
+        return None
+    return entry.get('contact') if isinstance(entry, Mapping) else getattr(entry, 'contact', None)
+
+
 @dataclass
 class _Finger:
     joints: list[str]
@@ -161,9 +180,15 @@ class GraspController:
         self.close = (close_targets_from_hand(hand, plan.hand_posture)
                       if prm['close_targets'] is None
                       else {k: float(v) for k, v in prm['close_targets'].items()})
+        self.contact = posture_contact_from_hand(hand, plan.hand_posture)
+        # An enclosing posture (or, when the config does not say, one with closing targets)
+        # is a grasp only once fingers touch the part: closing on air is a failed grasp.
+        self.needs_finger_contact = self.contact == 'enclose' or (
+            self.contact is None and bool(self.close))
         overtravel = prm['guarded_overtravel_m']
         if overtravel is None:
-            overtravel = 0.02 if plan.preshape in HOOK_LIKE else 0.0
+            pushes = plan.preshape in HOOK_LIKE or self.contact in ('hook', 'face', 'point')
+            overtravel = 0.02 if pushes else 0.0
         self.overtravel = float(overtravel)
         self.reach_limits = TwistLimits(prm['v_max'], prm['w_max'], prm['a_max'],
                                         prm['alpha_max'])
@@ -271,6 +296,12 @@ class GraspController:
             self._targets.update(f.command)
         return all(f.state != 'closing' for f in self._fingers.values())
 
+    def _closed_on_air(self) -> bool:
+        """An enclosing grasp whose fingers all reached their closing targets without a
+        touch (tactile) or a stall (a finger held by the part): nothing is in the hand."""
+        return (self.needs_finger_contact and bool(self._fingers)
+                and all(f.state == 'closed' for f in self._fingers.values()))
+
     @property
     def finger_states(self) -> dict[str, str]:
         return {k: f.state for k, f in self._fingers.items()}
@@ -320,6 +351,10 @@ class GraspController:
                 self._settle_since = t if self._settle_since is None else self._settle_since
                 if t - self._settle_since >= prm['settle_s']:
                     states = ', '.join(f'{k}: {v}' for k, v in self.finger_states.items())
+                    if self._closed_on_air():
+                        self._set_phase('failed', t, f'grasp failed: every finger closed on '
+                                                     f'air ({states})')
+                        return self._out(None, t, hMg_model)
                     self._set_phase('interacting', t, f'grasped ({states})' if states
                                     else 'grasped')
                     self._set_stage('holding', t)

@@ -90,9 +90,9 @@ class TaskController:
         'relieve_after_done': True,      # done: back off while the force exceeds the cap
         'force_hold_s': 1.0,             # a force-reference task (button push) is done
         'force_hold_tol': 0.1,           # when |f - f*| <= tol x |f*| along the task axis
-        #                                  has held this long past end_fraction of the
-        #                                  planned travel (DESIGN.md: "pressed through its
-        #                                  travel with the force reference held")
+        #                                  has held this long (DESIGN.md: "pressed through
+        #                                  its travel with the force reference held"; the
+        #                                  travel itself is judged on ground truth)
         'travel_margin': 1.5,            # done on travel at margin x the planned travel:
         #                                  the estimate comes from the hand, which slides
         #                                  and rolls on the part (a stop ends it on the cap)
@@ -258,15 +258,17 @@ class TaskController:
     def _force_held(self, f_task: float, t: float) -> bool:
         """Done test of a force-reference task (001 eq. 6 with Sf on the task axis): the
         force along the task direction within `force_hold_tol`·|f*| of f* for
-        `force_hold_s`, once the hand has moved `end_fraction` of the planned travel (a
-        button pressed through its travel, held at its reference). Velocity tasks end on
-        the cap or the travel instead."""
+        `force_hold_s`. With the generalized spring (K on the force axis) a held force
+        means the hand is at rest: the button is at its stop or its spring balances f*.
+        The hand's own travel is no test: the guarded approach may already have pressed
+        most of a soft button's travel before the interaction starts (5 of 8 mm, measured),
+        and a hand travel with no force is the closing-on-air failure. Velocity tasks end
+        on the cap or the travel instead."""
         prm = self.params
         if self.kind != 'force':
             return False
         f_star = float(self.f_ref[:3] @ self.dir_t)
-        far = not self.travel_goal or self.travel >= prm['end_fraction'] * self.travel_goal
-        if not far or abs(f_task - f_star) > prm['force_hold_tol'] * abs(f_star):
+        if abs(f_task - f_star) > prm['force_hold_tol'] * abs(f_star):
             self._held_since = None
             return False
         self._held_since = t if self._held_since is None else self._held_since
