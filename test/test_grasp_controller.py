@@ -283,3 +283,32 @@ def test_a_held_collision_while_reaching_fails(barrett):
     out = _reach_with_spike(barrett, 0.2)
     assert out.phase == 'failed'
     assert out.reason.startswith('unexpected contact while reaching (20.')
+
+
+@pytest.mark.parametrize('contact', [None, 'enclose'])
+def test_fingers_closing_on_air_are_a_failed_grasp(barrett, contact):
+    """A posture that needs finger contact (contact: enclose, or closing targets when the
+    config does not say) and whose fingers all reached their targets untouched holds
+    nothing: the grasp fails instead of handing an empty hand to the task."""
+    if contact is not None:
+        barrett['postures']['hook_power']['contact'] = contact
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett)
+    hand = KinematicHand(plan, start_pose(), touch=10.0)     # the fingers never touch
+    log = run(ctrl, hand, 30.0, until=lambda o: o.phase in ('interacting', 'failed'))
+    out = log[-1][1]
+    assert out.phase == 'failed', out.reason
+    assert 'closed on air' in out.reason
+    assert ctrl.finger_states == {'f1': 'closed', 'f2': 'closed'}
+
+
+def test_a_push_posture_needs_no_finger_contact(barrett):
+    """contact: face (a palm or fingertip push) has nothing to close: the grasp is made
+    when the part is met, whatever the closing targets say."""
+    barrett['postures']['hook_power']['contact'] = 'face'
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett)
+    assert not ctrl.needs_finger_contact and ctrl.overtravel == pytest.approx(0.02)
+    hand = KinematicHand(plan, start_pose(), touch=10.0)
+    log = run(ctrl, hand, 30.0, until=lambda o: o.phase in ('interacting', 'failed'))
+    assert log[-1][1].phase == 'interacting', log[-1][1].reason

@@ -9,8 +9,8 @@ import pytest
 import yaml
 
 from physint_msgs_py.records import PRESHAPES
-from physint_ros.core.hands import (hand_from_dict, HandConfigError, ideal_hand, load_hand,
-                                    SizeThresholds)
+from physint_ros.core.hands import (GraspFit, GraspInfeasible, hand_from_dict,
+                                    HandConfigError, ideal_hand, load_hand, SizeThresholds)
 from physint_ros.core.preshapes import ideal_preshape, IDEAL_PRESHAPES
 
 BARRETT_JOINTS = {'spread', 'f1_prox', 'f1_dist', 'f2_prox', 'f2_dist', 'f3_prox', 'f3_dist'}
@@ -117,6 +117,17 @@ def _write(tmp_path, data, name='hand.yaml'):
      'postures.hook_power.joints.spread: expected a finite number'),
     (lambda d: d['postures']['hook_power'].pop('joints'), 'postures.hook_power.joints: required'),
     (lambda d: d['size_thresholds'].update(compact=0.1), 'size_thresholds: unknown field(s)'),
+    (lambda d: d['postures']['hook_power'].update(contact='grip'),
+     'postures.hook_power.contact: expected one of enclose, hook, face, point'),
+    (lambda d: d['postures']['pull_hook'].update(opening=-0.01),
+     'postures.pull_hook.opening: must be > 0'),
+    (lambda d: d['postures']['pull_hook'].update(center_of_mass=[0, 0]),
+     'postures.pull_hook.center_of_mass: expected a list of 3'),
+    (lambda d: d['adaptor'].update(lateral=[]), 'adaptor.lateral: expected a posture name or '
+                                                'a non-empty list'),
+    (lambda d: d['adaptor'].update(lateral=['cylindrical_precision', 'thumb']),
+     "adaptor.lateral: unknown posture 'thumb'"),
+    (lambda d: d.update(max_turn_rad=0), 'max_turn_rad: must be > 0'),
     (lambda d: d['size_thresholds'].update(small_max=0.5), 'size_thresholds.small_max'),
 ])
 def test_invalid_hand_configs_name_file_and_field(tmp_path, barrett_yaml, edit, field):
@@ -162,3 +173,37 @@ def test_unread_keys_are_left_to_the_emulator(tmp_path, barrett_yaml):
     data['emulator_tuning'] = {'anything': 1}
     data['postures']['hook_power']['speed'] = 2.0
     assert load_hand(_write(tmp_path, data)).posture_name('hook_power') == 'hook_power'
+
+
+def test_barrett_postures_are_chosen_by_what_the_part_needs():
+    """The adaptor alternatives (config/hands/barrett.yaml): the palm push unless the hand
+    must reach behind the part (then the pull hook, if the gap takes its distal links);
+    the lateral stand-ins by width (33 mm opening) and by the task (a turn needs a face)."""
+    hand = load_hand('barrett')
+    assert hand.posture_names('hook_power') == ('hook_power', 'pull_hook')
+    front = GraspFit(width=0.02, depth=0.02)
+    assert hand.select('hook_power', front)[0].name == 'hook_power'
+    behind = GraspFit(width=0.015, depth=0.015, behind=True, gap=0.035)
+    posture, notes = hand.select('hook_power', behind)
+    assert posture.name == 'pull_hook' and 'cannot reach behind' in notes[0]
+    with pytest.raises(GraspInfeasible, match=r"'pull_hook': the 10 mm gap .* 25 mm"):
+        hand.select('hook_power', GraspFit(0.015, 0.015, behind=True, gap=0.01))
+    assert hand.select('lateral', GraspFit(0.02, 0.02))[0].name == 'cylindrical_precision'
+    wide = GraspFit(0.04, 0.02)
+    assert hand.select('lateral', wide)[0].name == 'one_finger_frontal'
+    assert hand.select('lateral', GraspFit(0.04, 0.025, twist=True))[0].name == \
+        'one_finger_frontal'                          # the tip's end face carries the twist
+    with pytest.raises(GraspInfeasible, match=r"cylindrical_power grasp: posture "
+                                              r"'cylindrical_power': the part is 80 mm wide"):
+        hand.select('cylindrical_power', GraspFit(0.08, 0.08))
+    for preshape in PRESHAPES:                        # the ideal hand has no limits
+        assert ideal_hand().select(preshape, GraspFit(1.0, 1.0, True, 0.0, True))[1] == []
+
+
+def test_posture_centre_of_mass_for_the_gravity_compensation(barrett_yaml):
+    hand = load_hand('barrett')
+    np.testing.assert_allclose(hand.posture_center_of_mass('pull_hook'),
+                               barrett_yaml['postures']['pull_hook']['center_of_mass'])
+    np.testing.assert_allclose(hand.posture_center_of_mass('nonexistent'),
+                               barrett_yaml['center_of_mass'])
+    assert hand.max_turn_rad == pytest.approx(1.5708)

@@ -232,3 +232,28 @@ def test_bad_plan_and_params_are_rejected():
         TaskController(make_plan(Sf=(0, 0, 1, 0, 0, 0), stiffness=(1, 1, 0, 1, 1, 1)))
     with pytest.raises(ValueError, match='unknown parameters'):
         TaskController(make_plan(), lateral_gian=0.1)
+
+
+def test_force_reference_task_done_when_held():
+    """A button push (f* along Z_T, Sf = [0,0,1,0,0,0], no v*) is done once the force
+    has held within 10 % of f* for force_hold_s, not before, and a force off the
+    reference restarts the clock."""
+    plan = make_plan(Sf=(0, 0, 1, 0, 0, 0), f_ref=(0, 0, 5.0, 0, 0, 0), v_ref=(0,) * 6,
+                     travel=0.008, timeout=60.0)
+    ctrl = TaskController(plan, EE_M_S)
+    assert ctrl.kind == 'force'
+    t = 0.0
+    for _ in range(200):                                   # 0.4 s at the reference
+        out = step(ctrl, [0, 0, 5.0, 0, 0, 0], t)
+        t += 0.002
+    assert out.status.phase == 'interacting'
+    out = step(ctrl, [0, 0, 3.0, 0, 0, 0], t)              # off the reference: clock reset
+    t += 0.002
+    for _ in range(400):                                   # 0.8 s held: not yet
+        out = step(ctrl, [0, 0, 4.8, 0, 0, 0], t)
+        t += 0.002
+    assert out.status.phase == 'interacting'
+    while out.status.phase == 'interacting' and t < 3.0:
+        out = step(ctrl, [0, 0, 4.8, 0, 0, 0], t)
+        t += 0.002
+    assert out.status.phase == 'done' and 'force reference held' in out.status.reason
