@@ -90,6 +90,9 @@ def test_negative_direction_is_not_mistaken_for_an_option(capsys):
     (['office_door', 'handle', 'turn', '--sense', '-', '--sense-unknown'], 'contradict'),
     (['office_door', 'handle'], 'the following arguments are required: action'),
     (['office_door', 'handle', 'turn', '--bogus'], 'unrecognized arguments: --bogus'),
+    (['small_box', 'box', 'lift', '--hand', 'barrett'],
+     "cannot make the cylindrical_precision grasp: posture 'cylindrical_precision': the part "
+     "is 50 mm wide along X_G, wider than its 33 mm opening"),
 ])
 def test_bad_input_is_one_line_on_stderr_with_status_2(capsys, argv, message):
     code, out, err = _run(capsys, *argv)
