@@ -10,7 +10,7 @@ size_thresholds:                 # DESIGN.md, size classes
   liftable_max: 0.30
   small_max: 0.06
 mass: 1.2                        # kg of everything beyond the F/T sensor (palm + fingers)
-center_of_mass: [0.0, 0.0, 0.085]  # in the ft_sensor frame (m), fingers straight
+center_of_mass: [0.0, 0.0, 0.085]  # in the ft_sensor frame (m), fingers straight; postures give their own
 ft_sensor: {xyz: [0, 0, 0.03], rpy: [0, 0, 0]}
 geometry:
   palm: {size: [0.09, 0.09, 0.08], center: [0, 0, 0.07]}     # palm box; surface at z = 0.11
@@ -26,22 +26,48 @@ joint_limits:
   spread: [0.0, 3.1416]
   prox: [0.0, 2.44]
   dist: [0.0, 1.6]              # the model's range: hook_precision and one_finger_precision bend 1.57
-# Ideal preshape -> Barrett posture (001 Fig. 10): pinch and lateral map to
-# cylindrical_precision; every other ideal preshape has its own posture.
+# Ideal preshape -> Barrett posture(s) (001 Fig. 10): pinch and lateral map to
+# cylindrical precision; every other ideal preshape has its own posture. A list gives
+# alternatives in preference order: the planner takes the first one whose capabilities
+# (contact, opening, depth, reach_behind below; core/hands.py Posture.misfit) fit the part
+# and the task, and rejects the grasp with every reason when none does. Measured on the
+# emulated hand (physint_ros/models/panda_barrett.xml): straight fingers leave 33-35 mm
+# between the f1/f2 pads and f3 and the fingers cannot bend backward, so no Barrett
+# posture encloses a part wider than that.
 adaptor:
-  hook_power: hook_power
+  # The palm push serves faces the palm can reach (the door handle's upper face); a bar
+  # pulled away from its parent (a drawer pull: G on the face toward the drawer) needs the
+  # hand behind the bar, which only the pull hook (distal links hooked into the gap) does.
+  hook_power: [hook_power, pull_hook]
   hook_precision: hook_precision
   cylindrical_power: cylindrical_power
   cylindrical_precision: cylindrical_precision
   one_finger_frontal: one_finger_frontal
   one_finger_precision: one_finger_precision
   pinch: cylindrical_precision
-  lateral: cylindrical_precision
+  # Lateral (DESIGN.md: a protruding compact button with a gap, a knob, a slider of
+  # unknown sense). The Barrett hand has no thumb to press against the side of an index,
+  # so it encloses the part between f1/f2 and f3 when the part fits the 33 mm opening;
+  # a wider part (the 40 mm mushroom cap, the 40 mm knob) cannot be enclosed, and what the
+  # lateral grasp was for is done by a push of the f3 tip's end face (one finger frontal):
+  # a button is pressed along the approach axis, a knob is pressed and turned by friction
+  # on its face (f* along the approach axis). A palm press would carry more torque, but
+  # it needs the flange horizontal at the panel, which the Panda on the 0.5 m pedestal
+  # reaches only with its wrist flipped (panda_joint5 near +-2.5 rad: the reaching
+  # differential IK from the ready pose stalls with panda_joint6 at its limit, measured).
+  lateral: [cylindrical_precision, one_finger_frontal]
+# One grasp turns a part at most this much (rad): the hand must then let go and regrasp,
+# which the planner does not plan. Measured (pinocchio IK, knob_turn, one_finger_frontal):
+# the wrist follows a turn about the knob axis for 150 degrees in the + sense of the
+# knob; the task controller ends a turn at 1.5x the planned travel (travel_margin), so
+# a quarter turn per grasp (135 degrees of hand rotation) stays inside it.
+max_turn_rad: 1.5708
 # Each posture: the preshape joint targets (set before the approach), the closing
 # targets (where the fingers go when told to close; they stop on contact), and the hand
 # frame EMH of the posture (Z = the direction the hand pushes / approaches).
 postures:
   hook_power:        # palm on the part, fingers curled out of the way
+    contact: face      # no reach_behind: the palm cannot get between a part and its parent
     # This hand cannot flex its fingers backward and the office door leaves a 4 cm gap
     # behind its handle: fingers preshaped to hook behind the handle (or f3 folded across
     # the palm) hit the handle or the door during the approach. The Barrett hook power
@@ -50,23 +76,72 @@ postures:
     joints: {spread: 0.0, f1_prox: 2.3, f1_dist: 0.8, f2_prox: 2.3, f2_dist: 0.8, f3_prox: 2.3, f3_dist: 0.8}
     close: {}
     hand_frame: {xyz: [0.0, 0.0, 0.11], rpy: [0, 0, 0]}
+    center_of_mass: [-0.0056, 0.0, 0.0386]   # measured on the model (F/T gravity compensation)
+  pull_hook:         # hook power behind a part (a drawer's bar pull), from the distal links
+    # f1/f2 proximal straight along the palm normal, distal bent 30 degrees toward -x of
+    # ee, f3 curled away as in the palm push. The distal pads (ee (0.0023, +-0.025,
+    # 0.1992), normal (-0.866, 0, -0.5), measured on the model) face back toward the palm:
+    # Z_H = the pad normal (the direction the pads push when the hand pulls), X_H = the
+    # side of the proximal links (the hook opens toward -X_H, so the pre-grasp must be on
+    # +X_H), Y_H = -y of ee. At the grasp the flange points 60 degrees down toward the part
+    # and the distal links hang straight down into the gap behind it.
+    # Why 30 degrees (pinocchio IK, drawer_pull, Panda on the 0.5 m pedestal): a 90-degree
+    # distal hook holds the flange horizontal, which puts the wrist at the shoulder
+    # (panda_joint5 near -2.5 rad, panda_joint6 at its limit: the approach stalls); with
+    # 45 degrees (flange 45 degrees down) the hand loses reach after 0.3 m of pull
+    # (panda_joint4 at its limit: "lost contact" at 0.34 m); with 30 degrees the whole
+    # 0.35 m of the drawer is in reach (panda_joint4 >= -2.74 rad).
+    # In H (measured): distal links X in [-0.028, 0.028], Z in [-0.020, 0] (pads on Z = 0);
+    # proximal links from X = 0.023 up; the palm from X = 0.054 up. So the part must be at
+    # most 46 mm high along X_H, and 20 mm of fingers go into the clearance behind it.
+    contact: hook
+    opening: 0.044     # along X_H, centred on H: 23 mm to the proximal links' inner faces
+    reach_behind: 0.025  # the distal links' 20 mm plus 5 mm clearance
+    joints: {spread: 0.0, f1_prox: 0.0, f1_dist: 0.5236, f2_prox: 0.0, f2_dist: 0.5236, f3_prox: 2.3, f3_dist: 0.8}
+    close: {}
+    # H sits 5 mm in front of the pads along Z_H, so at the grasp pose the pads clear the
+    # part's far face by 5 mm on the way down (with H on the pads the distal tips catch
+    # the bar's top edge: 20 N, 35 mm above the grasp, measured); the guarded overtravel
+    # along +Z_H then brings the pads onto the face (contact ends it).
+    hand_frame: {xyz: [-0.0020, 0.0, 0.1967], rpy: [3.14159265, 1.0472, 0]}
+    center_of_mass: [0.0040, 0.0, 0.0691]   # measured on the model (F/T gravity compensation)
   hook_precision:    # fingertips of f1/f2 hooked at 90 degrees, contact on the tips
     joints: {spread: 0.0, f1_prox: 0.0, f1_dist: 1.57, f2_prox: 0.0, f2_dist: 1.57, f3_prox: 1.6, f3_dist: 0.8}
     close: {}
     hand_frame: {xyz: [0.0, 0.0, 0.17], rpy: [0, 0, 0]}     # f1/f2 pads of the hooked tips
+    center_of_mass: [0.0053, 0.0, 0.0715]   # measured on the model (F/T gravity compensation)
   cylindrical_power: # f1/f2 opposing f3, enveloping; H at the palm-fingertip polyhedron
+    contact: enclose
+    opening: 0.033     # the aperture with straight fingers (grasp_selection/hand_geometry.py)
     joints: {spread: 0.0, f1_prox: 0.3, f1_dist: 0.2, f2_prox: 0.3, f2_dist: 0.2, f3_prox: 0.3, f3_dist: 0.2}
     close: {f1_prox: 1.6, f1_dist: 0.84, f2_prox: 1.6, f2_dist: 0.84, f3_prox: 1.6, f3_dist: 0.84}
     hand_frame: {xyz: [0.0, 0.0, 0.15], rpy: [0, 0, 0]}
+    center_of_mass: [-0.0029, 0.0, 0.0834]   # measured on the model (F/T gravity compensation)
   cylindrical_precision:  # fingertips opposing; H at the fingertip centroid
+    contact: enclose
+    opening: 0.033     # the aperture with straight fingers (grasp_selection/hand_geometry.py)
     joints: {spread: 0.0, f1_prox: 0.2, f1_dist: 0.5, f2_prox: 0.2, f2_dist: 0.5, f3_prox: 0.2, f3_dist: 0.5}
     close: {f1_prox: 1.2, f1_dist: 0.84, f2_prox: 1.2, f2_dist: 0.84, f3_prox: 1.2, f3_dist: 0.84}
     hand_frame: {xyz: [0.0, 0.0, 0.19], rpy: [0, 0, 0]}     # pad centroid of the preshape
-  one_finger_frontal:     # f3 straight, f1/f2 closed away; H at the f3 fingertip end
-    joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 0.0}
+    center_of_mass: [-0.0025, 0.0, 0.0835]   # measured on the model (F/T gravity compensation)
+  one_finger_frontal:     # f3 pushes with its tip, f1/f2 closed away; H at the f3 tip end
+    # f3 bent 60 degrees at the proximal joint (toward +x of ee), distal straight: the tip
+    # end face (ee (0.0791, 0, 0.173), measured) pushes along Z_H = (0.866, 0, 0.5) of ee,
+    # so the flange points 60 degrees away from the push. Measured on the 0.5 m pedestal
+    # (button_push): with f3 straight the flange is horizontal at the mushroom button and
+    # panda_joint6 sits at its limit (3.73 rad), so the push stalls at 4.6 N of its 5 N.
+    # In H every other part of the hand is at Z <= -0.056 (behind the tip).
+    # The contact is the tip's 22 x 20 mm end face: a box face on the part's face (several
+    # contact points, robot geoms condim 4), so pressed on a knob it turns it by friction
+    # (about 0.08 N m at 6 N against the knob's 0.02 N m).
+    contact: face
+    joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 1.0472, f3_dist: 0.0}
     close: {}
-    hand_frame: {xyz: [-0.030, 0.0, 0.236], rpy: [0, 0, 0]}
+    hand_frame: {xyz: [0.0791, 0.0, 0.173], rpy: [0, 1.0472, 0]}
+    center_of_mass: [-0.0019, 0.0, 0.0485]   # measured on the model (F/T gravity compensation)
   one_finger_precision:   # f3 bent at the distal joint; H on its pad, Z out of the pad
+    contact: face      # the back face of the bent distal link
     joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 1.57}
     close: {}
     hand_frame: {xyz: [-0.002, 0.0, 0.19], rpy: [0, 0, 0]}  # back face of the bent f3 distal
+    center_of_mass: [-0.0081, 0.0, 0.0515]   # measured on the model (F/T gravity compensation)
