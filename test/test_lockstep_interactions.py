@@ -1,5 +1,7 @@
-"""In-process lockstep: drawer pull, mushroom button push and knob turn with the Barrett
-adaptor's postures (config/hands/barrett.yaml), at zero perception error.
+"""In-process lockstep: drawer pull, mushroom button push, knob turn, sliding door (sense
+known and unknown) and slider with the Barrett adaptor's postures
+(config/hands/barrett.yaml), at zero perception error, each after the whole-task check
+chose the first posture the arm can carry out.
 
 Each scenario is planned by the planner and run against the MuJoCo emulator with the real
 controllers; success is judged on the emulator's ground truth (the object's joint travel,
@@ -10,7 +12,13 @@ controllers; success is judged on the emulator's ground truth (the object's join
 - button_push: the f3 tip presses the 40 mm mushroom cap, too wide for the 33 mm
   opening, through its travel at the 5 N reference (>= 7 of its 8 mm);
 - knob_turn: the f3 tip presses the 40 mm knob's face (6 N) and turns it by friction
-  (>= 90 degrees; one grasp's quarter turn planned).
+  (>= 90 degrees; one grasp's quarter turn planned);
+- sliding_door: hook precision is out of reach at the door's edge, the straight f3 pushes
+  the handle strip sideways, pressed 2 N on the door face, to the stop (>= 0.25 m);
+- sliding_door_unknown_sense: the straight fingertips pinch the strip (either sense
+  possible) and slide the door (>= 0.25 m);
+- slider_move: the straight side push is out of reach low at the panel, the 60-degree f3
+  pushes the slider with the side of its tip to its stop (>= 0.05 m).
 
 Run `python test/test_lockstep_interactions.py` to print the result summaries.
 """
@@ -28,6 +36,9 @@ SCENARIOS = {
     'drawer_pull': ('pull_hook', 0.15, 'force cap reached'),
     'button_push': ('one_finger_frontal', 0.007, 'force reference held'),
     'knob_turn': ('one_finger_frontal', 1.5708, 'travel done'),
+    'sliding_door': ('side_push', 0.25, 'force cap reached'),
+    'sliding_door_unknown_sense': ('tip_pinch', 0.25, ''),
+    'slider_move': ('side_push_low', 0.05, 'force cap reached'),
 }
 
 
@@ -50,13 +61,10 @@ def test_scenario_succeeds_on_ground_truth(result):
     assert res['success'], brief
 
 
-@pytest.mark.parametrize('name', sorted(SCENARIOS))
-def test_the_planned_posture_is_the_one_the_hand_can_do(name):
-    from physint_ros.core.planner import plan
-    from physint_ros.core.scenario import load_scenario
-    sc = load_scenario(name)
-    step = sc.steps()[0]
-    assert plan(sc.object(step.object).model, step).hand_posture == SCENARIOS[name][0]
+def test_the_posture_is_the_one_the_hand_and_the_arm_can_do(result):
+    name, res = result
+    assert res['hand_posture'] == SCENARIOS[name][0], summary(res)
+    assert res['feasibility']['feasible'] and res['plan_rejected'] == ''
 
 
 def test_forces_stay_within_the_plan(result):

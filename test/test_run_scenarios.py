@@ -58,7 +58,7 @@ def test_an_unreachable_plan_is_rejected_through_ros_before_anything_moves(tmp_p
     summary, result, elapsed = _run(str(path), tmp_path)
     assert not summary['success'] and result.returncode != 0
     assert summary['reason'].startswith('planning failed: office_door/handle turn: out of '
-                                        'reach: '), summary['reason']
+                                        'reach'), summary['reason']
     assert 'no IK solution' in summary['reason'] or 'limit' in summary['reason']
     assert summary['object_travel'] == pytest.approx(0.0, abs=1e-4)
     assert node_processes(DOMAIN) == []

@@ -39,12 +39,21 @@ adaptor:
   # pulled away from its parent (a drawer pull: G on the face toward the drawer) needs the
   # hand behind the bar, which only the pull hook (distal links hooked into the gap) does.
   hook_power: [hook_power, pull_hook]
-  hook_precision: hook_precision
+  # Pushes along a parent face (a sliding door's handle strip, a slider): the hooked tips
+  # of hook precision and the bent f3 of one-finger precision push along the flange axis,
+  # which puts the flange beside the part on the push line, out of the Panda's reach for
+  # a door edge 0.36 m to the side (whole-task check, sliding_door, slider_move); the
+  # side push faces the parent and pushes sideways with the f3 tip. The whole-task check
+  # takes the first alternative the arm can carry out.
+  hook_precision: [hook_precision, side_push, side_push_low]
   cylindrical_power: cylindrical_power
-  cylindrical_precision: cylindrical_precision
+  # A precision grasp with a positive opening: the straight fingertips pinch a part from
+  # its sides (33 mm apart before closing); the crossed-tip cylindrical precision posture
+  # stays as the alternative.
+  cylindrical_precision: [tip_pinch, cylindrical_precision]
   one_finger_frontal: one_finger_frontal
-  one_finger_precision: one_finger_precision
-  pinch: cylindrical_precision
+  one_finger_precision: [one_finger_precision, side_push, side_push_low]
+  pinch: [tip_pinch, cylindrical_precision]
   # Lateral (DESIGN.md: a protruding compact button with a gap, a knob, a slider of
   # unknown sense). The Barrett hand has no thumb to press against the side of an index,
   # so it encloses the part between f1/f2 and f3 when the part fits the 33 mm opening;
@@ -55,7 +64,7 @@ adaptor:
   # it needs the flange horizontal at the panel, which the Panda on the 0.5 m pedestal
   # reaches only with its wrist flipped (panda_joint5 near +-2.5 rad: the reaching
   # differential IK from the ready pose stalls with panda_joint6 at its limit, measured).
-  lateral: [cylindrical_precision, one_finger_frontal]
+  lateral: [tip_pinch, cylindrical_precision, one_finger_frontal]
 # One grasp turns a part at most this much (rad): the hand must then let go and regrasp,
 # which the planner does not plan. Measured (pinocchio IK, knob_turn, one_finger_frontal):
 # the wrist follows a turn about the knob axis for 150 degrees in the + sense of the
@@ -117,6 +126,20 @@ postures:
     close: {f1_prox: 1.6, f1_dist: 0.84, f2_prox: 1.6, f2_dist: 0.84, f3_prox: 1.6, f3_dist: 0.84}
     hand_frame: {xyz: [0.0, 0.0, 0.15], rpy: [0, 0, 0]}
     center_of_mass: [-0.0029, 0.0, 0.0834]   # measured on the model (F/T gravity compensation)
+  tip_pinch:              # straight fingertips pinch the part's sides near their ends
+    # Every finger straight: the f1/f2 pads (ee x = +0.015) and the f3 pad (ee x = -0.020)
+    # face each other 35 mm apart, tips at ee z = 0.236. H between the tips 6 mm from
+    # their ends (ee (-0.0025, 0, 0.230)): a part standing on its parent face with no gap
+    # (a 12 mm handle strip) is pinched between the tips while they touch the parent face
+    # (the guarded approach stops there). Closing is a small rotation of the proximal
+    # joints (7.5 mm at the tips is 0.06 rad), the distal joints follow a little to keep
+    # the tips' faces square to the part.
+    contact: enclose
+    opening: 0.033
+    joints: {spread: 0.0, f1_prox: 0.0, f1_dist: 0.0, f2_prox: 0.0, f2_dist: 0.0, f3_prox: 0.0, f3_dist: 0.0}
+    close: {f1_prox: 0.5, f1_dist: 0.2, f2_prox: 0.5, f2_dist: 0.2, f3_prox: 0.5, f3_dist: 0.2}
+    hand_frame: {xyz: [-0.0025, 0.0, 0.230], rpy: [0, 0, 0]}
+    center_of_mass: [0.0, 0.0, 0.085]        # the hand's, fingers straight
   cylindrical_precision:  # fingertips opposing; H at the fingertip centroid
     contact: enclose
     opening: 0.033     # the aperture with straight fingers (grasp_selection/hand_geometry.py)
@@ -139,6 +162,35 @@ postures:
     close: {}
     hand_frame: {xyz: [0.0791, 0.0, 0.173], rpy: [0, 1.0472, 0]}
     center_of_mass: [-0.0019, 0.0, 0.0485]   # measured on the model (F/T gravity compensation)
+  side_push:         # f3 straight toward the parent face, pushing sideways with its tip
+    # The palm faces the parent; f1/f2 are curled away, f3 points at the parent face and
+    # pushes along +x of ee (its pad side) with the last 8 mm of the distal link (the pad's
+    # taxels start 10 mm from the tip: a side push of a 12 mm strip is an F/T-only
+    # contact). H on that side 4 mm from the tip end (ee (-0.02, 0, 0.232)), Z_H = +x of
+    # ee, X_H = +z of ee (along the finger, toward the parent face: the grasp frame rule
+    # signs X_G toward it), so the tip reaches 4 mm past H (reach_past_h): the planner
+    # keeps it 3 mm off the parent face.
+    contact: point
+    reach_past_h: 0.004
+    joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 0.0}
+    close: {}
+    hand_frame: {xyz: [-0.02, 0.0, 0.232], rpy: [3.14159265, -1.57079633, 0]}
+    center_of_mass: [-0.0097, 0.0, 0.0530]   # subtree of the palm in this posture (MuJoCo)
+  side_push_low:     # the same side push with f3 bent 60 degrees, the flange tilted down
+    # f3 bent 60 degrees at the proximal joint as in one_finger_frontal, pushing with the
+    # side face of its tip (+y of ee: the finger's width, no taxels) instead of its end:
+    # the finger points at the parent face while the flange points 60 degrees below it.
+    # Measured (whole-task check, slider_move): the straight side push needs the flange
+    # horizontal 0.42 m above the base and 0.43 m out, where panda_joint5 ends within
+    # 0.01-0.04 rad of its limit over the slider's travel. H on that side face 4 mm from
+    # the tip end (ee (0.0756, 0.011, 0.171)); Z_H = +y of ee, X_H along the finger
+    # ((0.866, 0, 0.5) of ee, toward the parent face), so the tip reaches 4 mm past H.
+    contact: point
+    reach_past_h: 0.004
+    joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 1.0472, f3_dist: 0.0}
+    close: {}
+    hand_frame: {xyz: [0.0756, 0.011, 0.171], rpy: [-1.57079633, -0.52359878, 0]}
+    center_of_mass: [-0.0019, 0.0, 0.0485]   # as one_finger_frontal (the same joints)
   one_finger_precision:   # f3 bent at the distal joint; H on its pad, Z out of the pad
     contact: face      # the back face of the bent distal link
     joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 1.57}

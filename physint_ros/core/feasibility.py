@@ -37,6 +37,7 @@ what is out of reach (which pose, which joint, how far). Pure numpy + pinocchio 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+import copy
 import math
 import time
 from typing import Sequence
@@ -218,6 +219,43 @@ def _joint_sign(model: ObjectModel, plan: PhysicalInteractionTask, dof: str, g_a
     return 1.0 if along > 0 else -1.0
 
 
+class _FingerGeometry:
+    """The finger links of the model file (pinocchio, the full model with the hand
+    joints), placed on the flange for a given set of finger joint angles."""
+
+    SPREAD = ('f1_spread', 'f2_spread')       # the one `spread` command drives both
+
+    def __init__(self, kin: ArmKinematics):
+        self.model = pin.buildModelFromMJCF(str(kin.model_path))
+        self.data = self.model.createData()
+        self.geom = pin.buildGeomFromMJCF(self.model, str(kin.model_path),
+                                          pin.GeometryType.COLLISION)
+        self.gdata = pin.GeometryData(self.geom)
+        self.ee = self.model.getFrameId('ee')
+        self.fingers = [k for k, go in enumerate(self.geom.geometryObjects)
+                        if self.model.frames[go.parentFrame].name.startswith(('f1_', 'f2_',
+                                                                              'f3_'))]
+
+    def geoms(self, arm: ArmGeometry, hand_joints: dict[str, float]) -> list:
+        """_RobotGeom entries (group 'hand') of the finger links at `hand_joints`."""
+        from physint_ros.core.grasp_selection.collision import _RobotGeom
+        q = pin.neutral(self.model)
+        for name, value in hand_joints.items():
+            for joint in (self.SPREAD if name == 'spread' else (name,)):
+                if self.model.existJointName(joint):
+                    q[self.model.joints[self.model.getJointId(joint)].idx_q] = float(value)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata, q)
+        o_M_e = self.data.oMf[self.ee]
+        out = []
+        for k in self.fingers:
+            go = self.geom.geometryObjects[k]
+            e_M_box = o_M_e.actInv(self.gdata.oMg[k])
+            out.append(_RobotGeom(f'hand/{go.name}', 'hand', arm.ee_joint, arm.ee_frame,
+                                  arm.joint_M_ee * e_M_box, go.geometry, 'hand'))
+        return out
+
+
 class _ArmSpace:
     """Arm and hand clear of the obstacles: the PathSpace of the reach path (RRT)."""
 
@@ -227,7 +265,7 @@ class _ArmSpace:
 
     def is_valid(self, q: np.ndarray) -> bool:
         return self.scene.kin.within_limits(q) and \
-            self.checker.arm_clearance(self.scene, q, self.checker._robot_rows) >= \
+            self.checker.arm_clearance(self.scene, q, 'robot') >= \
             self.checker.config.arm_clearance_m
 
     def cost(self, q: np.ndarray) -> float:
@@ -245,11 +283,8 @@ class FeasibilityChecker:
         self._data = self.kin.model.createData()
         self._ee = self.kin.frame_id('ee')
         self.arm = ArmGeometry(self.kin)
-        # the arm links that move (link0 stands on the pedestal); with the hand (flange and
-        # palm) for the pre-grasp and the reach, which must clear everything
-        self._arm_rows = np.array([g.group == 'arm' and g.link != 'link0'
-                                   for g in self.arm.geoms], dtype=bool)
-        self._robot_rows = np.array([g.link != 'link0' for g in self.arm.geoms], dtype=bool)
+        self._fingers = _FingerGeometry(self.kin)
+        self._arms: dict[tuple, ArmGeometry] = {}
 
     # --- per configuration ------------------------------------------------------------
     def follow(self, base_M_e: pin.SE3, q_near: np.ndarray, iterations: int = 12,
@@ -273,16 +308,33 @@ class FeasibilityChecker:
             q = q + (dq if peak <= max_step else dq * (max_step / peak))   # linear range
         return self.ik.solve(base_M_e, q_near)
 
-    def arm_clearance(self, scene: CollisionScene, q: np.ndarray,
-                      rows: np.ndarray | None = None) -> float:
-        """Smallest distance (m) from an arm link (or the robot geometries `rows`) to an
-        obstacle box at q."""
+    def arm_with_fingers(self, hand_joints: dict[str, float]) -> ArmGeometry:
+        """The arm's geometry with the fingers of the model file at `hand_joints` (the
+        preshape the hand keeps while it reaches), rigid on the flange."""
+        key = tuple(sorted((k, round(float(v), 4)) for k, v in hand_joints.items()))
+        if key not in self._arms:
+            arm = copy.copy(self.arm)
+            arm.geoms = [*self.arm.geoms, *self._fingers.geoms(self.arm, hand_joints)]
+            self._arms[key] = arm
+        return self._arms[key]
+
+    @staticmethod
+    def _rows(scene: CollisionScene, which: str) -> np.ndarray:
+        """The moving arm links ('arm': link0 stands on the pedestal), or those and the
+        hand with its fingers ('robot'), as a mask over the scene's robot geometries."""
+        if which == 'arm':
+            return np.array([g.group == 'arm' and g.link != 'link0' for g in scene.robot])
+        return np.array([g.link != 'link0' for g in scene.robot])
+
+    def arm_clearance(self, scene: CollisionScene, q: np.ndarray, which: str = 'arm'
+                      ) -> float:
+        """Smallest distance (m) from an arm link ('arm') or any robot geometry
+        ('robot': the hand and its fingers too) to an obstacle box at q."""
         d = scene.min_distances(q)
-        rows = self._arm_rows if rows is None else rows
-        arm = d[rows[:d.shape[0]]]
+        arm = d[self._rows(scene, which)]
         return float(np.min(arm)) if arm.size else math.inf
 
-    def _judge(self, check: PoseCheck, scene: CollisionScene, rows: np.ndarray) -> None:
+    def _judge(self, check: PoseCheck, scene: CollisionScene, which: str) -> None:
         cfg = self.config
         q = check.q
         lower, upper = self.kin.lower, self.kin.upper
@@ -290,7 +342,7 @@ class FeasibilityChecker:
         j = int(np.argmin(room))
         check.margin_rad = float(room[j])
         check.sigma_min = float(np.linalg.svd(self.ik.jacobian(q), compute_uv=False)[-1])
-        check.clearance_m = self.arm_clearance(scene, q, rows)
+        check.clearance_m = self.arm_clearance(scene, q, which)
         if check.margin_rad < cfg.joint_margin_rad:
             side = 'lower' if q[j] - lower[j] < upper[j] - q[j] else 'upper'
             check.problem = (f'{check.name}: {self.kin.joint_names[j]} at {q[j]:.3f} rad, '
@@ -300,14 +352,14 @@ class FeasibilityChecker:
             check.problem = (f'{check.name}: arm near a singularity (smallest singular value '
                              f'{check.sigma_min:.3f} < {cfg.min_singular_value:g})')
         elif check.clearance_m < cfg.arm_clearance_m:
-            what = 'an arm link' if rows is self._arm_rows else 'the arm or the hand'
+            what = 'an arm link' if which == 'arm' else 'the arm or the hand'
             check.problem = (f'{check.name}: {what} {1e3 * check.clearance_m:.0f} mm '
-                             f'from {self._nearest_obstacle(scene, q, rows)} (clearance '
+                             f'from {self._nearest_obstacle(scene, q, which)} (clearance '
                              f'{1e3 * cfg.arm_clearance_m:.0f} mm)')
 
-    def _nearest_obstacle(self, scene: CollisionScene, q: np.ndarray,
-                          rows: np.ndarray) -> str:
+    def _nearest_obstacle(self, scene: CollisionScene, q: np.ndarray, which: str) -> str:
         d = scene.pair_distances(q)
+        rows = self._rows(scene, which)
         best, name = math.inf, '?'
         gm = scene.geom_model
         for k in range(scene.n_pairs):
@@ -330,7 +382,8 @@ class FeasibilityChecker:
     # --- the check ----------------------------------------------------------------------
     def scene(self, world_M_base: pin.SE3, models: Sequence[ObjectModel],
               world_M_object: dict[str, pin.SE3], moving: dict[str, set[str]],
-              extra: Sequence[Obstacle] = ()) -> CollisionScene:
+              extra: Sequence[Obstacle] = (), arm: ArmGeometry | None = None
+              ) -> CollisionScene:
         """Collision scene: every box of `models` at its (believed) pose but the parts in
         `moving[name]`, the floor, the pedestal under a raised base, and `extra`."""
         obstacles = [Obstacle(FLOOR[0], ((FLOOR[0], np.asarray(FLOOR[1]), FLOOR[2]),))]
@@ -350,8 +403,40 @@ class FeasibilityChecker:
             if boxes:
                 obstacles.append(Obstacle(model.name, boxes))
         obstacles += as_obstacles(list(extra))
-        return CollisionScene(self.arm, obstacles, world_M_base,
+        return CollisionScene(arm or self.arm, obstacles, world_M_base,
                               radii=SafetyRadii(arm=0.0, hand=0.0, object=0.0))
+
+    def choose(self, plans: Sequence[PhysicalInteractionTask], model: ObjectModel,
+               world_M_object: pin.SE3, world_M_base: pin.SE3,
+               q_start: Sequence[float] | None = None,
+               others: Sequence[ObjectModel] = ()) -> Feasibility:
+        """The first of `plans` (the hand's posture alternatives, in its preference order:
+        planner.plan_alternatives) the arm can carry out, checked as `check` does; when
+        none can, the reason names each posture's problem."""
+        if not plans:
+            raise ValueError('FeasibilityChecker.choose: no plans')
+        results = []
+        for plan in plans:
+            result = self.check(plan, model, world_M_object, world_M_base, q_start, others)
+            if result.feasible:
+                if results:
+                    skipped = '; '.join(f'{p.hand_posture}: {r.reason}'
+                                        for p, r in zip(plans, results))
+                    result.plan.notes.append(f'posture {plan.hand_posture} (out of reach '
+                                             f'with {skipped})')
+                    result.plan.feasibility['passed_over'] = skipped
+                    result.elapsed_ms += sum(r.elapsed_ms for r in results)
+                return result
+            results.append(result)
+        if len(plans) == 1:
+            return results[0]
+        first = plans[0]
+        where = f'{first.object}/{first.part} {first.action}'
+        out = Feasibility(False, f'{where}: out of reach with every posture: ' + '; '.join(
+            f'{p.hand_posture}: {r.reason.split(": out of reach: ", 1)[-1]}'
+            for p, r in zip(plans, results)))
+        out.elapsed_ms = sum(r.elapsed_ms for r in results)
+        return out
 
     def check(self, plan: PhysicalInteractionTask, model: ObjectModel,
               world_M_object: pin.SE3, world_M_base: pin.SE3,
@@ -368,7 +453,9 @@ class FeasibilityChecker:
         models = [model, *[m for m in others if m.name != model.name]]
         poses = {model.name: world_M_object}
         scene = self.scene(world_M_base, models, poses, moving)     # the task: arm links
-        scene_all = self.scene(world_M_base, models, poses, {})     # reach: arm and hand
+        # reach and pre-grasp: the arm, the hand and its preshaped fingers clear everything
+        scene_all = self.scene(world_M_base, models, poses, {},
+                               arm=self.arm_with_fingers(plan.hand_joint_targets))
         base_M_o = world_M_base.actInv(world_M_object)
         rng = np.random.default_rng(cfg.seed)
         seeds = [q_start, PANDA_READY.copy()] + [rng.uniform(self.kin.lower, self.kin.upper)
@@ -443,9 +530,9 @@ class FeasibilityChecker:
                     break
                 check.q = q
                 if name == 'pre-grasp':      # the hand clears everything, the part too
-                    self._judge(check, scene_all, self._robot_rows)
+                    self._judge(check, scene_all, 'robot')
                 else:
-                    self._judge(check, scene, self._arm_rows)
+                    self._judge(check, scene, 'arm')
                 if check.problem:
                     break
                 q_prev = q

@@ -94,7 +94,9 @@ class Posture:
     depth: the deepest along Z_H; reach_behind: the clearance the posture needs to reach
     behind a part (None: it cannot, e.g. a palm push); center_of_mass: the hand's centre
     of mass in this posture (ft_sensor frame), for the F/T gravity compensation (curled
-    fingers move it by up to 5 cm from the straight-finger value).
+    fingers move it by up to 5 cm from the straight-finger value); reach_past_h: how far
+    the finger reaches past H along +X_H (a side push with a fingertip: the planner keeps
+    the tip off the part's parent face).
     """
 
     name: str
@@ -106,6 +108,7 @@ class Posture:
     depth: float | None = None
     reach_behind: float | None = None
     center_of_mass: np.ndarray | None = None   # m, ft_sensor frame; None: the hand's
+    reach_past_h: float | None = None          # m the finger reaches past H along +X_H
 
     @property
     def needs_finger_contact(self) -> bool:
@@ -162,17 +165,34 @@ class HandAdaptor:
         (the first of `adaptor.<preshape>`)."""
         return self.posture_names(preshape)[0]
 
-    def select(self, preshape: str, fit: GraspFit) -> tuple[Posture, list[str]]:
-        """The first posture of `adaptor.<preshape>` that can make the grasp `fit` (001
-        §5.1: the adaptor maps the ideal preshape onto what the real hand can do), and one
-        note per posture passed over. Raises GraspInfeasible naming every reason."""
-        reasons = []
+    def fitting(self, preshape: str, fit: GraspFit
+                ) -> tuple[list[Posture], list[tuple[str, str]]]:
+        """Every posture of `adaptor.<preshape>` that can make the grasp `fit`, in
+        preference order, and (name, reason) for each that cannot."""
+        ok, reasons = [], []
         for name in self.posture_names(preshape):
             why = self.postures[name].misfit(fit)
             if why is None:
-                return self.postures[name], [f'{self.name} posture {n!r} passed over: {w}'
-                                             for n, w in reasons]
-            reasons.append((name, why))
+                ok.append(self.postures[name])
+            else:
+                reasons.append((name, why))
+        return ok, reasons
+
+    def select(self, preshape: str, fit: GraspFit, name: str | None = None
+               ) -> tuple[Posture, list[str]]:
+        """The first posture of `adaptor.<preshape>` that can make the grasp `fit` (001
+        §5.1: the adaptor maps the ideal preshape onto what the real hand can do), or the
+        one called `name` among them, and one note per posture passed over. Raises
+        GraspInfeasible naming every reason."""
+        ok, reasons = self.fitting(preshape, fit)
+        if name is not None:
+            ok = [p for p in ok if p.name == name]
+            if not ok and name not in self.posture_names(preshape):
+                reasons = [(name, f'not a posture of {preshape} '
+                                  f'({", ".join(self.posture_names(preshape))})')]
+            reasons = [r for r in reasons if r[0] == name]
+        if ok:
+            return ok[0], [f'{self.name} posture {n!r} passed over: {w}' for n, w in reasons]
         raise GraspInfeasible(f'hand {self.name!r} ({self.source}) cannot make the '
                               f'{preshape} grasp: ' +
                               '; '.join(f'posture {n!r}: {w}' for n, w in reasons))
@@ -269,7 +289,7 @@ def _capabilities(source: str, raw: Mapping, where: str) -> dict[str, Any]:
             _fail(source, f'{where}.contact', f'expected one of {", ".join(CONTACTS)}, got '
                                               f'{raw["contact"]!r}')
         out['contact'] = raw['contact']
-    for key in ('opening', 'depth', 'reach_behind'):
+    for key in ('opening', 'depth', 'reach_behind', 'reach_past_h'):
         if raw.get(key) is not None:
             out[key] = _number(source, raw[key], f'{where}.{key}', positive=True)
     if raw.get('center_of_mass') is not None:

@@ -73,6 +73,7 @@ ALL_ACTIONS = ('turn', 'push', 'move', 'lift')
 PLANNERS = ('full', 'barrett4')
 _IDENTITY = Frame([0.0, 0.0, 0.0], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
 _SIDES = (('+X_G', 0, 1.0), ('-X_G', 0, -1.0), ('+Y_G', 1, 1.0), ('-Y_G', 1, -1.0))
+TIP_CLEARANCE_M = 0.003        # a side-pushing fingertip off the parent face (m)
 
 
 class PlanningError(ValueError):
@@ -91,6 +92,8 @@ class PlannerParams:
     button_force_N: float = 5.0            # f* of button push, along +Z_T
     twist_press_force_N: float = 6.0       # f* along Z_G of a turn by a face contact: the
     #                                        normal force friction turns the part with
+    side_press_force_N: float = 2.0        # f* along X_G of a fingertip side push onto the
+    #                                        parent face (keeps the finger on a low part)
     pregrasp_offset_m: float = 0.10        # 000 §V-A: 100 mm back along the approach
     stiffness: tuple[float, ...] = (500.0, 500.0, 500.0, 20.0, 20.0, 20.0)  # K of eq. 5-6
     lift_height_m: float = 0.10
@@ -124,10 +127,12 @@ def allowed_actions(part_class: str) -> tuple[str, ...]:
 
 
 def plan(model: ObjectModel, request: TaskRequest, hands_dir: str | os.PathLike | None = None,
-         *, planner: str = 'full', params: PlannerParams = DEFAULT_PARAMS
-         ) -> PhysicalInteractionTask:
+         *, planner: str = 'full', params: PlannerParams = DEFAULT_PARAMS,
+         posture: str | None = None) -> PhysicalInteractionTask:
     """Plan the physical interaction task of `request` on `model` (001 §5.4).
 
+    `posture`: the hand posture to adapt the preshape to (one of the hand's alternatives
+    for it, `plan_alternatives`); None: the first that fits.
     Raises PlanningError (a ValueError) for an unknown part or action, an action the part's
     class does not allow, or a task the geometry cannot support; HandConfigError for a bad
     hand; RecordError for an invalid request.
@@ -150,8 +155,29 @@ def plan(model: ObjectModel, request: TaskRequest, hands_dir: str | os.PathLike 
         raise PlanningError(f'{where}: sense {request.sense!r} and sense_unknown contradict '
                             f'each other; give one of them')
     if planner == 'barrett4':
-        return _plan_barrett4(model, request, cls, hand, params, where)
-    return _plan_full(model, request, cls, hand, params, where)
+        return _plan_barrett4(model, request, cls, hand, params, where, posture)
+    return _plan_full(model, request, cls, hand, params, where, posture)
+
+
+def plan_alternatives(model: ObjectModel, request: TaskRequest,
+                      hands_dir: str | os.PathLike | None = None, *, planner: str = 'full',
+                      params: PlannerParams = DEFAULT_PARAMS) -> list[PhysicalInteractionTask]:
+    """The plan of `request` with each hand posture that fits the grasp, in the hand
+    adaptor's preference order (the first is `plan`'s). Which of them the arm can carry
+    out is for the whole-task check to say (core.feasibility.FeasibilityChecker.choose).
+    Raises what `plan` raises when no posture fits."""
+    first = plan(model, request, hands_dir, planner=planner, params=params)
+    hand = load_hand(request.hand, hands_dir)
+    out = [first]
+    for name in hand.posture_names(first.preshape):
+        if name == first.hand_posture:
+            continue
+        try:
+            out.append(plan(model, request, hands_dir, planner=planner, params=params,
+                            posture=name))
+        except PlanningError:
+            continue                     # this posture does not fit the grasp
+    return out
 
 
 def _check_action(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdaptor,
@@ -467,7 +493,8 @@ def _extent(g: geo.PartGeometry, u: np.ndarray) -> float:
 
 
 def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
-           origin: np.ndarray, oRg: np.ndarray, where: str) -> tuple[Posture, np.ndarray]:
+           origin: np.ndarray, oRg: np.ndarray, where: str, name: str | None = None
+           ) -> tuple[Posture, np.ndarray]:
     """The hand adaptor step (001 §5.1): the first posture of the preshape that fits the
     grasp, and the grasp origin for it.
 
@@ -477,8 +504,11 @@ def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
     and whether the task turns the part about Z_G. A non-enclosing posture standing in for
     a prehensile preshape touches the part from the approach side, so G moves from the box
     centre to the centre of the face the approach meets (normal most opposed to Z_G), as
-    001 §5.4.1 places G for hook and one-finger grasps. No fitting posture: PlanningError
-    with the hand's reasons.
+    001 §5.4.1 places G for hook and one-finger grasps. A fingertip side push
+    (`reach_past_h`: the finger goes on past H toward the parent) moves G out along the
+    support normal just enough that the tip stays `TIP_CLEARANCE_M` off the parent face,
+    within the grasp face. `name`: the posture to use (it must fit). No fitting posture:
+    PlanningError with the hand's reasons.
     """
     z = oRg[:, 2]
     behind = False
@@ -488,7 +518,7 @@ def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
     twist = task.rotation and abs(float(task.t @ z)) > 0.9
     fit = GraspFit(_extent(g, oRg[:, 0]), _extent(g, z), behind, float(g.clearance), twist)
     try:
-        posture, skipped = hand.select(preshape, fit)
+        posture, skipped = hand.select(preshape, fit, name)
     except GraspInfeasible as err:
         raise PlanningError(f'{where}: {err}') from None
     task.notes.extend(skipped)
@@ -496,19 +526,31 @@ def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
         face = _opposed_face(g, z)
         task.notes.append(f'{posture.name} pushes on face {face.label}: G on its centre')
         origin = np.array(face.center)
+    if posture.reach_past_h is not None and g.support is not None:
+        n = g.support.normal
+        half = 0.5 * _extent(g, n)
+        shift = min(max(0.0, posture.reach_past_h + TIP_CLEARANCE_M - half),
+                    max(0.0, half - 0.002))
+        if shift > 0.0:
+            origin = np.asarray(origin) + shift * n
+            task.notes.append(f'{posture.name}: G {1e3 * shift:.1f} mm out from the face '
+                              f'centre, the fingertip {1e3 * TIP_CLEARANCE_M:.0f} mm off '
+                              f'the parent face')
     return posture, np.asarray(origin)
 
 
-def _press(oRt: np.ndarray, z_g: np.ndarray, force: float, f_ref: list[float],
-           Sf: list[int], notes: list[str]) -> None:
-    """A turn by a face contact (palm press): friction at the face carries the torque, so
-    the hand must hold a normal force: f* = `force` along Z_G on the T axis parallel to
-    it, Sf = 1 there (001 eq. 6 mixes it with the angular v*)."""
-    along = oRt.T @ z_g
+def _press(oRt: np.ndarray, axis: np.ndarray, force: float, f_ref: list[float],
+           Sf: list[int], notes: list[str], why: str) -> None:
+    """A force reference mixed into a velocity task (001 eq. 6): f* = `force` along the T
+    axis parallel to `axis` (a unit vector in O), Sf = 1 there. A turn by a face contact
+    presses along Z_G (friction at the face carries the torque); a fingertip side push
+    presses along X_G onto the parent face, so the finger keeps its overlap with a low
+    part instead of riding up off its edge."""
+    along = oRt.T @ axis
     k = int(np.argmax(np.abs(along)))
     f_ref[k] = float(force * np.sign(along[k]))
     Sf[k] = 1
-    notes.append(f'turn by friction on the face: f* = {force:g} N along Z_G (press)')
+    notes.append(f'{why}: f* = {force:g} N along {"XYZ"[k]}_T')
 
 
 def _turn_per_grasp(hand: HandAdaptor, task: _Task, travel: float) -> float:
@@ -529,12 +571,12 @@ def _frame(M_R: np.ndarray, M_t: np.ndarray) -> Frame:
 
 def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdaptor,
             params: PlannerParams, where: str, task: _Task, grasped: str, preshape: str,
-            origin: np.ndarray, oRg: np.ndarray, gap: bool, size: str, planner: str
-            ) -> PhysicalInteractionTask:
+            origin: np.ndarray, oRg: np.ndarray, gap: bool, size: str, planner: str,
+            posture_name: str | None = None) -> PhysicalInteractionTask:
     """Steps 5-8 shared by both planners: Sc, task frame, references, limits, pre-grasp."""
     g = geo.part_geometry(model, grasped)
     notes = task.notes
-    posture, origin = _adapt(hand, preshape, g, task, origin, oRg, where)
+    posture, origin = _adapt(hand, preshape, g, task, origin, oRg, where, posture_name)
     oRt, ot, rotational = _task_frame(model, request, task, oRg, origin, where)
     v_ref = [0.0] * 6
     f_ref = [0.0] * 6
@@ -556,7 +598,11 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
         v_ref[:3] = (speed * (oRt.T @ task.t)).tolist()
 
     if rotational and posture.contact == 'face':
-        _press(oRt, oRg[:, 2], params.twist_press_force_N, f_ref, Sf, notes)
+        _press(oRt, oRg[:, 2], params.twist_press_force_N, f_ref, Sf, notes,
+               'turn by friction on the face (press)')
+    if posture.reach_past_h is not None and not rotational and not button:
+        _press(oRt, oRg[:, 0], params.side_press_force_N, f_ref, Sf, notes,
+               'side push: the fingertip pressed on the parent face')
 
     travel_joint = _turn_per_grasp(hand, task, _travel(model, task, params, request.action,
                                                        where))
@@ -575,6 +621,12 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
     limits = {'force_cap_N': params.force_cap_N, 'torque_cap_Nm': params.torque_cap_Nm,
               'travel': float(travel), 'travel_joint': float(travel_joint),
               'timeout_s': params.timeout_base_s + params.timeout_factor * travel / rate}
+    if posture.reach_past_h is not None:
+        # the side of a fingertip on a strip is a point contact: it passes no torque, so a
+        # torque the F/T reads at T comes from a contact off T, and yielding to it (the
+        # task controller's rotational compliance) turns the finger off the part
+        limits['rotational_compliance'] = 0.0
+        notes.append('side push: no rotational compliance (a point contact)')
     approach, p_origin = _pregrasp(model, g, oRg, origin, params.pregrasp_offset_m, notes,
                                    where)
     eMh = posture.eMh
@@ -595,7 +647,8 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
 
 # --- the full planner (001 §5.4) ----------------------------------------------------------------
 def _plan_full(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdaptor,
-               params: PlannerParams, where: str) -> PhysicalInteractionTask:
+               params: PlannerParams, where: str, posture: str | None = None
+               ) -> PhysicalInteractionTask:
     name = request.part
     g = geo.part_geometry(model, name)
     task = _resolve_task(model, request, cls, name, where)
@@ -618,12 +671,13 @@ def _plan_full(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAda
         z = task.t
     oRg = _grasp_rotation(g, z, g.support, up)
     return _finish(model, request, cls, hand, params, where, task, name, preshape,
-                   np.array(origin), oRg, gap, size, 'full')
+                   np.array(origin), oRg, gap, size, 'full', posture)
 
 
 # --- the four-preshape Barrett planner (000 §IV-B) ----------------------------------------------
 def _plan_barrett4(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdaptor,
-                   params: PlannerParams, where: str) -> PhysicalInteractionTask:
+                   params: PlannerParams, where: str, posture: str | None = None
+                   ) -> PhysicalInteractionTask:
     """000 §IV-B: search for a handle, transform the task, select the grasp (three cases).
 
     Preshapes: hook power, hook precision, precision (-> cylindrical_precision), cylindrical
@@ -677,8 +731,8 @@ def _plan_barrett4(model: ObjectModel, request: TaskRequest, cls: str, hand: Han
         origin, z = g.center, z_centre
     oRg = _grasp_rotation(g, z, g.support, up)
     return _finish(model, request, cls, hand, params, where, task, name, preshape,
-                   np.array(origin), oRg, gap, size, 'barrett4')
+                   np.array(origin), oRg, gap, size, 'barrett4', posture)
 
 
 __all__ = ['ACTIONS', 'ALL_ACTIONS', 'DEFAULT_PARAMS', 'PLANNERS', 'PlannerParams',
-           'PlanningError', 'allowed_actions', 'plan']
+           'PlanningError', 'allowed_actions', 'plan', 'plan_alternatives']

@@ -40,7 +40,7 @@ from physint_ros.core.feasibility import FeasibilityChecker
 from physint_ros.core.grasp_selection import GraspSelector
 from physint_ros.core.kinematics import PANDA_READY
 from physint_ros.core.pick_place import is_pick_place, plan_pick_place, PickPlaceParams
-from physint_ros.core.planner import PLANNERS, plan, PlannerParams, PlanningError
+from physint_ros.core.planner import PLANNERS, plan_alternatives, PlannerParams, PlanningError
 from physint_ros.nodes.common import (arm_joints, check_startup_parameters, declare,
                                       non_negative, now_s, one_of, positive, QOS_LATCHED,
                                       QOS_STATE, QOS_STATUS, robot_base_se3, robot_pose,
@@ -160,7 +160,7 @@ class InteractionPlanner(Node):
         start = time.perf_counter()
         try:
             if self.get_parameter('check_feasibility').value and not task.joint_path:
-                task = self._check(task, model)
+                task = self._check([task], model)
         except ValueError as err:
             self._fail(task.request_id, str(err))
             return
@@ -187,22 +187,24 @@ class InteractionPlanner(Node):
             self._serve_pick_place(request, start)
             return
         try:
-            task = plan(model, request, hands_dir, planner=self.get_parameter('planner').value,
-                        params=self._params())
-            if self.get_parameter('check_feasibility').value:
-                task = self._check(task, model)
+            plans = plan_alternatives(model, request, hands_dir,
+                                      planner=self.get_parameter('planner').value,
+                                      params=self._params())
+            task = self._check(plans, model) if self.get_parameter('check_feasibility').value \
+                else plans[0]
         except ValueError as err:   # PlanningError, HandConfigError, RecordError
             self._fail(request.request_id, str(err))
             return
         self._publish(task, f'planned {task.object}/{task.part} {task.action}: '
                             f'{task.preshape} ({task.hand_posture})', start)
 
-    def _check(self, task, model):
-        """The whole-task check on the believed pose; PlanningError when infeasible."""
+    def _check(self, plans, model):
+        """The whole-task check on the believed pose: the first of the posture
+        alternatives `plans` the arm can carry out; PlanningError when none can."""
         if self._checker is None:
             self._checker = FeasibilityChecker()
-        result = self._checker.check(
-            task, model, self._poses.get(model.name, model.world_M_object()),
+        result = self._checker.choose(
+            plans, model, self._poses.get(model.name, model.world_M_object()),
             robot_base_se3(self), self.get_parameter('robot_joints').value,
             others=[m for m in self._models.values() if m.name != model.name])
         if not result.feasible:

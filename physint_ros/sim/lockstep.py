@@ -99,7 +99,7 @@ class Lockstep:
                  emulator_config: EmulatorConfig | None = None,
                  record_every: int = 5,
                  feasibility: 'FeasibilityChecker | None' = None,
-                 others: Sequence[ObjectModel] = ()):
+                 alternatives: Sequence[PhysicalInteractionTask] = ()):
         self.wall0 = time.perf_counter()
         rng = np.random.default_rng(seed)
         if perception_error is None:
@@ -133,9 +133,9 @@ class Lockstep:
         self.feasibility = None
         if feasibility is not None and not plan.joint_path and not plan.reach_path:
             # whole-task check on the believed pose, as the planner node does it
-            self.feasibility = feasibility.check(
-                plan, model, self.world_M_object, scene.world_M_base, scene.q_arm0,
-                others=[m for m in scene.objects if m.name != model.name])
+            self.feasibility = feasibility.choose(
+                [plan, *alternatives], model, self.world_M_object, scene.world_M_base,
+                scene.q_arm0, others=[m for m in scene.objects if m.name != model.name])
             if self.feasibility.feasible:
                 plan = self.plan = self.feasibility.plan
             else:
@@ -344,6 +344,7 @@ class Lockstep:
             if state is not None else [],
             'perception_error': dict(self.perception),
             'sensor_set': self.sensor_set,
+            'hand_posture': self.plan.hand_posture,
             'plan_rejected': self.rejected,
             'feasibility': None if self.feasibility is None else self.feasibility.summary(),
             'wall_time_s': time.perf_counter() - self.wall0,
@@ -389,7 +390,10 @@ def run_scenario_lockstep(plan: PhysicalInteractionTask,
     (SuccessSpec); sensor_set ('ft' | 'ft_tactile'); physics_dt, control_period (s);
     ft_cutoff_hz; settle_s (simulated s recorded after the end: the overshoot after the
     stop counts); grasp_params, task_params, estimator_params (controller parameters);
-    emulator_config; record_every (control periods per time-series sample).
+    emulator_config; record_every (control periods per time-series sample);
+    feasibility (a FeasibilityChecker: the whole-task check on the believed pose first, a
+    rejected plan ends the run at t = 0) and alternatives (the plan with the hand's other
+    postures: the check takes the first the arm can carry out).
     Returns a JSON-serialisable dict (module docstring).
     """
     return Lockstep(plan, objects, **kw).run()
@@ -407,7 +411,7 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
     whole-task check (core.feasibility) on the believed pose before anything moves, as
     the interaction planner node does (a rejected plan ends the run at t = 0)."""
     from physint_ros.core.pick_place import is_pick_place, plan_pick_place
-    from physint_ros.core.planner import plan as make_plan
+    from physint_ros.core.planner import plan_alternatives
     from physint_ros.core.scenario import load_scenario
 
     sc = load_scenario(name_or_path)
@@ -424,13 +428,14 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
                              f'{[m.name for m in models]}')
         models[k] = models[k].with_world_pose(M)
     by_name = {m.name: m for m in models}
+    alternatives: list[PhysicalInteractionTask] = []
     if isinstance(step, PhysicalInteractionTask):
         plan = step
     elif is_pick_place(step):
         plan, _ = plan_pick_place(models, step, _selector(), rng=np.random.default_rng(seed),
                                   world_M_base=base)
     else:
-        plan = make_plan(by_name[step.object], step)
+        plan, *alternatives = plan_alternatives(by_name[step.object], step)
     err = sc.perception_error
     crit = sc.success
     fc = crit.force_cap
@@ -439,6 +444,7 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
                           crit.pose_goal)
     return run_scenario_lockstep(
         plan, models, feasibility=_checker() if check_feasibility else None,
+        alternatives=alternatives,
         world_M_base=base,
         q_arm0=sc.robot.joints,
         perception_error={'rotation_deg': err.rotation_deg if rotation_deg is None

@@ -62,7 +62,8 @@ class TaskController:
     """Compliant execution of the task part {T, v*, f*, Sf} of a plan (module docstring).
 
     plan: the PhysicalInteractionTask (limits: force_cap_N, travel, timeout_s, and
-    optionally torque_cap_Nm, safety_force_N, safety_torque_Nm); ee_M_sensor: the F/T
+    optionally torque_cap_Nm, safety_force_N, safety_torque_Nm, rotational_compliance: a
+    factor on the rotational compliance, 0 for a point contact); ee_M_sensor: the F/T
     sensor in the flange.
     Params: see `DEFAULTS` (gains in m/s per N and rad/s per N·m, speeds m/s, rad/s).
     """
@@ -122,6 +123,8 @@ class TaskController:
         self.K_inv = np.where(self.Sf > 0, 1.0 / np.where(K > 0, K, 1.0), 0.0)
         limits = dict(plan.limits)
         self.force_cap = float(limits.get('force_cap_N', 0.0)) or None
+        # the plan may scale the rotational compliance (0: a point contact passes no torque)
+        self.rot_compliance = float(limits.get('rotational_compliance', 1.0))
         self.torque_cap = float(limits.get('torque_cap_Nm', 0.0)) or None
         self.travel_goal = float(limits.get('travel', 0.0)) or None
         timeout = prm['timeout_s'] if prm['timeout_s'] is not None \
@@ -204,7 +207,8 @@ class TaskController:
         scale = prm['end_speed'] if near_end else 1.0
         v_t[:3] += vel[:3] * (-prm['lateral_gain'] * scale
                               * _deadband(f_lin, prm['lateral_deadband_N']))
-        v_t[3:] += vel[3:] * (-prm['rot_gain'] * scale * _deadband(m, prm['rot_deadband_Nm']))
+        v_t[3:] += vel[3:] * (-prm['rot_gain'] * self.rot_compliance * scale
+                              * _deadband(m, prm['rot_deadband_Nm']))
         return v_t
 
     # -- status ------------------------------------------------------------------------
