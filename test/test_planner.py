@@ -507,7 +507,9 @@ def _plan_class(model, part):
 # (object, part) -> (action, ideal preshape, direction, Barrett posture). The posture is the
 # first of config/hands/barrett.yaml's adaptor alternatives that fits (changed with the
 # pull hook and the lateral stand-ins: the drawer bars are pulled by the pull hook, the
-# 40 mm mushroom cap and knob are pushed by the f3 tip instead of enclosed).
+# 40 mm mushroom cap and knob are pushed by the f3 tip instead of enclosed; the low pull
+# with no gap is pinched by the straight fingertips, a precision grasp with a positive
+# opening, before the crossed-tip cylindrical precision posture).
 FURNITURE = {
     ('sliding_cabinet', 'handle_left'): ('push', 'hook_precision', [1, 0, 0], 'hook_precision'),
     ('sliding_cabinet', 'handle_right'): ('push', 'hook_precision', [-1, 0, 0],
@@ -515,7 +517,7 @@ FURNITURE = {
     ('chest_of_drawers', 'handle_top'): ('push', 'hook_power', [0, -1, 0], 'pull_hook'),
     ('chest_of_drawers', 'handle_middle'): ('push', 'hook_power', [0, -1, 0], 'pull_hook'),
     ('chest_of_drawers', 'handle_bottom'): ('push', 'cylindrical_precision', [0, -1, 0],
-                                            'cylindrical_precision'),
+                                            'tip_pinch'),
     ('control_panel', 'flush_button'): ('push', 'one_finger_frontal', [0, 1, 0],
                                         'one_finger_frontal'),
     ('control_panel', 'mushroom_button'): ('push', 'lateral', [0, 1, 0], 'one_finger_frontal'),

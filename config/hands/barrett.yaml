@@ -47,13 +47,13 @@ adaptor:
   # takes the first alternative the arm can carry out.
   hook_precision: [hook_precision, side_push, side_push_low]
   cylindrical_power: cylindrical_power
-  # A precision grasp with a positive opening: the straight fingertips pinch a part from
-  # its sides (33 mm apart before closing); the crossed-tip cylindrical precision posture
-  # stays as the alternative.
-  cylindrical_precision: [tip_pinch, cylindrical_precision]
+  # The crossed fingertips of cylindrical precision reach 31 mm past H: a part standing
+  # on its parent with less room than that (a 12 mm handle strip with no gap) is pinched
+  # by the straight fingertips instead, a precision grasp with a positive opening.
+  cylindrical_precision: [cylindrical_precision, tip_pinch]
   one_finger_frontal: one_finger_frontal
   one_finger_precision: [one_finger_precision, side_push, side_push_low]
-  pinch: [tip_pinch, cylindrical_precision]
+  pinch: [cylindrical_precision, tip_pinch]
   # Lateral (DESIGN.md: a protruding compact button with a gap, a knob, a slider of
   # unknown sense). The Barrett hand has no thumb to press against the side of an index,
   # so it encloses the part between f1/f2 and f3 when the part fits the 33 mm opening;
@@ -64,7 +64,7 @@ adaptor:
   # it needs the flange horizontal at the panel, which the Panda on the 0.5 m pedestal
   # reaches only with its wrist flipped (panda_joint5 near +-2.5 rad: the reaching
   # differential IK from the ready pose stalls with panda_joint6 at its limit, measured).
-  lateral: [tip_pinch, cylindrical_precision, one_finger_frontal]
+  lateral: [cylindrical_precision, tip_pinch, one_finger_frontal]
 # One grasp turns a part at most this much (rad): the hand must then let go and regrasp,
 # which the planner does not plan. Measured (pinocchio IK, knob_turn, one_finger_frontal):
 # the wrist follows a turn about the knob axis for 150 degrees in the + sense of the
@@ -136,6 +136,7 @@ postures:
     # the tips' faces square to the part.
     contact: enclose
     opening: 0.033
+    tips_past_h: 0.006
     joints: {spread: 0.0, f1_prox: 0.0, f1_dist: 0.0, f2_prox: 0.0, f2_dist: 0.0, f3_prox: 0.0, f3_dist: 0.0}
     close: {f1_prox: 0.5, f1_dist: 0.2, f2_prox: 0.5, f2_dist: 0.2, f3_prox: 0.5, f3_dist: 0.2}
     hand_frame: {xyz: [-0.0025, 0.0, 0.230], rpy: [0, 0, 0]}
@@ -143,6 +144,7 @@ postures:
   cylindrical_precision:  # fingertips opposing; H at the fingertip centroid
     contact: enclose
     opening: 0.033     # the aperture with straight fingers (grasp_selection/hand_geometry.py)
+    tips_past_h: 0.031 # the crossed tips at ee z = 0.221 (prox 0.2 + dist 0.5 rad), H at 0.19
     joints: {spread: 0.0, f1_prox: 0.2, f1_dist: 0.5, f2_prox: 0.2, f2_dist: 0.5, f3_prox: 0.2, f3_dist: 0.5}
     close: {f1_prox: 1.2, f1_dist: 0.84, f2_prox: 1.2, f2_dist: 0.84, f3_prox: 1.2, f3_dist: 0.84}
     hand_frame: {xyz: [0.0, 0.0, 0.19], rpy: [0, 0, 0]}     # pad centroid of the preshape

@@ -72,7 +72,9 @@ class GraspFit:
     width: the part's extent along X_G (the fingers' closing axis, X_H with HMG* = I);
     depth: its extent along Z_G (the approach axis); behind: the grasp face faces the part's
     parent, so the hand must reach into the clearance `gap` behind the part; twist: the task
-    turns the part about Z_G (a knob), so the contact must carry a torque about its normal.
+    turns the part about Z_G (a knob), so the contact must carry a torque about its normal;
+    room_past_g: how far the fingertips of an enclosing grasp may go past G along Z_G
+    before they meet the parent face (half the part's depth plus the gap behind it).
     Lengths in metres.
     """
 
@@ -81,6 +83,7 @@ class GraspFit:
     behind: bool = False
     gap: float = math.inf
     twist: bool = False
+    room_past_g: float = math.inf   # m along Z_G from G to the parent face (enclosing)
 
 
 @dataclass(frozen=True)
@@ -96,7 +99,8 @@ class Posture:
     of mass in this posture (ft_sensor frame), for the F/T gravity compensation (curled
     fingers move it by up to 5 cm from the straight-finger value); reach_past_h: how far
     the finger reaches past H along +X_H (a side push with a fingertip: the planner keeps
-    the tip off the part's parent face).
+    the tip off the part's parent face); tips_past_h: how far the fingertips of an
+    enclosing posture reach past H along Z_H (they must not need to pass the parent face).
     """
 
     name: str
@@ -109,6 +113,7 @@ class Posture:
     reach_behind: float | None = None
     center_of_mass: np.ndarray | None = None   # m, ft_sensor frame; None: the hand's
     reach_past_h: float | None = None          # m the finger reaches past H along +X_H
+    tips_past_h: float | None = None           # m the fingertips reach past H along +Z_H
 
     @property
     def needs_finger_contact(self) -> bool:
@@ -130,6 +135,9 @@ class Posture:
             if fit.gap < self.reach_behind - tol:
                 return (f'the {1e3 * fit.gap:.0f} mm gap behind the part is narrower than the '
                         f'{1e3 * self.reach_behind:.0f} mm it needs to reach behind')
+        if self.tips_past_h is not None and fit.room_past_g < self.tips_past_h - tol:
+            return (f'its fingertips reach {1e3 * self.tips_past_h:.0f} mm past H, the '
+                    f'parent face is {1e3 * fit.room_past_g:.0f} mm past G')
         if fit.twist and self.contact is not None and self.contact not in TWIST_CONTACTS:
             return (f'a {self.contact} contact carries no torque about the approach axis '
                     f'(a turn needs {" or ".join(TWIST_CONTACTS)})')
@@ -289,7 +297,7 @@ def _capabilities(source: str, raw: Mapping, where: str) -> dict[str, Any]:
             _fail(source, f'{where}.contact', f'expected one of {", ".join(CONTACTS)}, got '
                                               f'{raw["contact"]!r}')
         out['contact'] = raw['contact']
-    for key in ('opening', 'depth', 'reach_behind', 'reach_past_h'):
+    for key in ('opening', 'depth', 'reach_behind', 'reach_past_h', 'tips_past_h'):
         if raw.get(key) is not None:
             out[key] = _number(source, raw[key], f'{where}.{key}', positive=True)
     if raw.get('center_of_mass') is not None:

@@ -516,7 +516,11 @@ def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
         face = _opposed_face(g, task.t)
         behind = float(face.normal @ g.support.normal) < -0.5
     twist = task.rotation and abs(float(task.t @ z)) > 0.9
-    fit = GraspFit(_extent(g, oRg[:, 0]), _extent(g, z), behind, float(g.clearance), twist)
+    room = math.inf
+    if g.support is not None and IDEAL_PRESHAPES[preshape].prehensile:
+        room = 0.5 * _extent(g, z) + max(0.0, float(g.clearance))
+    fit = GraspFit(_extent(g, oRg[:, 0]), _extent(g, z), behind, float(g.clearance), twist,
+                   room)
     try:
         posture, skipped = hand.select(preshape, fit, name)
     except GraspInfeasible as err:
