@@ -24,7 +24,8 @@ geometry:
   pad: {rows: 8, cols: 5, pitch: 0.0045, stiffness_kpa_per_mm: 68.0}   # emulator-calibrated
 joint_limits:
   spread: [0.0, 3.1416]
-  prox: [0.0, 2.44]
+  prox: [-0.6, 2.44]            # extends 0.6 rad outward: the lift postures open over 5-8 cm boxes
+                               # (the straight fingers leave 35 mm; panda_barrett.xml says why)
   dist: [0.0, 1.6]              # the model's range: hook_precision and one_finger_precision bend 1.57
 # Ideal preshape -> Barrett posture (001 Fig. 10): pinch and lateral map to
 # cylindrical_precision; every other ideal preshape has its own posture.
@@ -37,6 +38,14 @@ adaptor:
   one_finger_precision: one_finger_precision
   pinch: cylindrical_precision
   lateral: cylindrical_precision
+# Per-action overrides of the adaptor: a lift encloses a whole liftable box (5 cm cube,
+# 8 cm deep box), wider than the 35 mm the cylindrical postures open to, and rests on a
+# table that the straight fingers would hit. Lifts therefore use their own postures; every
+# other action keeps the adaptor above (the knob, button and pick_place grasps unchanged).
+action_adaptor:
+  lift:
+    cylindrical_precision: lift_precision
+    cylindrical_power: lift_power
 # Each posture: the preshape joint targets (set before the approach), the closing
 # targets (where the fingers go when told to close; they stop on contact), and the hand
 # frame EMH of the posture (Z = the direction the hand pushes / approaches).
@@ -70,3 +79,24 @@ postures:
     joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 1.57}
     close: {}
     hand_frame: {xyz: [-0.002, 0.0, 0.19], rpy: [0, 0, 0]}  # back face of the bent f3 distal
+  # Lift postures (action_adaptor.lift). Preshape: proximals extended outward to -0.6 rad
+  # (the new joint range), distals straight, so the fingers splay clear of the box during
+  # the approach from above. Close: each distal goes to (and stops at) the angle that makes
+  # it parallel to the palm normal when its proximal reaches the box face, and the proximal
+  # keeps closing until the pad feels the face (grasp controller: tactile contact), so the
+  # pad lands flat on the vertical face. Contact angles (finger X offset of the inner face
+  # = 0.07 sin(-prox) - 0.01 from the base): f1/f2 at x = +0.025, f3 at x = -0.030.
+  lift_precision:    # small liftable (<= 6 cm): pads on the faces of a 5 cm cube
+    # contact at prox -0.143 (f1/f2), -0.072 (f3); H at the box centre 10.5 cm below the
+    # palm: box top 8 cm below the palm (clear of the prox links), fingertips 5 mm above
+    # the table that the box stands on
+    joints: {spread: 0.0, f1_prox: -0.6, f1_dist: 0.0, f2_prox: -0.6, f2_dist: 0.0, f3_prox: -0.6, f3_dist: 0.0}
+    close: {f1_prox: 0.2, f1_dist: 0.143, f2_prox: 0.2, f2_dist: 0.143, f3_prox: 0.2, f3_dist: 0.072}
+    hand_frame: {xyz: [0.0, 0.0, 0.215], rpy: [0, 0, 0]}
+  lift_power:        # large liftable: fingers along the upper faces of an 8 cm deep box
+    # contact at prox -0.365 (f1/f2), -0.290 (f3); H at the centre of a 12 cm tall box,
+    # 13.5 cm below the palm: box top 7.5 cm below the palm (the splayed prox links pass
+    # outside its edges), pads on the top 4.6 cm of the faces
+    joints: {spread: 0.0, f1_prox: -0.6, f1_dist: 0.0, f2_prox: -0.6, f2_dist: 0.0, f3_prox: -0.6, f3_dist: 0.0}
+    close: {f1_prox: 0.0, f1_dist: 0.365, f2_prox: 0.0, f2_dist: 0.365, f3_prox: 0.0, f3_dist: 0.290}
+    hand_frame: {xyz: [0.0, 0.0, 0.245], rpy: [0, 0, 0]}

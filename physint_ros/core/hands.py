@@ -77,17 +77,24 @@ class HandAdaptor:
     mapping: Mapping[str, str]                    # ideal preshape -> posture name
     postures: Mapping[str, Posture]
     ft_sensor: pin.SE3 = field(default_factory=pin.SE3.Identity)  # eeMft
+    # action -> {ideal preshape -> posture}: overrides of `mapping` for one object action
+    # (a lift encloses a whole box: config/hands/barrett.yaml action_adaptor)
+    action_mapping: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
 
-    def posture_name(self, preshape: str) -> str:
-        """The posture this hand adopts for an ideal preshape."""
+    def posture_name(self, preshape: str, action: str | None = None) -> str:
+        """The posture this hand adopts for an ideal preshape, for `action` when the hand
+        config overrides the mapping for that action."""
+        override = self.action_mapping.get(action, {}) if action is not None else {}
+        if preshape in override:
+            return override[preshape]
         try:
             return self.mapping[preshape]
         except KeyError:
             raise ValueError(f'{self.source}: hand {self.name!r} has no mapping for preshape '
                              f'{preshape!r} (mapped: {", ".join(self.mapping)})') from None
 
-    def posture(self, preshape: str) -> Posture:
-        return self.postures[self.posture_name(preshape)]
+    def posture(self, preshape: str, action: str | None = None) -> Posture:
+        return self.postures[self.posture_name(preshape, action)]
 
     def joint_targets(self, preshape: str) -> dict[str, float]:
         """Preshape joint targets (rad or m), set before the approach."""
@@ -228,8 +235,33 @@ def hand_from_dict(data: Any, source: str = '<dict>') -> HandAdaptor:
                                                  f'(postures: {", ".join(postures)})')
     ft_sensor = _pose(source, data['ft_sensor'], 'ft_sensor') if 'ft_sensor' in data \
         else pin.SE3.Identity()
+    action_mapping = _action_adaptor(source, data.get('action_adaptor') or {}, postures)
     return HandAdaptor(name, source, thickness, thresholds, mass, com, dict(raw_adaptor),
-                       postures, ft_sensor)
+                       postures, ft_sensor, action_mapping)
+
+
+def _action_adaptor(source: str, value: Any, postures: Mapping[str, Posture]
+                    ) -> dict[str, dict[str, str]]:
+    """`action_adaptor: {action: {ideal preshape: posture}}`: per-action overrides of the
+    adaptor (a lift needs postures that open over a whole box). Every preshape must be an
+    ideal one and every posture defined; the action is any object action name."""
+    value = _mapping(source, value, 'action_adaptor')
+    out: dict[str, dict[str, str]] = {}
+    for action, mapping in value.items():
+        where = f'action_adaptor.{action}'
+        if not isinstance(action, str) or not action:
+            _fail(source, 'action_adaptor', f'action names must be non-empty strings, '
+                                            f'got {action!r}')
+        mapping = _mapping(source, mapping, where)
+        for preshape, posture in mapping.items():
+            if preshape not in IDEAL_PRESHAPES:
+                _fail(source, f'{where}.{preshape}', f'unknown ideal preshape '
+                                                     f'(known: {", ".join(IDEAL_PRESHAPES)})')
+            if posture not in postures:
+                _fail(source, f'{where}.{preshape}', f'unknown posture {posture!r} '
+                                                     f'(postures: {", ".join(postures)})')
+        out[action] = {str(k): str(v) for k, v in mapping.items()}
+    return out
 
 
 _CACHE: dict[tuple, tuple[tuple, HandAdaptor]] = {}

@@ -508,7 +508,7 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
               'timeout_s': params.timeout_base_s + params.timeout_factor * travel / rate}
     approach, p_origin = _pregrasp(model, g, oRg, origin, params.pregrasp_offset_m, notes,
                                    where)
-    posture = hand.posture(preshape)
+    posture = hand.posture(preshape, request.action)   # a lift has its own postures
     eMh = posture.eMh
     hand_frame = Frame(eMh.translation.tolist(), eMh.rotation.tolist())
     return PhysicalInteractionTask(

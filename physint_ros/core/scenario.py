@@ -37,7 +37,8 @@ _DYNAMICS_KEYS = {'damping', 'friction', 'spring', 'rest', 'mass', 'stop_stiffne
 _POSE_KEYS = {'xyz', 'rpy'}
 _ROBOT_KEYS = {'base', 'joints'}
 _PERCEPTION_KEYS = {'rotation_deg', 'translation_m', 'seed'}
-_SUCCESS_KEYS = {'joint', 'at_least', 'force_cap', 'pose_goal'}
+_SUCCESS_KEYS = {'joint', 'at_least', 'force_cap', 'pose_goal', 'lift'}
+_LIFT_KEYS = {'object', 'height_m', 'hold_s', 'slip_m'}
 _FORCE_CAP_KEYS = {'reach_fraction', 'max_overshoot'}
 _POSE_GOAL_KEYS = {'object', 'xyz', 'rpy', 'position_tol_m', 'rotation_tol_deg'}
 _OBJECT_TASK_KEYS = {'name', 'object'}
@@ -111,6 +112,19 @@ class PoseGoal:
 
 
 @dataclass(frozen=True)
+class LiftGoal:
+    """A ground-truth lift (DESIGN.md: lift_small, lift_large): the object's root raised at
+    least `height_m` above its start (world z of its frame O), then held `hold_s` after the
+    task ends, moving less than `slip_m` relative to the hand frame over that hold (slip in
+    the hand, judged on the emulator's body pose, never on the controller's belief)."""
+
+    object: str
+    height_m: float = 0.10
+    hold_s: float = 2.0
+    slip_m: float = 0.005
+
+
+@dataclass(frozen=True)
 class SuccessCriterion:
     """Ground-truth success: joint `<object>/<part>` travelled at least `at_least` (rad or
     m, absolute, from its value when the task starts), optional force-cap check, optional
@@ -120,6 +134,7 @@ class SuccessCriterion:
     at_least: float | None = None
     force_cap: ForceCapCriterion | None = None
     pose_goal: PoseGoal | None = None
+    lift: LiftGoal | None = None
 
 
 @dataclass(frozen=True)
@@ -351,9 +366,32 @@ def _load_success(check: _Check, data: Any, objects) -> SuccessCriterion:
                                           'success.pose_goal.position_tol_m', positive=True),
                              check.number(pg.get('rotation_tol_deg', 10.0),
                                           'success.pose_goal.rotation_tol_deg', positive=True))
-    if joint is None and pose_goal is None:
-        check.fail('success', 'expected a joint goal {joint, at_least} or a pose_goal')
-    return SuccessCriterion(joint, at_least, force_cap, pose_goal)
+    lift = _load_lift(check, data['lift'], objects) if 'lift' in data else None
+    if joint is None and pose_goal is None and lift is None:
+        check.fail('success', 'expected a joint goal {joint, at_least}, a pose_goal or a lift')
+    return SuccessCriterion(joint, at_least, force_cap, pose_goal, lift)
+
+
+def _load_lift(check: _Check, data: Any, objects) -> LiftGoal:
+    """`success.lift: {object, height_m, hold_s, slip_m}`: the object must be a free body
+    of the scene (a root part without a joint: what the emulator lets fall and rise)."""
+    data = check.mapping(data, _LIFT_KEYS, 'success.lift')
+    obj = check.text(data.get('object'), 'success.lift.object')
+    models = {o.name: o.model for o in objects}
+    if obj not in models:
+        check.fail('success.lift.object', f'{obj!r} is not an object of the scenario '
+                                          f'({", ".join(models)})')
+    root = models[obj].part(models[obj].root)
+    if root.joint is not None:
+        check.fail('success.lift.object', f'{obj!r} is tied to the world by the joint of its '
+                                          f'root part {root.name!r}: it cannot be lifted')
+    return LiftGoal(obj,
+                    check.number(data.get('height_m', 0.10), 'success.lift.height_m',
+                                 positive=True),
+                    check.number(data.get('hold_s', 2.0), 'success.lift.hold_s',
+                                 minimum=0.0),
+                    check.number(data.get('slip_m', 0.005), 'success.lift.slip_m',
+                                 positive=True))
 
 
 def scenario_from_dict(data: Any, source: Path | str = '<dict>',
@@ -502,3 +540,62 @@ def success_checks(success: SuccessCriterion, *, task_done: bool,
                 math.degrees(np.linalg.norm(pin.log3(error.rotation))) <=
                 goal.rotation_tol_deg)
     return checks
+
+
+class LiftJudge:
+    """Judges a `LiftGoal` from ground-truth samples (the emulator's body pose of the object
+    and the true hand frame), the same in-process (sim/lockstep.py) and through ROS
+    (cli/run.py, from `sim/objects/<name>/pose`), so the two transports cannot disagree.
+
+    `observe` every sample; the hold starts at the first sample with `done` (the task
+    controller reported done: the lift has ended) and lasts `goal.hold_s`. Over the hold:
+    the lowest rise of O above its start (world z) and the largest motion of O in the hand
+    frame from where it sat when the hold began (slip in the hand; the rotation is reported
+    too). Before the hold only the peak rise is tracked."""
+
+    def __init__(self, goal: LiftGoal, world_M_object0: pin.SE3):
+        self.goal = goal
+        self.z0 = float(world_M_object0.translation[2])
+        self.t_hold: float | None = None
+        self.held_s = 0.0
+        self.peak_rise_m = 0.0
+        self.hold_rise_m: float | None = None
+        self.slip_m = 0.0
+        self.slip_deg = 0.0
+        self._h_M_o0: pin.SE3 | None = None
+
+    def observe(self, t: float, world_M_object: pin.SE3, world_M_hand: pin.SE3,
+                done: bool) -> None:
+        """One ground-truth sample at time t (s)."""
+        rise = float(world_M_object.translation[2]) - self.z0
+        self.peak_rise_m = max(self.peak_rise_m, rise)
+        if not done and self.t_hold is None:
+            return
+        h_M_o = world_M_hand.actInv(world_M_object)
+        if self.t_hold is None:
+            self.t_hold, self._h_M_o0 = float(t), h_M_o
+        if t - self.t_hold > self.goal.hold_s + 1e-9:
+            return                                   # the hold is over: later motion is not judged
+        self.held_s = float(t) - self.t_hold
+        self.hold_rise_m = rise if self.hold_rise_m is None else min(self.hold_rise_m, rise)
+        moved = self._h_M_o0.actInv(h_M_o)
+        self.slip_m = max(self.slip_m, float(np.linalg.norm(moved.translation)))
+        self.slip_deg = max(self.slip_deg,
+                            math.degrees(float(np.linalg.norm(pin.log3(moved.rotation)))))
+
+    def checks(self) -> dict[str, bool]:
+        """lift_height: the lowest rise over the hold >= height_m; lift_held: the hold
+        lasted hold_s (the run went on that long after done); lift_no_slip: slip < slip_m."""
+        g = self.goal
+        return {'lift_height': self.hold_rise_m is not None and
+                self.hold_rise_m >= g.height_m,
+                'lift_held': self.t_hold is not None and self.held_s >= g.hold_s - 1e-6,
+                'lift_no_slip': self.t_hold is not None and self.slip_m < g.slip_m}
+
+    def summary(self) -> dict[str, Any]:
+        """The measured figures (m, deg, s) for the result dict / the JSON summary."""
+        return {'lift_object': self.goal.object,
+                'lift_rise_m': self.hold_rise_m, 'lift_peak_rise_m': self.peak_rise_m,
+                'lift_slip_m': self.slip_m, 'lift_slip_deg': self.slip_deg,
+                'lift_held_s': self.held_s}
+

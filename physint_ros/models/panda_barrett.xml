@@ -38,6 +38,14 @@
     Proximal 0.070 m, distal 0.056 m, width 0.022 m. Site `<finger>_pad` is the tactile pad
     frame: centre of the inner face of the distal link, Z out of the pad, X toward the tip.
 
+  Proximal joints extend outward to -0.6 rad (range and ctrlrange [-0.6, 2.44]; the real
+  Barrett's fingers cannot, but its spread and wider palm give it a 10+ cm aperture): with
+  the range starting at 0 the straight fingers' pads stand 35 mm apart (f1/f2 inner faces
+  at ee x = +0.015, f3 at -0.020), so neither the 5 cm small_box nor the 8 cm deep large_box
+  fits between them. At -0.6 rad with straight distals the inner faces clear x = +-0.064 at
+  the depth of a box top 7.5 cm below the palm, the smallest extension found that lets the
+  liftables' lift postures (config/hands/barrett.yaml: lift_precision, lift_power) open
+  over the boxes and close flat onto their faces (lockstep lift_small / lift_large).
   Actuation: every arm joint has a position servo (kp) and a velocity servo (kv) so that
   tau = kp (q_des - q) + kv (dq_des - dq), clamped to the Panda torque limits; gravity is
   compensated (gravcomp) as an industrial controller does. Fingers have position servos.
@@ -132,7 +140,7 @@
                         <body name="f1_prox_link" gravcomp="1">
                           <inertial pos="0 0 0.035" mass="0.12"
                                     diaginertia="5.4e-5 5.3e-5 8.8e-6"/>
-                          <joint name="f1_prox" class="finger" axis="0 1 0" range="0 2.44"/>
+                          <joint name="f1_prox" class="finger" axis="0 1 0" range="-0.6 2.44"/>
                           <geom name="f1_prox_link" class="finger" type="box"
                                 size="0.01 0.011 0.035" pos="0 0 0.035"/>
                           <body name="f1_dist_link" pos="0 0 0.07" gravcomp="1">
@@ -154,7 +162,7 @@
                         <body name="f2_prox_link" gravcomp="1">
                           <inertial pos="0 0 0.035" mass="0.12"
                                     diaginertia="5.4e-5 5.3e-5 8.8e-6"/>
-                          <joint name="f2_prox" class="finger" axis="0 1 0" range="0 2.44"/>
+                          <joint name="f2_prox" class="finger" axis="0 1 0" range="-0.6 2.44"/>
                           <geom name="f2_prox_link" class="finger" type="box"
                                 size="0.01 0.011 0.035" pos="0 0 0.035"/>
                           <body name="f2_dist_link" pos="0 0 0.07" gravcomp="1">
@@ -172,7 +180,7 @@
                       <body name="f3_prox_link" pos="-0.03 0 0.08" gravcomp="1">
                         <inertial pos="0 0 0.035" mass="0.12"
                                   diaginertia="5.4e-5 5.3e-5 8.8e-6"/>
-                        <joint name="f3_prox" class="finger" axis="0 1 0" range="0 2.44"/>
+                        <joint name="f3_prox" class="finger" axis="0 1 0" range="-0.6 2.44"/>
                         <geom name="f3_prox_link" class="finger" type="box"
                               size="0.01 0.011 0.035" pos="0 0 0.035"/>
                         <body name="f3_dist_link" pos="0 0 0.07" gravcomp="1">
@@ -216,13 +224,13 @@
               forcerange="-2 2"/>
     <position name="f2_spread" joint="f2_spread" kp="20" kv="0.3" ctrlrange="0 3.1416"
               forcerange="-2 2"/>
-    <position name="f1_prox" joint="f1_prox" kp="200" kv="1.5" ctrlrange="0 2.44" forcerange="-2 2"/>
+    <position name="f1_prox" joint="f1_prox" kp="200" kv="1.5" ctrlrange="-0.6 2.44" forcerange="-2 2"/>
     <position name="f1_dist" joint="f1_dist" kp="100" kv="0.9" ctrlrange="0 1.6"
               forcerange="-1 1"/>
-    <position name="f2_prox" joint="f2_prox" kp="200" kv="1.5" ctrlrange="0 2.44" forcerange="-2 2"/>
+    <position name="f2_prox" joint="f2_prox" kp="200" kv="1.5" ctrlrange="-0.6 2.44" forcerange="-2 2"/>
     <position name="f2_dist" joint="f2_dist" kp="100" kv="0.9" ctrlrange="0 1.6"
               forcerange="-1 1"/>
-    <position name="f3_prox" joint="f3_prox" kp="200" kv="1.5" ctrlrange="0 2.44" forcerange="-2 2"/>
+    <position name="f3_prox" joint="f3_prox" kp="200" kv="1.5" ctrlrange="-0.6 2.44" forcerange="-2 2"/>
     <position name="f3_dist" joint="f3_dist" kp="100" kv="0.9" ctrlrange="0 1.6"
               forcerange="-1 1"/>
   </actuator>

@@ -36,7 +36,7 @@ from physint_ros.core.control.task_controller import TaskController, TaskInputs
 from physint_ros.core.control.transport import TransportController
 from physint_ros.core.estimation.grasp_link import GraspLinkEstimator, GraspLinkInputs
 from physint_ros.core.object_model import ObjectModel
-from physint_ros.core.scenario import perturb_pose, PoseGoal
+from physint_ros.core.scenario import LiftGoal, LiftJudge, perturb_pose, PoseGoal
 from physint_ros.sim.emulator import Commands, Emulator, EmulatorConfig, TwistCommand
 from physint_ros.sim.scene import build_scene, FINGERS
 
@@ -56,6 +56,7 @@ class SuccessSpec:
     max_overshoot: float = 0.2
     pose_goal: PoseGoal | None = None      # pick_place: O within its tolerances of the goal
     undisturbed_m: float = 0.005           # pick_place: other free bodies moved at most this
+    lift: LiftGoal | None = None           # lift: raised, held, no slip (core.scenario)
 
 
 def _series_dict(rows: list[tuple], names: Sequence[str]) -> dict[str, list[float]]:
@@ -149,6 +150,10 @@ class Lockstep:
         else:
             self.task = TaskController(plan, self.ee_M_sensor, **dict(task_params or {}))
         self.free0 = {name: self.emu.body_pose(name) for name in scene.free_bodies}
+        self.lift_body = None
+        self.lift_judge = None
+        if self.success.lift is not None:
+            self.lift_body, self.lift_judge = self._lift_judge(scene, self.success.lift)
         self.h_M_s = self.e_M_h.actInv(self.ee_M_sensor)
         joint = self.success.joint
         self.q0 = self.emu.object_joint_positions().get(joint) if joint else None
@@ -178,6 +183,17 @@ class Lockstep:
         """hand_M_pad of every fingertip pad, from the robot's own (emulated) kinematics."""
         world_M_hand = self.emu.sensors.world_M_ee * self.e_M_h
         return {f: world_M_hand.actInv(self.emu.site_pose(f'{f}_pad')) for f in FINGERS}
+
+    def _lift_judge(self, scene, goal: LiftGoal) -> tuple[str, LiftJudge]:
+        """The free body of the lifted object (its root) and a judge started from its
+        ground-truth pose; the run must go on for the hold (settle_s >= hold_s)."""
+        model = next((m for m in scene.objects if m.name == goal.object), None)
+        body = None if model is None else f'{model.name}/{model.root}'
+        if body not in scene.free_bodies:
+            raise ValueError(f'Lockstep: success.lift.object {goal.object!r} is not a free '
+                             f'body of the scene (free: {sorted(scene.free_bodies)})')
+        self.settle_s = max(self.settle_s, goal.hold_s + 0.05)
+        return body, LiftJudge(goal, self.emu.body_pose(body))
 
     @property
     def finished(self) -> bool:
@@ -222,6 +238,10 @@ class Lockstep:
                        hand=getattr(t_out, 'finger_targets', None) or g_out.finger_targets)
         self.sensors = self.emu.step(cmd)
         self.k += 1
+        if self.lift_judge is not None:      # ground truth: body pose, true hand frame
+            self.lift_judge.observe(self.sensors.t, self.emu.body_pose(self.lift_body),
+                                    self.emu.site_pose('ee') * self.e_M_h,
+                                    self.task_phase == 'done')
 
     def _score(self, phase: str, t: float, world_M_ee: pin.SE3) -> None:
         """Peaks from the unfiltered compensated wrench (hand on object) in the
@@ -296,11 +316,15 @@ class Lockstep:
             checks['pose_goal'] = pose_result['pose_goal_met']
             checks['no_unexpected_contact'] = bool(
                 task.phase == 'done' and not pose_result['disturbed'])
+        lift_result = {}
+        if self.lift_judge is not None:
+            checks.update(self.lift_judge.checks())
+            lift_result = self.lift_judge.summary()
         final_phase = task.phase if task.phase in ('done', 'failed') else self.phase
         if self.rejected:
             final_phase = 'failed'
         state = self.state
-        return {**pose_result,
+        return {**pose_result, **lift_result,
             'success': bool(all(checks.values())),
             'reason': self.reason,
             'checks': checks,
@@ -422,7 +446,7 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
     fc = crit.force_cap
     success = SuccessSpec(crit.joint, crit.at_least, fc is not None,
                           fc.reach_fraction if fc else 0.9, fc.max_overshoot if fc else 0.2,
-                          crit.pose_goal)
+                          crit.pose_goal, lift=crit.lift)
     return run_scenario_lockstep(
         plan, models, feasibility=_checker() if check_feasibility else None,
         world_M_base=base,
