@@ -176,3 +176,71 @@ def test_perturb_pose_respects_its_bounds_and_seed():
     assert a.isApprox(b)
     exact = perturb_pose(world_M_object, 0.0, 0.0, np.random.default_rng(1))
     assert exact.isApprox(world_M_object)
+
+
+# --- success.lift ----------------------------------------------------------------------------
+def _lift_scenario(lift) -> dict:
+    return {'name': 'lift', 'objects': [{'model': 'lift_table'}, {'model': 'small_box'}],
+            'request': {'object': 'small_box', 'part': 'box', 'action': 'lift'},
+            'success': {'lift': lift}}
+
+
+def test_lift_criterion_parses_with_defaults():
+    from physint_ros.core.scenario import LiftGoal, scenario_from_dict
+    sc = scenario_from_dict(_lift_scenario({'object': 'small_box'}), 'lift.yaml')
+    assert sc.success.lift == LiftGoal('small_box', 0.10, 2.0, 0.005)
+    sc = scenario_from_dict(_lift_scenario({'object': 'small_box', 'height_m': 0.08,
+                                            'hold_s': 1, 'slip_m': 0.003}), 'lift.yaml')
+    assert sc.success.lift == LiftGoal('small_box', 0.08, 1.0, 0.003)
+    for name in ('lift_small', 'lift_large'):
+        assert load_scenario(name).success.lift.height_m == pytest.approx(0.10)
+
+
+@pytest.mark.parametrize('lift, message', [
+    ({'height_m': 0.1}, 'lift.yaml: success.lift.object: expected a non-empty string'),
+    ({'object': 'teapot'}, "success.lift.object: 'teapot' is not an object of the scenario"),
+    ({'object': 'small_box', 'height_m': -0.1}, 'success.lift.height_m: must be > 0'),
+    ({'object': 'small_box', 'hold_s': 'long'}, 'success.lift.hold_s: expected a finite'),
+    ({'object': 'small_box', 'hold_s': -1}, 'success.lift.hold_s: must be >= 0.0'),
+    ({'object': 'small_box', 'slip_m': 0}, 'success.lift.slip_m: must be > 0'),
+    ({'object': 'small_box', 'slip': 0.1}, 'success.lift: unknown field(s) slip'),
+    ([0.1], 'success.lift: expected a mapping'),
+])
+def test_lift_criterion_errors_name_the_file_and_field(lift, message):
+    from physint_ros.core.scenario import scenario_from_dict
+    with pytest.raises(ScenarioError) as err:
+        scenario_from_dict(_lift_scenario(lift), 'lift.yaml')
+    assert message in str(err.value)
+
+
+def test_lift_criterion_rejects_an_object_tied_to_the_world():
+    from physint_ros.core.scenario import scenario_from_dict
+    data = _lift_scenario({'object': 'office_door'})
+    data['objects'].append({'model': 'office_door'})
+    with pytest.raises(ScenarioError, match="success.lift.object: 'office_door' is tied to "
+                                            "the world"):
+        scenario_from_dict(data, 'lift.yaml')
+
+
+def test_lift_judge_on_samples():
+    """Hold starts at the first done sample and lasts hold_s; slip is the motion in the hand
+    frame over it; the rise is the lowest over the hold; nothing after the hold counts."""
+    from physint_ros.core.scenario import LiftGoal, LiftJudge
+    at = lambda z, x=0.0: pin.SE3(np.eye(3), np.array([x, 0.0, z]))   # noqa: E731
+    judge = LiftJudge(LiftGoal('box', 0.10, 2.0, 0.005), at(0.80))
+    for k in range(11):                          # lift with the hand, not yet done
+        judge.observe(0.1 * k, at(0.80 + 0.012 * k), at(0.90 + 0.012 * k), False)
+    assert judge.checks() == {'lift_height': False, 'lift_held': False, 'lift_no_slip': False}
+    for k in range(21):                          # hold 2 s: the box sinks 3 mm in the hand
+        judge.observe(1.0 + 0.1 * k, at(0.92 - 0.00015 * k), at(1.02), True)
+    judge.observe(3.5, at(0.50), at(1.02), True)   # dropped after the hold: not judged
+    assert judge.checks() == {'lift_height': True, 'lift_held': True, 'lift_no_slip': True}
+    s = judge.summary()
+    assert s['lift_slip_m'] == pytest.approx(0.003)
+    assert s['lift_rise_m'] == pytest.approx(0.117)
+    assert s['lift_held_s'] == pytest.approx(2.0)
+    slipping = LiftJudge(LiftGoal('box', 0.10, 2.0, 0.005), at(0.80))
+    slipping.observe(0.0, at(0.92), at(1.02), True)
+    slipping.observe(1.0, at(0.91), at(1.02), True)     # 1 cm down the fingers
+    slipping.observe(2.0, at(0.91), at(1.02), True)
+    assert slipping.checks() == {'lift_height': True, 'lift_held': True, 'lift_no_slip': False}

@@ -67,19 +67,8 @@ postures:
     joints: {spread: 0.0, f1_prox: 0.3, f1_dist: 0.2, f2_prox: 0.3, f2_dist: 0.2, f3_prox: 0.3, f3_dist: 0.2}
     close: {f1_prox: 1.6, f1_dist: 0.84, f2_prox: 1.6, f2_dist: 0.84, f3_prox: 1.6, f3_dist: 0.84}
     hand_frame: {xyz: [0.0, 0.0, 0.15], rpy: [0, 0, 0]}
-  cylindrical_precision:  # fingertips opposing; H at the fingertip centroid
-    joints: {spread: 0.0, f1_prox: 0.2, f1_dist: 0.5, f2_prox: 0.2, f2_dist: 0.5, f3_prox: 0.2, f3_dist: 0.5}
-    close: {f1_prox: 1.2, f1_dist: 0.84, f2_prox: 1.2, f2_dist: 0.84, f3_prox: 1.2, f3_dist: 0.84}
-    hand_frame: {xyz: [0.0, 0.0, 0.19], rpy: [0, 0, 0]}     # pad centroid of the preshape
-  one_finger_frontal:     # f3 straight, f1/f2 closed away; H at the f3 fingertip end
-    joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 0.0}
-    close: {}
-    hand_frame: {xyz: [-0.030, 0.0, 0.236], rpy: [0, 0, 0]}
-  one_finger_precision:   # f3 bent at the distal joint; H on its pad, Z out of the pad
-    joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 1.57}
-    close: {}
-    hand_frame: {xyz: [-0.002, 0.0, 0.19], rpy: [0, 0, 0]}  # back face of the bent f3 distal
-  # Lift postures (action_adaptor.lift). Preshape: proximals extended outward to -0.6 rad
+  # Lift postures (action_adaptor.lift; listed between the two cylindrical postures, whose
+  # proximals are near theirs, so a posture sweep in file order never swings 3 rad at once). Preshape: proximals extended outward to -0.6 rad
   # (the new joint range), distals straight, so the fingers splay clear of the box during
   # the approach from above. Close: each distal goes to (and stops at) the angle that makes
   # it parallel to the palm normal when its proximal reaches the box face, and the proximal
@@ -100,3 +89,15 @@ postures:
     joints: {spread: 0.0, f1_prox: -0.6, f1_dist: 0.0, f2_prox: -0.6, f2_dist: 0.0, f3_prox: -0.6, f3_dist: 0.0}
     close: {f1_prox: 0.0, f1_dist: 0.365, f2_prox: 0.0, f2_dist: 0.365, f3_prox: 0.0, f3_dist: 0.290}
     hand_frame: {xyz: [0.0, 0.0, 0.245], rpy: [0, 0, 0]}
+  cylindrical_precision:  # fingertips opposing; H at the fingertip centroid
+    joints: {spread: 0.0, f1_prox: 0.2, f1_dist: 0.5, f2_prox: 0.2, f2_dist: 0.5, f3_prox: 0.2, f3_dist: 0.5}
+    close: {f1_prox: 1.2, f1_dist: 0.84, f2_prox: 1.2, f2_dist: 0.84, f3_prox: 1.2, f3_dist: 0.84}
+    hand_frame: {xyz: [0.0, 0.0, 0.19], rpy: [0, 0, 0]}     # pad centroid of the preshape
+  one_finger_frontal:     # f3 straight, f1/f2 closed away; H at the f3 fingertip end
+    joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 0.0}
+    close: {}
+    hand_frame: {xyz: [-0.030, 0.0, 0.236], rpy: [0, 0, 0]}
+  one_finger_precision:   # f3 bent at the distal joint; H on its pad, Z out of the pad
+    joints: {spread: 0.0, f1_prox: 2.4, f1_dist: 0.84, f2_prox: 2.4, f2_dist: 0.84, f3_prox: 0.0, f3_dist: 1.57}
+    close: {}
+    hand_frame: {xyz: [-0.002, 0.0, 0.19], rpy: [0, 0, 0]}  # back face of the bent f3 distal

@@ -251,6 +251,8 @@ class Run:
         self.object_joints: dict[str, float] = {}
         self.joints_received = False
         self.object_poses: dict[str, Any] = {}
+        self.world_M_ee = None                  # ee_pose (emulator), for the lift judge
+        self.lift_judge = None                  # core.scenario.LiftJudge, from the first pose
         self.wrench_received = False
         self.hMg = None
         self.twist_times = {'grasp': [], 'task': []}
@@ -319,6 +321,12 @@ class Run:
         if goal is not None:
             node.create_subscription(PoseStamped, topic(f'sim/objects/{goal.object}/pose'),
                                      lambda m: self._on_object_pose(goal.object, m),
+                                     QOS_SENSOR)
+        lift = self.scenario.success.lift
+        if lift is not None:       # ground truth of the lifted body and the emulator's flange
+            node.create_subscription(PoseStamped, topic(f'sim/objects/{lift.object}/pose'),
+                                     self._on_lift_pose, QOS_SENSOR)
+            node.create_subscription(PoseStamped, topic('ee_pose'), self._on_ee_pose,
                                      QOS_SENSOR)
         self.executor = EventsExecutor()
         self.executor.add_node(node)
@@ -420,6 +428,34 @@ class Run:
             self.travel_max = max(self.travel_max, abs(q - self.q0))
             self.series.joint_t.append(self.now() - self.request_t)
             self.series.joint_q.append(q - self.q0)
+
+    def _on_ee_pose(self, msg) -> None:
+        from physint_msgs_py.convert import se3_from_pose_msg
+        try:
+            self.world_M_ee = se3_from_pose_msg(msg.pose)
+        except ValueError:
+            pass
+
+    def _on_lift_pose(self, msg) -> None:
+        """Feed the lift judge (core.scenario.LiftJudge, the lockstep's judge): started
+        from the first ground-truth pose after the request, then every sample with the
+        hand frame (ee_pose · EMH of the plan) and whether the task reported done."""
+        from physint_msgs_py.convert import se3_from_pose_msg
+        from physint_ros.core.scenario import LiftJudge
+        try:
+            world_M_o = se3_from_pose_msg(msg.pose)
+        except ValueError:
+            return
+        if not self.measuring:
+            return
+        if self.lift_judge is None:
+            self.lift_judge = LiftJudge(self.scenario.success.lift, world_M_o)
+        if self.world_M_ee is None or self.plan is None:
+            return
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        done = self.task_status is not None and self.task_status.phase == 'done'
+        self.lift_judge.observe(stamp, world_M_o, self.world_M_ee * self.plan.hand_frame.to_se3(),
+                                done)
 
     def _on_object_pose(self, name: str, msg) -> None:
         from physint_msgs_py.convert import se3_from_pose_msg
@@ -587,7 +623,7 @@ class Run:
                         break
                 self.end_t = self.now()
                 if not self.interrupted:
-                    self.spin(SETTLE_S)
+                    self.spin(self._settle_s())
                 self.measuring = False
         except Exception as err:  # noqa: BLE001 - report, then still stop the children
             reason = f'orchestrator error: {type(err).__name__}: {err}'
@@ -609,6 +645,15 @@ class Run:
                     log(f'--- {child.name} log tail ---\n{child.log_tail()}')
         return self._summary(phase, reason or '', shutdown, record_counts)
 
+    def _settle_s(self) -> float:
+        """Measuring time after the end: SETTLE_S, or a lift's hold (simulated seconds at
+        the run's real-time factor, plus a margin for the last messages)."""
+        lift = self.scenario.success.lift
+        if lift is None:
+            return SETTLE_S
+        rtf = self.args.rtf if self.args.rtf else 1.0
+        return max(SETTLE_S, lift.hold_s / rtf + 1.0)
+
     # --- summary ----------------------------------------------------------------------------
     def _summary(self, phase: str, reason: str, shutdown: dict, record_counts) -> dict:
         sc = self.scenario
@@ -623,6 +668,15 @@ class Run:
                                 world_M_object_final=self.object_poses.get(
                                     sc.success.pose_goal.object) if sc.success.pose_goal
                                 else None)
+        lift_figures = {}
+        if sc.success.lift is not None:
+            judge = self.lift_judge
+            if judge is None:
+                checks.update({'lift_height': False, 'lift_held': False,
+                               'lift_no_slip': False})
+            else:
+                checks.update(judge.checks())
+                lift_figures = judge.summary()
         success = phase == 'done' and all(checks.values()) and not self.interrupted
         if phase == 'done' and not success and not self.interrupted:
             failed = [k for k, v in checks.items() if not v]
@@ -654,6 +708,7 @@ class Run:
             'duration_sim_s': round(self.sim_span[1] - self.sim_span[0], 3)
             if self.sim_span and not self.args.wall_clock else None,
             'phase_durations_s': durations,
+            **lift_figures,
             'force_cap_N': cap,
             'peak_force_N': round(self.peaks['force'], 3),
             'peak_force_free_N': round(self.peaks['free'], 3),
