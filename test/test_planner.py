@@ -526,7 +526,10 @@ def test_furniture_plans_as_intended(config_dir, name, part):
     assert task.preshape == preshape
     np.testing.assert_allclose(task.direction, direction, atol=1e-12)
     assert task.sense_known
-    if preshape in ('pinch', 'lateral'):
+    if action == 'lift':      # barrett.yaml action_adaptor: lifts open over the whole box
+        assert task.hand_posture == {'cylindrical_precision': 'lift_precision',
+                                     'cylindrical_power': 'lift_power'}[preshape]
+    elif preshape in ('pinch', 'lateral'):
         assert task.hand_posture == 'cylindrical_precision'     # 001 Fig. 10
     else:
         assert task.hand_posture == preshape
