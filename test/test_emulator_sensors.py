@@ -155,10 +155,13 @@ def test_flat_press_covers_all_quadrants_and_matches_the_normal_force():
 @pytest.mark.parametrize('axis, sign', [('y', +1), ('y', -1), ('x', +1), ('x', -1)])
 def test_tilted_pad_shifts_the_pressure_toward_one_half(axis, sign):
     """002 §V-B quadrant rule: upper vs lower half = rotation about the pad Y axis,
-    left vs right half = rotation about X."""
+    left vs right half = rotation about X. Pressed with 5 N: since the proximal joints may
+    open outward (to -0.6 rad, for the lift postures) the finger's servo (kp 200 N m/rad)
+    gives about 5 mrad about the pad Y axis under a 10 N press at the pad, which a 12 mrad
+    tilt of the plate must not drown (at 0 rad the joint stop used to hold the finger)."""
     angle = sign * 0.012
     tilt = (0.0, angle) if axis == 'y' else (angle, 0.0)
-    emu, s = _press(_plate((0.05, 0.04), pad_xy=(0.003, 0.0), tilt=tilt))
+    emu, s = _press(_plate((0.05, 0.04), pad_xy=(0.003, 0.0), tilt=tilt), force=5.0)
     image = s.tactile['f3'].astype(float)
     upper, lower = image[:4].sum(), image[4:].sum()
     left, right = image[:, :2].sum(), image[:, 3:].sum()

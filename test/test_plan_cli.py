@@ -90,9 +90,6 @@ def test_negative_direction_is_not_mistaken_for_an_option(capsys):
     (['office_door', 'handle', 'turn', '--sense', '-', '--sense-unknown'], 'contradict'),
     (['office_door', 'handle'], 'the following arguments are required: action'),
     (['office_door', 'handle', 'turn', '--bogus'], 'unrecognized arguments: --bogus'),
-    (['small_box', 'box', 'lift', '--hand', 'barrett'],
-     "cannot make the cylindrical_precision grasp: posture 'cylindrical_precision': the part "
-     "is 50 mm wide along X_G, wider than its 33 mm opening"),
 ])
 def test_bad_input_is_one_line_on_stderr_with_status_2(capsys, argv, message):
     code, out, err = _run(capsys, *argv)
@@ -125,3 +122,14 @@ def test_console_script_in_a_subprocess(tmp_path):
     assert bad.returncode == 2 and bad.stdout == ''
     assert bad.stderr.splitlines() == ["physint-plan: error: office_door: no part 'knob' for "
                                        "action 'turn' (parts: door, handle)"]
+
+
+def test_a_grasp_the_hand_cannot_make_is_one_line_naming_the_posture(capsys, tmp_path):
+    """A 15 cm liftable box: wider than even the Barrett's lift postures open."""
+    path = tmp_path / 'wide_box.yaml'
+    path.write_text('name: wide_box\npose: {xyz: [0.55, 0.0, 0.0]}\nparts:\n'
+                    '  - {name: box, size: [0.15, 0.15, 0.12], pose: {xyz: [0, 0, 0.835]}}\n')
+    code, out, err = _run(capsys, str(path), 'box', 'lift', '--hand', 'barrett')
+    assert code == 2 and out == '' and err.count('\n') == 1
+    assert ("cannot make the cylindrical_power grasp: posture 'lift_power': the part is "
+            "150 mm wide along X_G, wider than its 100 mm opening") in err

@@ -525,11 +525,19 @@ FURNITURE = {
     ('control_panel', 'slider'): ('move', 'one_finger_precision', [1, 0, 0],
                                   'one_finger_precision'),
     ('office_door', 'handle'): ('turn', 'hook_power', [0, 0, -1], 'hook_power'),
+    ('small_box', 'box'): ('lift', 'cylindrical_precision', [0, 0, 1], 'lift_precision'),
+    ('large_box', 'box'): ('lift', 'cylindrical_power', [0, 0, 1], 'lift_power'),
 }
 # Grasps the emulated Barrett hand cannot make (the planner rejects them).
-BARRETT_CANNOT = {('small_box', 'box'): ('lift', r'50 mm wide along X_G, wider than its '
-                                                 r'33 mm opening'),
-                  ('large_box', 'box'): ('lift', r'cylindrical_power grasp: .*80 mm wide')}
+# (The 5 cm and 8 cm liftable boxes were here until the proximal joints could open outward:
+# lifts now have their own postures, barrett.yaml action_adaptor.) A 15 cm box is wider
+# than even the lift postures open.
+BARRETT_CANNOT = {('wide_box', 'box'): ('lift', r'cylindrical_power grasp: posture '
+                                                r"'lift_power': the part is 150 mm wide "
+                                                r'along X_G, wider than its 100 mm opening')}
+WIDE_BOX = {'name': 'wide_box', 'pose': {'xyz': [0.55, 0.0, 0.0]},
+            'parts': [{'name': 'box', 'size': [0.15, 0.15, 0.12],
+                       'pose': {'xyz': [0, 0, 0.835]}, 'dynamics': {'mass': 0.5}}]}
 
 
 @pytest.mark.parametrize('name, part', sorted(FURNITURE))
@@ -546,7 +554,7 @@ def test_furniture_plans_as_intended(config_dir, name, part):
 @pytest.mark.parametrize('name, part', sorted(BARRETT_CANNOT))
 def test_grasps_the_hand_cannot_make_are_rejected_with_the_reason(config_dir, name, part):
     action, reason = BARRETT_CANNOT[(name, part)]
-    model = load_object_model(config_dir / 'objects' / f'{name}.yaml')
+    model = object_model_from_dict(WIDE_BOX, '<wide box>')
     with pytest.raises(PlanningError, match=reason):
         _plan(model, part, action, hand='barrett')
     _plan(model, part, action, hand='ideal')          # the ideal hand has no such limit

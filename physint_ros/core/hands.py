@@ -158,9 +158,16 @@ class HandAdaptor:
     postures: Mapping[str, Posture]
     ft_sensor: pin.SE3 = field(default_factory=pin.SE3.Identity)  # eeMft
     max_turn_rad: float | None = None             # the most one grasp turns a part (rad)
+    # action -> {ideal preshape -> posture}: overrides of `mapping` for one object action
+    # (a lift encloses a whole box: config/hands/barrett.yaml action_adaptor)
+    action_mapping: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
 
-    def posture_names(self, preshape: str) -> tuple[str, ...]:
-        """The postures this hand may adopt for an ideal preshape, in preference order."""
+    def posture_names(self, preshape: str, action: str | None = None) -> tuple[str, ...]:
+        """The postures this hand may adopt for an ideal preshape, in preference order (for
+        `action` when the hand config overrides the mapping for that action)."""
+        override = self.action_mapping.get(action, {}) if action is not None else {}
+        if preshape in override:
+            return (override[preshape],)
         try:
             names = self.mapping[preshape]
         except KeyError:
@@ -168,17 +175,17 @@ class HandAdaptor:
                              f'{preshape!r} (mapped: {", ".join(self.mapping)})') from None
         return (names,) if isinstance(names, str) else tuple(names)
 
-    def posture_name(self, preshape: str) -> str:
+    def posture_name(self, preshape: str, action: str | None = None) -> str:
         """The posture this hand adopts for an ideal preshape when nothing rules it out
-        (the first of `adaptor.<preshape>`)."""
-        return self.posture_names(preshape)[0]
+        (the first of `adaptor.<preshape>`, or of the action's override)."""
+        return self.posture_names(preshape, action)[0]
 
-    def fitting(self, preshape: str, fit: GraspFit
+    def fitting(self, preshape: str, fit: GraspFit, action: str | None = None
                 ) -> tuple[list[Posture], list[tuple[str, str]]]:
-        """Every posture of `adaptor.<preshape>` that can make the grasp `fit`, in
-        preference order, and (name, reason) for each that cannot."""
+        """Every posture of `adaptor.<preshape>` (for `action`) that can make the grasp
+        `fit`, in preference order, and (name, reason) for each that cannot."""
         ok, reasons = [], []
-        for name in self.posture_names(preshape):
+        for name in self.posture_names(preshape, action):
             why = self.postures[name].misfit(fit)
             if why is None:
                 ok.append(self.postures[name])
@@ -186,18 +193,18 @@ class HandAdaptor:
                 reasons.append((name, why))
         return ok, reasons
 
-    def select(self, preshape: str, fit: GraspFit, name: str | None = None
-               ) -> tuple[Posture, list[str]]:
+    def select(self, preshape: str, fit: GraspFit, name: str | None = None,
+               action: str | None = None) -> tuple[Posture, list[str]]:
         """The first posture of `adaptor.<preshape>` that can make the grasp `fit` (001
         §5.1: the adaptor maps the ideal preshape onto what the real hand can do), or the
         one called `name` among them, and one note per posture passed over. Raises
         GraspInfeasible naming every reason."""
-        ok, reasons = self.fitting(preshape, fit)
+        ok, reasons = self.fitting(preshape, fit, action)
         if name is not None:
             ok = [p for p in ok if p.name == name]
-            if not ok and name not in self.posture_names(preshape):
+            if not ok and name not in self.posture_names(preshape, action):
                 reasons = [(name, f'not a posture of {preshape} '
-                                  f'({", ".join(self.posture_names(preshape))})')]
+                                  f'({", ".join(self.posture_names(preshape, action))})')]
             reasons = [r for r in reasons if r[0] == name]
         if ok:
             return ok[0], [f'{self.name} posture {n!r} passed over: {w}' for n, w in reasons]
@@ -205,9 +212,9 @@ class HandAdaptor:
                               f'{preshape} grasp: ' +
                               '; '.join(f'posture {n!r}: {w}' for n, w in reasons))
 
-    def posture(self, preshape: str) -> Posture:
+    def posture(self, preshape: str, action: str | None = None) -> Posture:
         """The default posture of an ideal preshape (the first alternative)."""
-        return self.postures[self.posture_name(preshape)]
+        return self.postures[self.posture_name(preshape, action)]
 
     def joint_targets(self, preshape: str) -> dict[str, float]:
         """Preshape joint targets (rad or m), set before the approach."""
@@ -386,10 +393,35 @@ def hand_from_dict(data: Any, source: str = '<dict>') -> HandAdaptor:
         adaptor[preshape] = _adaptor_entry(source, names, postures, f'adaptor.{preshape}')
     ft_sensor = _pose(source, data['ft_sensor'], 'ft_sensor') if 'ft_sensor' in data \
         else pin.SE3.Identity()
+    action_mapping = _action_adaptor(source, data.get('action_adaptor') or {}, postures)
     max_turn = None if data.get('max_turn_rad') is None else \
         _number(source, data['max_turn_rad'], 'max_turn_rad', positive=True)
     return HandAdaptor(name, source, thickness, thresholds, mass, com, adaptor,
-                       postures, ft_sensor, max_turn)
+                       postures, ft_sensor, max_turn, action_mapping)
+
+
+def _action_adaptor(source: str, value: Any, postures: Mapping[str, Posture]
+                    ) -> dict[str, dict[str, str]]:
+    """`action_adaptor: {action: {ideal preshape: posture}}`: per-action overrides of the
+    adaptor (a lift needs postures that open over a whole box). Every preshape must be an
+    ideal one and every posture defined; the action is any object action name."""
+    value = _mapping(source, value, 'action_adaptor')
+    out: dict[str, dict[str, str]] = {}
+    for action, mapping in value.items():
+        where = f'action_adaptor.{action}'
+        if not isinstance(action, str) or not action:
+            _fail(source, 'action_adaptor', f'action names must be non-empty strings, '
+                                            f'got {action!r}')
+        mapping = _mapping(source, mapping, where)
+        for preshape, posture in mapping.items():
+            if preshape not in IDEAL_PRESHAPES:
+                _fail(source, f'{where}.{preshape}', f'unknown ideal preshape '
+                                                     f'(known: {", ".join(IDEAL_PRESHAPES)})')
+            if posture not in postures:
+                _fail(source, f'{where}.{preshape}', f'unknown posture {posture!r} '
+                                                     f'(postures: {", ".join(postures)})')
+        out[action] = {str(k): str(v) for k, v in mapping.items()}
+    return out
 
 
 _CACHE: dict[tuple, tuple[tuple, HandAdaptor]] = {}

@@ -169,7 +169,7 @@ def plan_alternatives(model: ObjectModel, request: TaskRequest,
     first = plan(model, request, hands_dir, planner=planner, params=params)
     hand = load_hand(request.hand, hands_dir)
     out = [first]
-    for name in hand.posture_names(first.preshape):
+    for name in hand.posture_names(first.preshape, request.action):
         if name == first.hand_posture:
             continue
         try:
@@ -493,8 +493,8 @@ def _extent(g: geo.PartGeometry, u: np.ndarray) -> float:
 
 
 def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
-           origin: np.ndarray, oRg: np.ndarray, where: str, name: str | None = None
-           ) -> tuple[Posture, np.ndarray]:
+           origin: np.ndarray, oRg: np.ndarray, where: str, name: str | None = None,
+           action: str | None = None) -> tuple[Posture, np.ndarray]:
     """The hand adaptor step (001 §5.1): the first posture of the preshape that fits the
     grasp, and the grasp origin for it.
 
@@ -522,7 +522,7 @@ def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
     fit = GraspFit(_extent(g, oRg[:, 0]), _extent(g, z), behind, float(g.clearance), twist,
                    room)
     try:
-        posture, skipped = hand.select(preshape, fit, name)
+        posture, skipped = hand.select(preshape, fit, name, action)   # a lift: its own
     except GraspInfeasible as err:
         raise PlanningError(f'{where}: {err}') from None
     task.notes.extend(skipped)
@@ -580,7 +580,8 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
     """Steps 5-8 shared by both planners: Sc, task frame, references, limits, pre-grasp."""
     g = geo.part_geometry(model, grasped)
     notes = task.notes
-    posture, origin = _adapt(hand, preshape, g, task, origin, oRg, where, posture_name)
+    posture, origin = _adapt(hand, preshape, g, task, origin, oRg, where, posture_name,
+                             request.action)
     oRt, ot, rotational = _task_frame(model, request, task, oRg, origin, where)
     v_ref = [0.0] * 6
     f_ref = [0.0] * 6
