@@ -14,7 +14,7 @@ controllers; success is judged on the emulator's ground truth (the object's join
 - knob_turn: the f3 tip presses the 40 mm knob's face (6 N) and turns it by friction
   (>= 90 degrees; one grasp's quarter turn planned);
 - sliding_door: hook precision is out of reach at the door's edge, the straight f3 pushes
-  the handle strip sideways, pressed 2 N on the door face, to the stop (>= 0.25 m);
+  the handle strip sideways, pressed 2 N on the door face, over the planned 0.30 m (>= 0.25 m);
 - sliding_door_unknown_sense: the straight fingertips pinch the strip (either sense
   possible) and slide the door (>= 0.25 m);
 - slider_move: the straight side push is out of reach low at the panel, the 60-degree f3
@@ -36,7 +36,7 @@ SCENARIOS = {
     'drawer_pull': ('pull_hook', 0.15, 'force cap reached'),
     'button_push': ('one_finger_frontal', 0.007, 'force reference held'),
     'knob_turn': ('one_finger_frontal', 1.5708, 'travel done'),
-    'sliding_door': ('side_push', 0.25, 'force cap reached'),
+    'sliding_door': ('side_push', 0.25, 'travel done'),
     'sliding_door_unknown_sense': ('tip_pinch', 0.25, ''),
     'slider_move': ('side_push_low', 0.05, 'force cap reached'),
 }

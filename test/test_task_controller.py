@@ -174,7 +174,7 @@ def test_phases_mirror_the_grasp_controller_and_fail_with_it():
     assert out.status.phase == 'failed' and 'grasp' in out.status.reason
 
 
-def test_travel_done_from_hand_motion():
+def test_travel_done_from_the_motion_of_the_grasp_frame():
     plan = make_plan(travel=0.03, force_cap=15.0)
     ctrl = TaskController(plan, EE_M_S, travel_margin=1.0)
     world_M_ee = WORLD_M_EE
@@ -188,9 +188,11 @@ def test_travel_done_from_hand_motion():
             break
     assert out.status.phase == 'done' and 'travel' in out.status.reason
     assert out.travel == pytest.approx(0.03, abs=1.5e-3)
-    # by default the hand's estimate must overrun the plan by 50 % (it slides on the part)
+    # by default a translation ends at the planned travel (the path length of the estimated
+    # G is the part's), a turn at 1.5 x (a part turned by friction slips under the hand)
     ctrl = TaskController(plan, EE_M_S)
-    assert ctrl.params['travel_margin'] == pytest.approx(1.5)
+    assert ctrl.params['travel_margin'] == pytest.approx(1.0)
+    assert ctrl.params['turn_travel_margin'] == pytest.approx(1.5)
 
 
 def test_timeout_lost_contact_and_safety_fail():

@@ -69,7 +69,7 @@ adaptor:
 # One grasp turns a part at most this much (rad): the hand must then let go and regrasp,
 # which the planner does not plan. Measured (pinocchio IK, knob_turn, one_finger_frontal):
 # the wrist follows a turn about the knob axis for 150 degrees in the + sense of the
-# knob; the task controller ends a turn at 1.5x the planned travel (travel_margin), so
+# knob; the task controller ends a turn at 1.5x the planned travel (turn_travel_margin), so
 # a quarter turn per grasp (135 degrees of hand rotation) stays inside it.
 max_turn_rad: 1.5708
 # Per-action overrides of the adaptor: a lift encloses a whole liftable box (5 cm cube,
@@ -161,21 +161,22 @@ postures:
     joints: {spread: 0.0, f1_prox: -0.6, f1_dist: 0.0, f2_prox: -0.6, f2_dist: 0.0, f3_prox: -0.6, f3_dist: 0.0}
     close: {f1_prox: 0.0, f1_dist: 0.365, f2_prox: 0.0, f2_dist: 0.365, f3_prox: 0.0, f3_dist: 0.290}
     hand_frame: {xyz: [0.0, 0.0, 0.245], rpy: [0, 0, 0]}
-  tip_pinch:              # straight fingertips pinch the part's sides near their ends
-    # Every finger straight: the f1/f2 pads (ee x = +0.015) and the f3 pad (ee x = -0.020)
-    # face each other 35 mm apart, tips at ee z = 0.236. H between the tips 6 mm from
-    # their ends (ee (-0.0025, 0, 0.230)): a part standing on its parent face with no gap
-    # (a 12 mm handle strip) is pinched between the tips while they touch the parent face
-    # (the guarded approach stops there). Closing is a small rotation of the proximal
-    # joints (7.5 mm at the tips is 0.06 rad), the distal joints follow a little to keep
-    # the tips' faces square to the part.
+  tip_pinch:              # f1 and f2 spread to face each other, their tips pinch a part
+    # Spread 90 degrees: the f1 and f2 pads (ee y = +-0.015) face each other 30 mm apart,
+    # f3 curled away, tips at ee z = 0.236. A two-finger pinch is symmetric (f1 + f2
+    # against the lone f3 pushed a pinched strip sideways at 2:1 and it slipped out,
+    # measured on sliding_door_unknown_sense). H between the tips 6 mm from their ends
+    # (ee (0.025, 0, 0.230)), X_H = the closing axis (+y of ee): a part standing on its
+    # parent face with no gap (a 12 mm handle strip) is pinched near the tips while they
+    # reach the parent face. The strip overlaps only the last 6 mm of the tips, short of
+    # the taxels (they start 10 mm from the tip): the fingers stop on stall, then squeeze.
     contact: enclose
-    opening: 0.033
+    opening: 0.030
     tips_past_h: 0.006
-    joints: {spread: 0.0, f1_prox: 0.0, f1_dist: 0.0, f2_prox: 0.0, f2_dist: 0.0, f3_prox: 0.0, f3_dist: 0.0}
-    close: {f1_prox: 0.5, f1_dist: 0.2, f2_prox: 0.5, f2_dist: 0.2, f3_prox: 0.5, f3_dist: 0.2}
-    hand_frame: {xyz: [-0.0025, 0.0, 0.230], rpy: [0, 0, 0]}
-    center_of_mass: [0.0, 0.0, 0.085]        # the hand's, fingers straight
+    joints: {spread: 1.5708, f1_prox: 0.0, f1_dist: 0.0, f2_prox: 0.0, f2_dist: 0.0, f3_prox: 2.4, f3_dist: 0.84}
+    close: {f1_prox: 0.5, f1_dist: 0.2, f2_prox: 0.5, f2_dist: 0.2}
+    hand_frame: {xyz: [0.025, 0.0, 0.230], rpy: [0, 0, 1.5707963]}
+    center_of_mass: [0.0049, 0.0, 0.0690]    # subtree of the palm in this posture (MuJoCo)
   cylindrical_precision:  # fingertips opposing; H at the fingertip centroid
     contact: enclose
     opening: 0.033     # the aperture with straight fingers (grasp_selection/hand_geometry.py)

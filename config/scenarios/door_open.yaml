@@ -6,7 +6,7 @@
 name: door_open
 description: push the office door open by its handle, following the hinge from force feedback
 objects:
-  - {model: office_door, pose: {xyz: [0.75, 0.30, 0.0], rpy: [0, 0, -1.5708]}}
+  - {model: office_door, pose: {xyz: [0.65, 0.30, 0.0], rpy: [0, 0, -1.5708]}}   # see above
 robot: {base: {xyz: [0, 0, 0.5], rpy: [0, 0, 0]}}
 request: {object: office_door, part: handle, action: push, sense: "+", travel: 0.4}   # 23 deg: the 20 deg goal and a margin
 perception_error: {rotation_deg: 0, translation_m: 0}

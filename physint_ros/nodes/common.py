@@ -295,6 +295,13 @@ def joint_state_msg(positions: dict[str, float], t: float, frame_id: str = ''):
                       position=[float(v) for v in positions.values()])
 
 
+def posture_msg(q, t: float):
+    """`arm/posture_reference`: the arm joints (rad) the emulator's IK null space pulls
+    toward (the approved configurations of the whole-task check)."""
+    from physint_ros.core.kinematics import ARM_JOINTS
+    return joint_state_msg(dict(zip(ARM_JOINTS, (float(v) for v in q))), t)
+
+
 def tactile_from_image(msg, rows: int = 8, cols: int = 5):
     """(rows, cols) pressure array (kPa) of a `tactile/<finger>` sensor_msgs/Image
     (32FC1, docs/conventions.md); ValueError on another encoding, size or NaN."""

@@ -42,11 +42,10 @@ from physint_ros.core.kinematics import ArmKinematics
 from physint_ros.core.pad_frames import FINGERS, PadFrames
 from physint_ros.nodes.common import (check_startup_parameters, declare, declare_core_params,
                                       decode_or_log, joint_positions, joint_state_msg, Latest,
-                                      now_s, one_of, positive, QOS_COMMAND, QOS_LATCHED,
-                                      QOS_SENSOR, QOS_STATE, QOS_STATUS, robot_base_se3,
-                                      robot_pose, run_node, stamp_s,
-                                      string_msg, tactile_from_image, topic,
-                                      validate_parameters)
+                                      now_s, one_of, positive, posture_msg, QOS_COMMAND,
+                                      QOS_LATCHED, QOS_SENSOR, QOS_STATE, QOS_STATUS,
+                                      robot_base_se3, robot_pose, run_node, stamp_s, string_msg,
+                                      tactile_from_image, topic, validate_parameters)
 
 NODE_NAME = 'grasp_controller'
 ZERO6 = np.zeros(6)
@@ -135,6 +134,8 @@ class GraspControllerNode(Node):
         self._twist_pub = self.create_publisher(TwistStamped, topic('grasp/twist'),
                                                 QOS_COMMAND)
         self._hand_pub = self.create_publisher(JointState, topic('hand/command'), QOS_COMMAND)
+        self._posture_pub = self.create_publisher(JointState, topic('arm/posture_reference'),
+                                                  QOS_COMMAND)
         self._status_pub = self.create_publisher(String, topic('grasp/status'), QOS_STATUS)
         self._link_pub = self.create_publisher(PoseStamped, topic('grasp_link'), QOS_COMMAND)
         self._estimate_pub = self.create_publisher(String, topic('grasp_link/estimate'),
@@ -319,6 +320,8 @@ class GraspControllerNode(Node):
         self._grasp_phase = out.phase
         stamp = self._wrench.stamp if wrench is not None else t
         self._twist_pub.publish(twist_stamped_msg(out.twist_ee, 'ee', stamp))
+        if out.posture is not None:     # the approved configuration (null space only)
+            self._posture_pub.publish(posture_msg(out.posture, t))
         if state.engaged != self._last_estimate[1] or \
                 t - self._last_estimate[0] >= 1.0 / p['estimate_rate_hz']:
             self._link_pub.publish(pose_stamped_msg(state.hMg, 'hand', t))

@@ -10,6 +10,8 @@ Subscribes (commands, reliable):
       `base` (anything else is rejected with a log); the two channels are summed, each with
       its own watchdog (silent longer than watchdog_<channel> s: contributes zero)
   physint/hand/command                     sensor_msgs/JointState, position targets by name
+  physint/arm/posture_reference            sensor_msgs/JointState, the IK's null-space posture
+                                           (arm joints by name; fresh for posture_timeout_s)
 Publishes (sensor data QoS unless noted):
   physint/arm/joint_states, physint/hand/joint_states   sensor_msgs/JointState
   physint/ee_pose            geometry_msgs/PoseStamped world_M_ee, frame_id world
@@ -229,6 +231,8 @@ class MujocoEmulatorNode(Node):
             for c in CHANNELS]
         self._hand_sub = self.create_subscription(JointState, topic('hand/command'),
                                                   self._on_hand, QOS_COMMAND)
+        self._posture_sub = self.create_subscription(
+            JointState, topic('arm/posture_reference'), self._on_posture, QOS_COMMAND)
         self._reset_srv = self.create_service(Trigger, topic('emulator/reset_safety'),
                                               self._on_reset)
         self._reset_requested = False
@@ -316,6 +320,18 @@ class MujocoEmulatorNode(Node):
             return
         with self._lock:
             self._pending.hand.update({n: float(v) for n, v in zip(names, positions)})
+
+    def _on_posture(self, msg: JointState) -> None:
+        q = dict(zip(msg.name, msg.position))
+        if len(msg.name) != len(msg.position) or set(q) != set(ARM_JOINTS) or \
+                not all(math.isfinite(v) for v in q.values()):
+            self.get_logger().warning(f'arm/posture_reference dropped: expected finite '
+                                      f'positions for {", ".join(ARM_JOINTS)}, got '
+                                      f'{list(msg.name)}', throttle_duration_sec=1.0)
+            return
+        with self._lock:
+            self._pending.posture = [q[n] for n in ARM_JOINTS]
+            self._pending.posture_t = self.emulator.t
 
     def _on_reset(self, request, response):
         with self._lock:

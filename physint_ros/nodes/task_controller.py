@@ -33,9 +33,9 @@ from physint_ros.core.control.transport import TransportController
 from physint_ros.core.estimation.grasp_link import GraspLinkState
 from physint_ros.core.hands import load_hand
 from physint_ros.nodes.common import (check_startup_parameters, declare, declare_core_params,
-                                      decode_or_log, joint_state_msg, Latest, now_s,
-                                      positive, QOS_COMMAND, robot_base_se3, robot_pose,
-                                      QOS_LATCHED, QOS_SENSOR, QOS_STATUS, run_node, stamp_s,
+                                      decode_or_log, joint_state_msg, Latest, now_s, positive,
+                                      posture_msg, QOS_COMMAND, QOS_LATCHED, QOS_SENSOR,
+                                      QOS_STATUS, robot_base_se3, robot_pose, run_node, stamp_s,
                                       string_msg, topic, validate_parameters)
 
 NODE_NAME = 'task_controller'
@@ -94,6 +94,8 @@ class TaskControllerNode(Node):
         self._last_status_t = -1e9
 
         self._twist_pub = self.create_publisher(TwistStamped, topic('task/twist'), QOS_COMMAND)
+        self._posture_pub = self.create_publisher(JointState, topic('arm/posture_reference'),
+                                                  QOS_COMMAND)
         self._status_pub = self.create_publisher(String, topic('task/status'), QOS_STATUS)
         self._fingers_pub = self.create_publisher(JointState, topic('task/hand_targets'),
                                                   QOS_COMMAND)
@@ -194,6 +196,8 @@ class TaskControllerNode(Node):
         out = self._task.step(TaskInputs(wrench, link, grasp_status.phase, world_M_ee), t)
         stamp = self._wrench.stamp if wrench is not None else t
         self._twist_pub.publish(twist_stamped_msg(out.twist_ee, 'ee', stamp))
+        if out.posture is not None:     # the approved configuration (null space only)
+            self._posture_pub.publish(posture_msg(out.posture, t))
         self._publish_fingers(getattr(out, 'finger_targets', None), t)
         status = out.status
         status.request_id = self._plan.request_id

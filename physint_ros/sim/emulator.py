@@ -75,11 +75,17 @@ class TwistCommand:
 
 @dataclass
 class Commands:
-    """What arrives in one control period: the latest twist per channel (`grasp`, `task`)
-    and finger position targets (rad) by hand joint name (any subset of HAND_JOINTS)."""
+    """What arrives in one control period: the latest twist per channel (`grasp`, `task`),
+    finger position targets (rad) by hand joint name (any subset of HAND_JOINTS), and
+    optionally a posture reference: arm joint angles (rad, ARM_JOINTS order) that the
+    differential IK's null-space term pulls toward instead of its default posture (as the
+    Franka's Cartesian interface takes an elbow reference), stamped (s) and fresh for
+    `posture_timeout_s`. It resolves the redundancy only: the flange follows the twists."""
 
     twists: dict[str, TwistCommand] = field(default_factory=dict)
     hand: dict[str, float] = field(default_factory=dict)
+    posture: Sequence[float] | None = None
+    posture_t: float | None = None
 
 
 @dataclass(frozen=True)
@@ -146,6 +152,8 @@ class EmulatorConfig:
     safety_torque_cap: float = 12.0
     arm_contact_cap: float = 25.0
     limit_stop_s: float = 0.3
+    posture_timeout_s: float = 0.2
+    posture_ref_gain: float = 4.0
     ft_force_noise: float = 0.05
     ft_torque_noise: float = 0.002
     ft_bias: Sequence[float] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -230,6 +238,8 @@ class Emulator:
         self._contact_force = np.zeros(6)
         self._limited_since: float | None = None
         self._limited = ''
+        self._posture_ref: tuple[np.ndarray, float] | None = None
+        self._posture_default = (self.ik.posture.copy(), self.ik.posture_gain)
         self._dt = scene.timestep
         self._hand_qpos = np.array([scene.hand_qpos[n] for n in HAND_JOINTS])
         self._hand_dof = np.array([scene.hand_dof[n] for n in HAND_JOINTS])
@@ -329,6 +339,13 @@ class Emulator:
             if not math.isfinite(value):
                 raise CommandError(f'hand target {name}: non-finite value {value!r}')
             targets[name] = value
+        if commands.posture is not None:
+            ref = np.asarray(commands.posture, dtype=float)
+            if ref.shape != (7,) or not np.all(np.isfinite(ref)):
+                raise CommandError(f'posture: expected 7 finite arm joint angles, got '
+                                   f'{list(commands.posture)!r}')
+            self._posture_ref = (ref, float(self.t if commands.posture_t is None
+                                            else commands.posture_t))
         self._twists.update(commands.twists)
         self._hand_targets.update(targets)
 
@@ -367,6 +384,7 @@ class Emulator:
             dq = np.zeros(7)      # no live channel: hold (no null-space drift either)
             self._limited = ''
         else:
+            self._use_posture_reference()
             result = self.ik.step(self._q_des, twist, dt, reference='base')
             dq = result.dq
             self._limited = self._limit_blocking(twist, result)
@@ -445,6 +463,15 @@ class Emulator:
             self._sensors = _replace(s, stopped=True, stop_reason=self._stop_reason,
                                      active_channels=(), arm_q_command=self._q_des.copy(),
                                      arm_dq_command=self._dq_des.copy())
+
+    def _use_posture_reference(self) -> None:
+        """The null-space posture of the IK: a fresh posture reference (Commands.posture)
+        with `posture_ref_gain`, else the configured default posture and gain."""
+        ref = self._posture_ref
+        if ref is not None and self.t - ref[1] <= self.config.posture_timeout_s:
+            self.ik.posture, self.ik.posture_gain = ref[0], self.config.posture_ref_gain
+        else:
+            self.ik.posture, self.ik.posture_gain = self._posture_default
 
     def _limit_blocking(self, twist: np.ndarray, result) -> str:
         """The arm joint at its position limit (within the IK margin) that keeps the flange

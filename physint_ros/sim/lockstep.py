@@ -249,7 +249,9 @@ class Lockstep:
         self.phase = phase
         cmd = Commands(twists={'grasp': TwistCommand(g_out.twist_ee, 'ee', t),
                                'task': TwistCommand(t_out.twist_ee, 'ee', t)},
-                       hand=getattr(t_out, 'finger_targets', None) or g_out.finger_targets)
+                       hand=getattr(t_out, 'finger_targets', None) or g_out.finger_targets,
+                       posture=g_out.posture if g_out.posture is not None
+                       else getattr(t_out, 'posture', None), posture_t=t)
         self.sensors = self.emu.step(cmd)
         self.k += 1
         if self.lift_judge is not None:      # ground truth: body pose, true hand frame

@@ -35,7 +35,7 @@ import pinocchio as pin
 
 from physint_msgs_py.records import PhysicalInteractionTask
 from physint_ros.core.control.limits import TwistLimiter, TwistLimits
-from physint_ros.core.control.path_follow import flange_waypoints, PathFollower
+from physint_ros.core.control.path_follow import dense_path, PathFollower
 from physint_ros.core.estimation.grasp_link import GraspLinkState
 from physint_ros.core.kinematics import ArmKinematics
 
@@ -63,6 +63,7 @@ class GraspOutputs:
     stage: str = ''                         # pregrasp | approach | guarded | closing | holding
     hMg_model: pin.SE3 | None = None        # model grasp link from the believed object pose
     twist_hand: np.ndarray = field(default_factory=lambda: np.zeros(6))  # v_H, hand axes
+    posture: np.ndarray | None = None       # arm null-space reference (rad) on the reach path
 
 
 def _deadband(vec: np.ndarray, width: float) -> np.ndarray:
@@ -219,10 +220,11 @@ class GraspController:
         # the approved reach (plan.reach_path) needs the arm base to become flange poses
         self.path: PathFollower | None = None
         if plan.reach_path and world_M_base is not None:
-            self.path = PathFollower(
-                flange_waypoints(plan.reach_path, kin or ArmKinematics(), world_M_base,
-                                 prm['path_resample_rad']),
-                gain=prm['path_gain'], v_ff=prm['path_speed'])
+            kin = kin or ArmKinematics()
+            joints = dense_path(plan.reach_path, kin.nq, prm['path_resample_rad'])
+            self.path = PathFollower([world_M_base * kin.flange_pose(q) for q in joints],
+                                     joints=joints, gain=prm['path_gain'],
+                                     v_ff=prm['path_speed'])
 
     # -- helpers -----------------------------------------------------------------------
     def model_hMg(self, world_M_ee: pin.SE3, world_M_object: pin.SE3) -> pin.SE3:
@@ -415,7 +417,9 @@ class GraspController:
             v_e, arrived = self.path.reference(inputs.world_M_ee)
             if not arrived:
                 v_h = self.ee_M_hand.inverse().action @ v_e
-                return self._out(v_h, t, hMg_model, self.reach_limits)
+                out = self._out(v_h, t, hMg_model, self.reach_limits)
+                out.posture = self.path.posture
+                return out
             self._set_stage('pregrasp', t)
         f_env = _deadband(w_env_h[:3], prm['reach_deadband_N'])
         blocked = self._lateral_blocked(world_M_hand, f_env, t)

@@ -4,8 +4,10 @@ The emulator (like a real arm's Cartesian interface) takes flange twists, not jo
 targets. A collision-checked joint path q_0 ... q_N is followed by tracking the flange
 poses FK(q_k) of the path resampled so that no joint moves more than `resample_rad`
 between waypoints: close waypoints keep the arm on the checked path, whatever the
-redundancy resolution of the differential IK does in between. The law is eq. 4 of 001 on
-the pose error to the current waypoint, `v = λ·h(eMe*_k)` (h = translation, axis-angle),
+redundancy resolution of the differential IK does in between. The flange poses fix six of the arm's
+seven joints; the seventh (the self-motion) is held on the path by sending the current
+waypoint's joint vector as the posture reference of the arm's null space (`posture`).
+The law is eq. 4 of 001 on the pose error to the current waypoint, `v = λ·h(eMe*_k)` (h = translation, axis-angle),
 plus a feed-forward along the segment k -> k+1; k advances on tolerance, or once the next
 waypoint is nearer than the current one (the hand has passed it).
 """
@@ -24,19 +26,27 @@ def pose_error(iMj: pin.SE3) -> np.ndarray:
     return np.concatenate([np.array(iMj.translation), pin.log3(np.array(iMj.rotation))])
 
 
-def flange_waypoints(joint_path: Sequence[Sequence[float]], kin: ArmKinematics,
-                     world_M_base: pin.SE3, resample_rad: float) -> list[pin.SE3]:
-    """world_M_ee of the path resampled so that no joint moves more than `resample_rad`
-    between consecutive waypoints (rad)."""
+def dense_path(joint_path: Sequence[Sequence[float]], nq: int,
+               resample_rad: float) -> list[np.ndarray]:
+    """The path resampled so that no joint moves more than `resample_rad` between
+    consecutive points (rad)."""
     path = np.asarray(joint_path, dtype=float)
-    if path.ndim != 2 or path.shape[1] != kin.nq or len(path) < 1:
-        raise ValueError(f'joint_path: expected (N, {kin.nq}) joint angles, got shape '
+    if path.ndim != 2 or path.shape[1] != nq or len(path) < 1:
+        raise ValueError(f'joint_path: expected (N, {nq}) joint angles, got shape '
                          f'{path.shape}')
     dense = [path[0]]
     for a, b in zip(path[:-1], path[1:]):
         n = max(1, int(np.ceil(np.max(np.abs(b - a)) / resample_rad)))
         dense += [a + (b - a) * (i / n) for i in range(1, n + 1)]
-    return [world_M_base * kin.flange_pose(q) for q in dense]
+    return dense
+
+
+def flange_waypoints(joint_path: Sequence[Sequence[float]], kin: ArmKinematics,
+                     world_M_base: pin.SE3, resample_rad: float) -> list[pin.SE3]:
+    """world_M_ee of the path resampled so that no joint moves more than `resample_rad`
+    between consecutive waypoints (rad)."""
+    return [world_M_base * kin.flange_pose(q)
+            for q in dense_path(joint_path, kin.nq, resample_rad)]
 
 
 class PathFollower:
@@ -44,18 +54,29 @@ class PathFollower:
     in ee axes (before any speed limit) and whether the last waypoint is reached within
     `final_tol_m` / `final_tol_deg`."""
 
-    def __init__(self, waypoints: Sequence[pin.SE3], *, gain: float = 3.0,
+    def __init__(self, waypoints: Sequence[pin.SE3], *, joints: Sequence[np.ndarray] = (),
+                 gain: float = 3.0,
                  v_ff: float = 0.1, switch_tol_m: float = 0.015, switch_tol_deg: float = 5.0,
                  final_tol_m: float = 0.01, final_tol_deg: float = 3.0,
                  char_length_m: float = 0.1, ff_fade_m: float = 0.04):
         if not waypoints:
             raise ValueError('PathFollower: no waypoints')
         self.waypoints = list(waypoints)
+        self.joints = list(joints)        # the joint vector of each waypoint, when known
+        if self.joints and len(self.joints) != len(self.waypoints):
+            raise ValueError(f'PathFollower: {len(self.joints)} joint vectors for '
+                             f'{len(self.waypoints)} waypoints')
         self.gain, self.v_ff = float(gain), float(v_ff)
         self.switch_tol = (float(switch_tol_m), float(switch_tol_deg))
         self.final_tol = (float(final_tol_m), float(final_tol_deg))
         self.char_length, self.ff_fade = float(char_length_m), float(ff_fade_m)
         self.k = 0
+
+    @property
+    def posture(self) -> np.ndarray | None:
+        """The joint vector of the current waypoint (the null-space posture reference that
+        keeps the arm on the planned path's redundancy), when the path gave joints."""
+        return self.joints[self.k] if self.joints else None
 
     @property
     def last(self) -> bool:

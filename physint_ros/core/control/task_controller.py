@@ -47,7 +47,23 @@ class TaskOutputs:
     twist_ee: np.ndarray                    # (6,)
     status: TaskStatus                      # phase + reason (physint_msgs_py record)
     force_along_task: float                 # N the hand exerts along the task direction
-    travel: float                           # m or rad done so far (estimated from the hand)
+    travel: float                           # m or rad done so far (estimated from G)
+    posture: np.ndarray | None = None       # arm null-space reference (rad) while interacting
+
+
+def _approved_postures(plan: PhysicalInteractionTask) -> list[tuple[float, np.ndarray]]:
+    """(fraction of the planned travel, arm joints) of the whole-task check's approved
+    configurations at the grasp (0) and the task samples ('task 50%' -> 0.5)."""
+    out = []
+    for pose in (plan.feasibility or {}).get('poses', []):
+        name, q = pose.get('name', ''), pose.get('q')
+        if q is None or not pose.get('ok'):
+            continue
+        if name == 'grasp':
+            out.append((0.0, np.asarray(q, dtype=float)))
+        elif name.startswith('task ') and name.endswith('%'):
+            out.append((float(name[5:-1]) / 100.0, np.asarray(q, dtype=float)))
+    return sorted(out, key=lambda item: item[0])
 
 
 def _deadband(vec: np.ndarray, width: float) -> np.ndarray:
@@ -94,9 +110,12 @@ class TaskController:
         #                                  has held this long (DESIGN.md: "pressed through
         #                                  its travel with the force reference held"; the
         #                                  travel itself is judged on ground truth)
-        'travel_margin': 1.5,            # done on travel at margin x the planned travel:
-        #                                  the estimate comes from the hand, which slides
-        #                                  and rolls on the part (a stop ends it on the cap)
+        'travel_margin': 1.0,            # done on travel at margin x the planned travel: a
+        #                                  translation's travel is the path length of the
+        #                                  estimated G, the part's own
+        'turn_travel_margin': 1.5,       # ... and a turn's: the hand's rotation through the
+        #                                  grasp link overestimates a part turned by friction
+        #                                  (a tip press slips: 135 deg of hand, 116 of knob)
     }
 
     def __init__(self, plan: PhysicalInteractionTask,
@@ -122,6 +141,7 @@ class TaskController:
                              f'Sf={plan.Sf}, got {plan.stiffness}')
         self.K_inv = np.where(self.Sf > 0, 1.0 / np.where(K > 0, K, 1.0), 0.0)
         limits = dict(plan.limits)
+        self.postures = _approved_postures(plan)
         self.force_cap = float(limits.get('force_cap_N', 0.0)) or None
         # the plan may scale the rotational compliance (0: a point contact passes no torque)
         self.rot_compliance = float(limits.get('rotational_compliance', 1.0))
@@ -160,7 +180,7 @@ class TaskController:
         self._engaged = False
         self._low_since: float | None = None
         self._held_since: float | None = None
-        self._last_world_M_hand: pin.SE3 | None = None
+        self._last_world_M_task: pin.SE3 | None = None
         self.last_wrench_t = np.zeros(6)     # f (hand on object) in T, last step
 
     # -- frames ------------------------------------------------------------------------
@@ -216,23 +236,47 @@ class TaskController:
         status = TaskStatus(phase=self.phase, reason=self.reason,
                             request_id=self.plan.request_id, stamp=float(t),
                             travel=float(self.travel))
-        return TaskOutputs(twist, status, float(f_task), float(self.travel))
+        return TaskOutputs(twist, status, float(f_task), float(self.travel),
+                           self.posture_reference())
+
+    def posture_reference(self) -> np.ndarray | None:
+        """While interacting, the arm configuration the whole-task check approved at this
+        fraction of the planned travel (linear between its samples, the last beyond): the
+        null-space reference that keeps the arm on the approved branch, away from the joint
+        limits the redundancy would otherwise drift into. None without approved samples."""
+        if self.phase != 'interacting' or not self.postures or not self.travel_goal:
+            return None
+        fractions = [f for f, _ in self.postures]
+        f = float(np.clip(self.travel / self.travel_goal, fractions[0], fractions[-1]))
+        k = int(np.searchsorted(fractions, f, side='right')) - 1
+        if k >= len(self.postures) - 1:
+            return self.postures[-1][1].copy()
+        (f0, q0), (f1, q1) = self.postures[k], self.postures[k + 1]
+        return q0 + (q1 - q0) * ((f - f0) / (f1 - f0))
 
     def _finish(self, phase: str, reason: str, t: float, f_task: float) -> TaskOutputs:
         self.phase, self.reason = phase, reason
         return self._status(self.limiter.stop(t), t, f_task)
 
     def _update_travel(self, world_M_hand: pin.SE3, world_M_task: pin.SE3) -> None:
-        last = self._last_world_M_hand
-        self._last_world_M_hand = world_M_hand
+        """Travel of the part, estimated from the grasp link: the motion of the task frame
+        T = H·HMG·GMT (the estimated G carries T), not of the hand alone. A translation
+        counts its path length, signed by the task direction: a part on a hinge (a door
+        pushed open) moves along an arc, whose chord projected on the initial direction
+        falls short of the arc by 1 - sin(θ)/θ; a rotation counts its angle about the
+        task axis."""
+        last = self._last_world_M_task
+        self._last_world_M_task = world_M_task
         if last is None or self.kind == 'none':
             return
         d_w = np.array(world_M_task.rotation) @ self.dir_t
         if self.kind == 'angular':
-            w = pin.log3(np.array(world_M_hand.rotation) @ np.array(last.rotation).T)
+            w = pin.log3(np.array(world_M_task.rotation) @ np.array(last.rotation).T)
             self.travel += float(w @ d_w)
         else:
-            self.travel += float((world_M_hand.translation - last.translation) @ d_w)
+            step = np.array(world_M_task.translation - last.translation)
+            along = float(step @ d_w)
+            self.travel += float(np.copysign(np.linalg.norm(step), along)) if along else 0.0
 
     def _relieve(self, inputs: TaskInputs, t: float) -> TaskOutputs:
         """Done: come to rest at the braking limit (`a_brake`: an instant stop of a sliding
@@ -333,7 +377,8 @@ class TaskController:
             return self._relieve(inputs, t)
         if self.torque_cap and self.kind == 'angular' and m_task >= self.torque_cap:
             return self._finish('done', f'torque cap reached ({m_task:.2f} N·m)', t, m_task)
-        if self.travel_goal and self.travel >= prm['travel_margin'] * self.travel_goal:
+        margin = prm['turn_travel_margin'] if self.kind == 'angular' else prm['travel_margin']
+        if self.travel_goal and self.travel >= margin * self.travel_goal:
             return self._finish('done', f'travel done ({self.travel:.3f} >= '
                                         f'{self.travel_goal:.3f})', t, f_task)
         if self._force_held(f_task, t):

@@ -34,6 +34,7 @@ import pinocchio as pin
 
 from physint_msgs_py.records import PhysicalInteractionTask, TaskStatus
 from physint_ros.core.control.limits import TwistLimiter, TwistLimits
+from physint_ros.core.control.path_follow import flange_waypoints
 from physint_ros.core.control.task_controller import TaskInputs, TaskOutputs
 from physint_ros.core.kinematics import ArmKinematics
 
@@ -54,21 +55,6 @@ class TransportOutputs(TaskOutputs):
 def _h(iMj: pin.SE3) -> np.ndarray:
     """(translation (m), axis-angle (rad)) of iMj: 001 eq. 4's pose vector."""
     return np.concatenate([np.array(iMj.translation), pin.log3(np.array(iMj.rotation))])
-
-
-def flange_waypoints(joint_path, kin: ArmKinematics, world_M_base: pin.SE3,
-                     resample_rad: float) -> list[pin.SE3]:
-    """world_M_ee of the path resampled so that no joint moves more than `resample_rad`
-    between consecutive waypoints (rad)."""
-    path = np.asarray(joint_path, dtype=float)
-    if path.ndim != 2 or path.shape[1] != kin.nq or len(path) < 1:
-        raise ValueError(f'joint_path: expected (N, {kin.nq}) joint angles, got shape '
-                         f'{path.shape}')
-    dense = [path[0]]
-    for a, b in zip(path[:-1], path[1:]):
-        n = max(1, int(np.ceil(np.max(np.abs(b - a)) / resample_rad)))
-        dense += [a + (b - a) * (i / n) for i in range(1, n + 1)]
-    return [world_M_base * kin.flange_pose(q) for q in dense]
 
 
 class TransportController:
