@@ -11,7 +11,7 @@ description: lift the large box 0.10 m off the table and hold it 2 s
 objects:
   - model: lift_table
   - model: large_box
-request: {object: large_box, part: box, action: lift}
+request: {object: large_box, part: box, action: lift, travel: 0.12}   # the box creeps a few mm in the soft grip: lift 0.12 m to raise it 0.10
 perception_error: {rotation_deg: 0, translation_m: 0}
 success:
   lift: {object: large_box, height_m: 0.10, hold_s: 2.0, slip_m: 0.005}

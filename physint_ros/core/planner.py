@@ -611,9 +611,10 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
 
     travel_joint = _turn_per_grasp(hand, task, _travel(model, task, params, request.action,
                                                        where))
-    if request.travel is not None and request.travel < travel_joint:
-        notes.append(f'planned travel {request.travel:g} from the request (the range and '
-                     f'the hand allow {travel_joint:g})')
+    if request.travel is not None and (request.travel < travel_joint or task.dof is None):
+        # the request's travel, capped by the joint's range (a lift has no joint: its own)
+        notes.append(f'planned travel {request.travel:g} from the request (the default or '
+                     f'what the range and the hand allow: {travel_joint:g})')
         travel_joint = float(request.travel)
     if rotational or request.action == 'lift' or task.dof is None or \
             task.dof_type == 'prismatic':

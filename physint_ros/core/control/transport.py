@@ -178,7 +178,8 @@ class TransportController:
                             request_id=self.plan.request_id, stamp=float(t),
                             travel=float(self.travel))
         return TransportOutputs(np.asarray(twist, dtype=float), status, 0.0, self.travel,
-                                self.stage, fingers, self.k, err)
+                                stage=self.stage, finger_targets=fingers, waypoint=self.k,
+                                tracking_error_m=err)
 
     def _fail(self, t: float, reason: str) -> TransportOutputs:
         self.phase = 'failed'
