@@ -54,7 +54,26 @@
 -->
 <mujoco model="panda_barrett">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.001" integrator="implicitfast"/>
+  <!-- Elliptic friction cones, impratio 2 (MuJoCo's documented remedy against slip).
+       MuJoCo's friction is a soft constraint: its regularisation lets a contact well inside
+       its cone creep at a speed proportional to the tangential load. impratio scales only
+       the frictional dimensions' impedance (the normal one, hence the pad penetration and
+       its calibration geometry.pad.stiffness_kpa_per_mm, is unchanged). Both are global
+       options: MuJoCo has no per-geom or per-pair cone type or impratio.
+       Measured in lockstep (lift_large: 0.6 kg box, 9 / 9 / 18 N on the pads, 13-20 % of
+       the cone; slip of the box in the hand over lift + 2 s hold, allowed 5 mm; pick_place:
+       peak F/T change during the transport, cap 15 N):
+         pyramidal, impratio 1 (MuJoCo default): lift_large 44 mm, falls; pick_place 2.6 N
+         elliptic, impratio 1:   lift_large 3.0 mm;  pick_place passes
+         elliptic, impratio 2:   lift_large 1.5 mm;  pick_place 4.5 N   <- chosen
+         elliptic, impratio 3:   lift_large 1.0 mm;  pick_place 8.4 N
+         elliptic, impratio 5:   lift_large 0.64 mm; pick_place 11.4 N
+         elliptic, impratio 10:  lift_large 0.35 mm; pick_place fails (20.9 N)
+       The pick_place cost: the closing fingertips drag the standing block down onto the
+       table and a stiffer friction stores that as tangential stress that is released when
+       the block leaves the table (f3 tip 9 N tangential at impratio 10). impratio 2 leaves
+       both margins at about 30 % of their limits. -->
+  <option timestep="0.001" integrator="implicitfast" cone="elliptic" impratio="2"/>
 
   <default>
     <default class="robot">
