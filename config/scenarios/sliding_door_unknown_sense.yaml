@@ -8,7 +8,8 @@ objects:
   - {model: sliding_cabinet, pose: {xyz: [0.80, 0.0, 0.0], rpy: [0, 0, -1.5708]}}
 robot: {base: {xyz: [0, 0, 0.5], rpy: [0, 0, 0]}}
 request: {object: sliding_cabinet, part: handle_left, action: push, sense_unknown: true,
-          travel: 0.30}   # as sliding_door: the last 6 cm of the range take the flange out of reach
+          travel: 0.28}   # 0.28 of the 0.36 m range: with the two-finger pinch the arm
+#                           reached panda_joint5's limit at 0.27-0.29 m through ROS (measured)
 perception_error: {rotation_deg: 0, translation_m: 0}
 success: {joint: sliding_cabinet/door_left, at_least: 0.25}
 timeout_s: 60

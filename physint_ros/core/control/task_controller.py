@@ -258,25 +258,33 @@ class TaskController:
         self.phase, self.reason = phase, reason
         return self._status(self.limiter.stop(t), t, f_task)
 
+    TRAVEL_STEP_M = 0.001          # travel advances in steps of this chord (m) ...
+    TRAVEL_STEP_RAD = 0.01         # ... or of this rotation (rad)
+
     def _update_travel(self, world_M_hand: pin.SE3, world_M_task: pin.SE3) -> None:
         """Travel of the part, estimated from the grasp link: the motion of the task frame
-        T = H·HMG·GMT (the estimated G carries T), not of the hand alone. A translation
-        counts its path length, signed by the task direction: a part on a hinge (a door
-        pushed open) moves along an arc, whose chord projected on the initial direction
-        falls short of the arc by 1 - sin(θ)/θ; a rotation counts its angle about the
-        task axis."""
+        T = H·HMG·GMT (the estimated G carries T), not of the hand alone. It advances in
+        chords of TRAVEL_STEP_M (a rotation in steps of TRAVEL_STEP_RAD about the task
+        axis) from the last counted pose, signed by the task direction: an arc (a door on
+        its hinge) counts its length, not its chord projected on the initial direction
+        (short by 1 - sin(θ)/θ), while jitter of the pose and of the estimate below a step
+        counts nothing."""
         last = self._last_world_M_task
-        self._last_world_M_task = world_M_task
         if last is None or self.kind == 'none':
+            self._last_world_M_task = world_M_task
             return
         d_w = np.array(world_M_task.rotation) @ self.dir_t
         if self.kind == 'angular':
             w = pin.log3(np.array(world_M_task.rotation) @ np.array(last.rotation).T)
-            self.travel += float(w @ d_w)
+            if float(np.linalg.norm(w)) >= self.TRAVEL_STEP_RAD - 1e-9:
+                self.travel += float(w @ d_w)
+                self._last_world_M_task = world_M_task
         else:
             step = np.array(world_M_task.translation - last.translation)
-            along = float(step @ d_w)
-            self.travel += float(np.copysign(np.linalg.norm(step), along)) if along else 0.0
+            size = float(np.linalg.norm(step))
+            if size >= self.TRAVEL_STEP_M - 1e-9:
+                self.travel += float(np.copysign(size, float(step @ d_w)))
+                self._last_world_M_task = world_M_task
 
     def _relieve(self, inputs: TaskInputs, t: float) -> TaskOutputs:
         """Done: come to rest at the braking limit (`a_brake`: an instant stop of a sliding
