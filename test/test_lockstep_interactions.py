@@ -18,7 +18,9 @@ controllers; success is judged on the emulator's ground truth (the object's join
 - sliding_door_unknown_sense: the straight fingertips pinch the strip (either sense
   possible) and slide the door (>= 0.25 m);
 - slider_move: the straight side push is out of reach low at the panel, the 60-degree f3
-  pushes the slider with the side of its tip to its stop (>= 0.05 m).
+  pushes the slider with the side of its tip to its stop (>= 0.05 m);
+- door_open: the palm pushes the unlatched door open by its handle with no hinge model,
+  following the arc by compliance (>= 20 degrees).
 
 Run `python test/test_lockstep_interactions.py` to print the result summaries.
 """
@@ -39,6 +41,7 @@ SCENARIOS = {
     'sliding_door': ('side_push', 0.25, 'travel done'),
     'sliding_door_unknown_sense': ('tip_pinch', 0.25, ''),
     'slider_move': ('side_push_low', 0.05, 'force cap reached'),
+    'door_open': ('hook_power', 0.349, 'travel done'),
 }
 
 

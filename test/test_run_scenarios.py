@@ -18,7 +18,8 @@ DOMAIN = 99                    # apart from the other files' ranges (1-98, 100-2
 RUN_DEADLINE_S = 240.0
 # The scenarios that succeed in process (test_lockstep_*.py) and through ROS; the door
 # handle and pick and place have their own files (test_run_door.py, test_run_pick_place.py).
-SCENARIOS = ['book_grasp']
+SCENARIOS = ['book_grasp', 'button_push', 'door_open', 'drawer_pull', 'knob_turn', 'lift_large',
+             'lift_small', 'slider_move', 'sliding_door', 'sliding_door_unknown_sense']
 
 
 def _run(scenario: str, tmp_path) -> tuple[dict, subprocess.CompletedProcess, float]:
@@ -39,9 +40,10 @@ def test_scenario_succeeds_through_ros(scenario, tmp_path):
     assert summary['success'], (summary, result.stderr[-3000:])
     assert result.returncode == 0
     assert all(summary['checks'].values()), summary['checks']
-    at_least = yaml.safe_load((config_dir() / 'scenarios' / f'{scenario}.yaml').read_text()
-                              )['success']['at_least']
-    assert summary['object_travel'] >= at_least            # ground truth, sim/object_joints
+    success = yaml.safe_load((config_dir() / 'scenarios' / f'{scenario}.yaml').read_text()
+                             )['success']
+    if 'at_least' in success:                               # ground truth, sim/object_joints
+        assert summary['object_travel'] >= success['at_least']
     assert summary['emulator']['stopped'] is False, summary['emulator']
     assert elapsed < RUN_DEADLINE_S and node_processes(DOMAIN) == []
     assert all(how == 'exit 0' for how in summary['shutdown'].values()), summary['shutdown']

@@ -113,9 +113,12 @@ class TaskController:
         'travel_margin': 1.0,            # done on travel at margin x the planned travel: a
         #                                  translation's travel is the path length of the
         #                                  estimated G, the part's own
-        'turn_travel_margin': 1.5,       # ... and a turn's: the hand's rotation through the
-        #                                  grasp link overestimates a part turned by friction
-        #                                  (a tip press slips: 135 deg of hand, 116 of knob)
+        'turn_travel_margin': 1.5,       # ... and a turn's (the hand's rotation through the
+        #                                  grasp link overestimates a part turned by friction:
+        #                                  a tip press slips, 135 deg of hand for 116 of knob)
+        #                                  or a force reference's (it ends when f* is held; a
+        #                                  button pressed 7.2 of its 8 mm through ROS when its
+        #                                  travel ended it at 1.0)
     }
 
     def __init__(self, plan: PhysicalInteractionTask,
@@ -385,7 +388,8 @@ class TaskController:
             return self._relieve(inputs, t)
         if self.torque_cap and self.kind == 'angular' and m_task >= self.torque_cap:
             return self._finish('done', f'torque cap reached ({m_task:.2f} N·m)', t, m_task)
-        margin = prm['turn_travel_margin'] if self.kind == 'angular' else prm['travel_margin']
+        margin = prm['turn_travel_margin'] if self.kind in ('angular', 'force') \
+            else prm['travel_margin']
         if self.travel_goal and self.travel >= margin * self.travel_goal:
             return self._finish('done', f'travel done ({self.travel:.3f} >= '
                                         f'{self.travel_goal:.3f})', t, f_task)
