@@ -123,6 +123,23 @@ postures:
     # along +Z_H then brings the pads onto the face (contact ends it).
     hand_frame: {xyz: [-0.0020, 0.0, 0.1967], rpy: [3.14159265, 1.0472, 0]}
     center_of_mass: [0.0040, 0.0, 0.0691]   # measured on the model (F/T gravity compensation)
+  tip_pinch:              # f1 and f2 spread to face each other, their tips pinch a part
+    # (listed after the curled postures: a posture sweep in file order moves f3 < 3 rad)
+    # Spread 90 degrees: the f1 and f2 pads (ee y = +-0.015) face each other 30 mm apart,
+    # f3 curled away, tips at ee z = 0.236. A two-finger pinch is symmetric (f1 + f2
+    # against the lone f3 pushed a pinched strip sideways at 2:1 and it slipped out,
+    # measured on sliding_door_unknown_sense). H between the tips 6 mm from their ends
+    # (ee (0.025, 0, 0.230)), X_H = the closing axis (+y of ee): a part standing on its
+    # parent face with no gap (a 12 mm handle strip) is pinched near the tips while they
+    # reach the parent face. The strip overlaps only the last 6 mm of the tips, short of
+    # the taxels (they start 10 mm from the tip): the fingers stop on stall, then squeeze.
+    contact: enclose
+    opening: 0.030
+    tips_past_h: 0.006
+    joints: {spread: 1.5708, f1_prox: 0.0, f1_dist: 0.0, f2_prox: 0.0, f2_dist: 0.0, f3_prox: 2.4, f3_dist: 0.84}
+    close: {f1_prox: 0.5, f1_dist: 0.2, f2_prox: 0.5, f2_dist: 0.2}
+    hand_frame: {xyz: [0.025, 0.0, 0.230], rpy: [0, 0, 1.5707963]}
+    center_of_mass: [0.0049, 0.0, 0.0690]    # subtree of the palm in this posture (MuJoCo)
   hook_precision:    # fingertips of f1/f2 hooked at 90 degrees, contact on the tips
     joints: {spread: 0.0, f1_prox: 0.0, f1_dist: 1.57, f2_prox: 0.0, f2_dist: 1.57, f3_prox: 1.6, f3_dist: 0.8}
     close: {}
@@ -161,22 +178,6 @@ postures:
     joints: {spread: 0.0, f1_prox: -0.6, f1_dist: 0.0, f2_prox: -0.6, f2_dist: 0.0, f3_prox: -0.6, f3_dist: 0.0}
     close: {f1_prox: 0.0, f1_dist: 0.365, f2_prox: 0.0, f2_dist: 0.365, f3_prox: 0.0, f3_dist: 0.290}
     hand_frame: {xyz: [0.0, 0.0, 0.245], rpy: [0, 0, 0]}
-  tip_pinch:              # f1 and f2 spread to face each other, their tips pinch a part
-    # Spread 90 degrees: the f1 and f2 pads (ee y = +-0.015) face each other 30 mm apart,
-    # f3 curled away, tips at ee z = 0.236. A two-finger pinch is symmetric (f1 + f2
-    # against the lone f3 pushed a pinched strip sideways at 2:1 and it slipped out,
-    # measured on sliding_door_unknown_sense). H between the tips 6 mm from their ends
-    # (ee (0.025, 0, 0.230)), X_H = the closing axis (+y of ee): a part standing on its
-    # parent face with no gap (a 12 mm handle strip) is pinched near the tips while they
-    # reach the parent face. The strip overlaps only the last 6 mm of the tips, short of
-    # the taxels (they start 10 mm from the tip): the fingers stop on stall, then squeeze.
-    contact: enclose
-    opening: 0.030
-    tips_past_h: 0.006
-    joints: {spread: 1.5708, f1_prox: 0.0, f1_dist: 0.0, f2_prox: 0.0, f2_dist: 0.0, f3_prox: 2.4, f3_dist: 0.84}
-    close: {f1_prox: 0.5, f1_dist: 0.2, f2_prox: 0.5, f2_dist: 0.2}
-    hand_frame: {xyz: [0.025, 0.0, 0.230], rpy: [0, 0, 1.5707963]}
-    center_of_mass: [0.0049, 0.0, 0.0690]    # subtree of the palm in this posture (MuJoCo)
   cylindrical_precision:  # fingertips opposing; H at the fingertip centroid
     contact: enclose
     opening: 0.033     # the aperture with straight fingers (grasp_selection/hand_geometry.py)

@@ -74,7 +74,8 @@ class GraspFit:
     parent, so the hand must reach into the clearance `gap` behind the part; twist: the task
     turns the part about Z_G (a knob), so the contact must carry a torque about its normal;
     room_past_g: how far the fingertips of an enclosing grasp may go past G along Z_G
-    before they meet the parent face (half the part's depth plus the gap behind it).
+    before they meet the parent face (half the part's depth plus the gap behind it, plus
+    how far G may move out along the approach, to 2 mm short of the outer face).
     Lengths in metres.
     """
 

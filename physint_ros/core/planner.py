@@ -516,11 +516,13 @@ def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
         face = _opposed_face(g, task.t)
         behind = float(face.normal @ g.support.normal) < -0.5
     twist = task.rotation and abs(float(task.t @ z)) > 0.9
-    room = math.inf
+    room, out_max = math.inf, 0.0
     if g.support is not None and IDEAL_PRESHAPES[preshape].prehensile:
+        # G may move out along the approach to 2 mm short of the part's outer face
         room = 0.5 * _extent(g, z) + max(0.0, float(g.clearance))
+        out_max = max(0.0, 0.5 * _extent(g, z) - 0.002)
     fit = GraspFit(_extent(g, oRg[:, 0]), _extent(g, z), behind, float(g.clearance), twist,
-                   room)
+                   room + out_max)
     try:
         posture, skipped = hand.select(preshape, fit, name, action)   # a lift: its own
     except GraspInfeasible as err:
@@ -539,6 +541,13 @@ def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
             origin = np.asarray(origin) + shift * n
             task.notes.append(f'{posture.name}: G {1e3 * shift:.1f} mm out from the face '
                               f'centre, the fingertip {1e3 * TIP_CLEARANCE_M:.0f} mm off '
+                              f'the parent face')
+    if posture.tips_past_h is not None and math.isfinite(room):
+        shift = min(max(0.0, posture.tips_past_h + TIP_CLEARANCE_M - room), out_max)
+        if shift > 0.0:            # the fingertips stay off the parent face
+            origin = np.asarray(origin) - shift * z
+            task.notes.append(f'{posture.name}: G {1e3 * shift:.1f} mm back along the '
+                              f'approach, the fingertips {1e3 * TIP_CLEARANCE_M:.0f} mm off '
                               f'the parent face')
     return posture, np.asarray(origin)
 
@@ -609,8 +618,8 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
         _press(oRt, oRg[:, 0], params.side_press_force_N, f_ref, Sf, notes,
                'side push: the fingertip pressed on the parent face')
 
-    travel_joint = _turn_per_grasp(hand, task, _travel(model, task, params, request.action,
-                                                       where))
+    travel_range = _travel(model, task, params, request.action, where)
+    travel_joint = _turn_per_grasp(hand, task, travel_range)
     if request.travel is not None and (request.travel < travel_joint or task.dof is None):
         # the request's travel, capped by the joint's range (a lift has no joint: its own)
         notes.append(f'planned travel {request.travel:g} from the request (the default or '
@@ -627,6 +636,11 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
     limits = {'force_cap_N': params.force_cap_N, 'torque_cap_Nm': params.torque_cap_Nm,
               'travel': float(travel), 'travel_joint': float(travel_joint),
               'timeout_s': params.timeout_base_s + params.timeout_factor * travel / rate}
+    joint = None if task.dof is None else model.part(task.dof).joint
+    if joint is not None and joint.range is not None and travel_joint >= travel_range - 1e-12:
+        # the planned travel runs to the end of the joint's range: the task ends at the
+        # stop (the force cap), the travel estimate only past it (TaskController)
+        limits['travel_to_stop'] = 1.0
     if posture.reach_past_h is not None:
         # the side of a fingertip on a strip is a point contact: it passes no torque, so a
         # torque the F/T reads at T comes from a contact off T, and yielding to it (the

@@ -79,7 +79,8 @@ class TaskController:
 
     plan: the PhysicalInteractionTask (limits: force_cap_N, travel, timeout_s, and
     optionally torque_cap_Nm, safety_force_N, safety_torque_Nm, rotational_compliance: a
-    factor on the rotational compliance, 0 for a point contact); ee_M_sensor: the F/T
+    factor on the rotational compliance, 0 for a point contact, travel_to_stop: 1 when the
+    travel runs to the end of the joint's range); ee_M_sensor: the F/T
     sensor in the flange.
     Params: see `DEFAULTS` (gains in m/s per N and rad/s per N·m, speeds m/s, rad/s).
     """
@@ -118,7 +119,7 @@ class TaskController:
         #                                  a tip press slips, 135 deg of hand for 116 of knob)
         #                                  or a force reference's (it ends when f* is held; a
         #                                  button pressed 7.2 of its 8 mm through ROS when its
-        #                                  travel ended it at 1.0)
+        #                                  travel ended it at 1.0), or a travel to the stop
     }
 
     def __init__(self, plan: PhysicalInteractionTask,
@@ -148,6 +149,9 @@ class TaskController:
         self.force_cap = float(limits.get('force_cap_N', 0.0)) or None
         # the plan may scale the rotational compliance (0: a point contact passes no torque)
         self.rot_compliance = float(limits.get('rotational_compliance', 1.0))
+        # a travel that runs to the end of the joint's range ends at the stop (force cap):
+        # the estimate ends it only past the loose margin
+        self.to_stop = bool(limits.get('travel_to_stop', 0.0))
         self.torque_cap = float(limits.get('torque_cap_Nm', 0.0)) or None
         self.travel_goal = float(limits.get('travel', 0.0)) or None
         timeout = prm['timeout_s'] if prm['timeout_s'] is not None \
@@ -388,8 +392,8 @@ class TaskController:
             return self._relieve(inputs, t)
         if self.torque_cap and self.kind == 'angular' and m_task >= self.torque_cap:
             return self._finish('done', f'torque cap reached ({m_task:.2f} N·m)', t, m_task)
-        margin = prm['turn_travel_margin'] if self.kind in ('angular', 'force') \
-            else prm['travel_margin']
+        margin = prm['turn_travel_margin'] if self.kind in ('angular', 'force') or \
+            self.to_stop else prm['travel_margin']
         if self.travel_goal and self.travel >= margin * self.travel_goal:
             return self._finish('done', f'travel done ({self.travel:.3f} >= '
                                         f'{self.travel_goal:.3f})', t, f_task)
