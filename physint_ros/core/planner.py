@@ -637,6 +637,12 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
               'travel': float(travel), 'travel_joint': float(travel_joint),
               'timeout_s': params.timeout_base_s + params.timeout_factor * travel / rate}
     joint = None if task.dof is None else model.part(task.dof).joint
+    if task.dof_type == 'prismatic' or request.action == 'lift':
+        # a straight task motion is what the whole-task check predicts: the controllers may
+        # keep the arm on its approved configurations (a hand turning with a handle or a
+        # knob yields and slides off the rigid prediction: measured, a door handle at 17 deg
+        # of yaw then stopped 0.02 rad short of its stop)
+        limits['follow_approved_postures'] = 1.0
     if joint is not None and joint.range is not None and travel_joint >= travel_range - 1e-12:
         # the planned travel runs to the end of the joint's range: the task ends at the
         # stop (the force cap), the travel estimate only past it (TaskController)

@@ -145,7 +145,8 @@ class TaskController:
                              f'Sf={plan.Sf}, got {plan.stiffness}')
         self.K_inv = np.where(self.Sf > 0, 1.0 / np.where(K > 0, K, 1.0), 0.0)
         limits = dict(plan.limits)
-        self.postures = _approved_postures(plan)
+        self.postures = _approved_postures(plan) \
+            if plan.limits.get('follow_approved_postures') else []
         self.force_cap = float(limits.get('force_cap_N', 0.0)) or None
         # the plan may scale the rotational compliance (0: a point contact passes no torque)
         self.rot_compliance = float(limits.get('rotational_compliance', 1.0))
@@ -250,7 +251,9 @@ class TaskController:
         """While interacting, the arm configuration the whole-task check approved at this
         fraction of the planned travel (linear between its samples, the last beyond): the
         null-space reference that keeps the arm on the approved branch, away from the joint
-        limits the redundancy would otherwise drift into. None without approved samples."""
+        limits the redundancy would otherwise drift into. None without approved samples or
+        when the plan does not ask for it (limits.follow_approved_postures: straight task
+        motions)."""
         if self.phase != 'interacting' or not self.postures or not self.travel_goal:
             return None
         fractions = [f for f, _ in self.postures]
