@@ -17,7 +17,8 @@ from physint_ros.sim.lockstep import run_named_scenario
 PLACEMENTS = [(0.0, 0.0, 0.0, 0.0), (-0.10, 0.0, 0.0, 0.0), (0.10, 0.0, 0.0, 0.0),
               (0.0, -0.30, 0.0, 0.0), (0.0, 0.20, 0.0, 0.3), (0.0, 0.0, -0.20, 0.0),
               (0.0, 0.0, 0.15, -0.3), (0.60, 0.0, 0.0, 0.0)]
-SWEEP = [('door_handle_turn', 'office_door')]
+SWEEP = [('door_handle_turn', 'office_door'), ('button_push', 'control_panel'),
+         ('drawer_pull', 'chest_of_drawers')]
 
 
 def _placed(scenario: str, obj: str, dx, dy, dz, dyaw) -> pin.SE3:

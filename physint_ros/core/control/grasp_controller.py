@@ -165,7 +165,6 @@ class GraspController:
         'preshape_time_s': 0.0,          # minimum preshape time before the approach
         'close_targets': None,           # override of the posture's `close` targets
         'reach_timeout_s': 30.0, 'grasp_timeout_s': 6.0,
-        'grasp_compliance': 0.004,       # m/s per N sideways while the fingers close
         'path_gain': 3.0,                # λ of eq. 4 along the reach path (1/s)
         'path_speed': 0.12,              # feed-forward along the reach path (m/s)
         'path_resample_rad': 0.05,       # joint step between reach-path waypoints (rad)
@@ -377,14 +376,6 @@ class GraspController:
                     self._set_phase('interacting', t, f'grasped ({states})' if states
                                     else 'grasped')
                     self._set_stage('holding', t)
-            # compliant closing: the fingers' force on the part, sideways in the hand (X/Y
-            # of H, past the deadband), moves the held pose, so a part pinched off centre
-            # draws the hand onto it instead of being pushed against its stop (a strip
-            # pinched 2 mm off centre read 24 N at the wrist with the pose held stiffly)
-            f_side = np.array([1.0, 1.0, 0.0]) * _deadband(w_env_h[:3], prm['reach_deadband_N'])
-            if np.any(f_side):
-                self._world_M_hand_goal = self._world_M_hand_goal * pin.SE3(
-                    np.eye(3), prm['grasp_compliance'] * dt * f_side)
             hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
             lim = TwistLimits(prm['v_hold'], prm['w_hold'], prm['a_max'], prm['alpha_max'])
             return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model, lim)
