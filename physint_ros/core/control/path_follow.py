@@ -3,11 +3,10 @@
 The emulator (like a real arm's Cartesian interface) takes flange twists, not joint
 targets. A collision-checked joint path q_0 ... q_N is followed by tracking the flange
 poses FK(q_k) of the path resampled so that no joint moves more than `resample_rad`
-between waypoints: close waypoints keep the arm on the checked path, whatever the
-redundancy resolution of the differential IK does in between. The flange poses fix six of the arm's
-seven joints; the seventh (the self-motion) is held on the path by sending the current
-waypoint's joint vector as the posture reference of the arm's null space (`posture`).
-The law is eq. 4 of 001 on the pose error to the current waypoint, `v = λ·h(eMe*_k)` (h = translation, axis-angle),
+between waypoints. The flange poses fix six of the arm's seven joints; the seventh (the
+self-motion) is held on the path by sending the current waypoint's joint vector as the
+posture reference of the arm's null space (`posture`). The law is eq. 4 of 001 on the
+pose error to the current waypoint, `v = λ·h(eMe*_k)` (h = translation, axis-angle),
 plus a feed-forward along the segment k -> k+1; k advances on tolerance, or once the next
 waypoint is nearer than the current one (the hand has passed it).
 """
