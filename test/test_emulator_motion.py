@@ -3,7 +3,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from physint_ros.core.kinematics import ArmKinematics
+from physint_ros.core.kinematics import ArmKinematics, PANDA_READY
 from physint_ros.core.object_model import object_model_from_dict
 from physint_ros.sim.emulator import (CHANNELS, CommandError, Commands, ConfigError, Emulator,
                                       EmulatorConfig, RealTimePacer, TwistCommand)
@@ -239,7 +239,7 @@ def test_an_arm_link_pressed_on_the_world_stops_the_arm_although_the_wrist_feels
     """A shelf 3 cm above the elbow (link4 at the ready pose): raising the flange lifts the
     elbow into it. The wrist F/T sees nothing of that contact; the arm-contact cap does."""
     kin = ArmKinematics()
-    elbow = DEFAULT_BASE * kin.fk(kin.check_q(emu_ready()), 'link4')
+    elbow = DEFAULT_BASE * kin.fk(PANDA_READY, 'link4')
     top = float(elbow.translation[2]) + 0.045 + 0.03          # capsule radius + 3 cm
     shelf = object_model_from_dict({
         'name': 'shelf', 'pose': {'xyz': [float(elbow.translation[0]), 0.0, top + 0.01]},
@@ -257,10 +257,6 @@ def test_an_arm_link_pressed_on_the_world_stops_the_arm_although_the_wrist_feels
     # up to the stop the wrist sensor read far less than the contact (and its own cap)
     assert peak_ft < cap < emu.config.safety_force_cap
 
-
-def emu_ready():
-    from physint_ros.core.kinematics import PANDA_READY
-    return PANDA_READY
 
 
 def test_a_twist_blocked_by_a_joint_limit_ends_in_a_stop_that_names_the_joint():
