@@ -287,15 +287,17 @@ class FeasibilityChecker:
         self._arms: dict[tuple, ArmGeometry] = {}
 
     # --- per configuration ------------------------------------------------------------
-    def follow(self, base_M_e: pin.SE3, q_near: np.ndarray, iterations: int = 12,
-               max_step: float = 0.4) -> np.ndarray | None:
+    FOLLOW_ITERATIONS = 12          # Newton steps from the previous sample's solution
+    FOLLOW_MAX_STEP = 0.4           # rad per step at most (the linear range)
+
+    def follow(self, base_M_e: pin.SE3, q_near: np.ndarray) -> np.ndarray | None:
         """IK of a flange pose near the previous one (the next sample of a continuous
         motion): plain Newton steps with damped least squares from `q_near` (pinocchio's
         CLIK), a few iterations; the limit-aware shared solver when that does not converge
         inside the joint limits."""
         model, data, fid = self.kin.model, self._data, self._ee
         q = np.asarray(q_near, dtype=float).copy()
-        for _ in range(iterations):
+        for _ in range(self.FOLLOW_ITERATIONS):
             pin.framesForwardKinematics(model, data, q)
             err = pin.log6(data.oMf[fid].actInv(base_M_e)).vector
             if float(np.linalg.norm(err)) < 1e-6:
@@ -305,7 +307,7 @@ class FeasibilityChecker:
             J = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL)
             dq = J.T @ np.linalg.solve(J @ J.T + 1e-8 * np.eye(6), err)
             peak = float(np.max(np.abs(dq)))
-            q = q + (dq if peak <= max_step else dq * (max_step / peak))   # linear range
+            q = q + (dq if peak <= self.FOLLOW_MAX_STEP else dq * (self.FOLLOW_MAX_STEP / peak))
         return self.ik.solve(base_M_e, q_near)
 
     def arm_with_fingers(self, hand_joints: dict[str, float]) -> ArmGeometry:
