@@ -11,5 +11,5 @@ def test_book_tipped_with_the_force_reference_held():
     assert r['success'], (r['reason'], r['checks'])
     assert r['object_travel'] >= np.radians(15.0)
     # the pad pressed the book: the force along the task never went past the cap + 20 %
-    assert r['peak_force_along_task_N'] <= 1.2 * r['force_cap_N']
+    assert r['peak_force_free_N'] <= 1.2 * r['force_cap_N']
     assert r['finger_states'] == {} and r['plan_rejected'] == ''

@@ -15,15 +15,16 @@ import sys
 import numpy as np
 import pytest
 
+from physint_ros.core.episode import PHASES
 from physint_ros.sim.lockstep import run_named_scenario, summary
 
 SCENARIO = 'door_handle_turn'
 
 
-def run_door(rotation_deg=0.0, translation_m=0.0, seed=0, sensor_set=None, record_every=10):
+def run_door(rotation_deg=0.0, translation_m=0.0, seed=0, sensor_set=None, record_every=5):
     return run_named_scenario(SCENARIO, rotation_deg=rotation_deg, translation_m=translation_m,
-                              seed=seed, sensor_set=sensor_set, timeout_s=30.0,
-                              record_every=record_every)
+                              seed=seed, exact_error=True, sensor_set=sensor_set,
+                              timeout_s=30.0, record_every=record_every)
 
 
 def check_door_result(result):
@@ -32,8 +33,8 @@ def check_door_result(result):
     assert result['final_phase'] == 'done', summary(result)
     assert 'force cap' in result['reason'], summary(result)
     assert result['object_travel'] >= 0.7, summary(result)
-    assert result['peak_force_along_task_N'] >= 0.9 * cap, summary(result)
-    assert result['peak_force_along_task_N'] <= 1.2 * cap, summary(result)
+    assert result['peak_force_free_N'] >= 0.9 * cap, summary(result)
+    assert result['peak_force_free_N'] <= 1.2 * cap, summary(result)
     assert result['success'], summary(result)
 
 
@@ -54,25 +55,25 @@ def test_door_handle_turn_force_profile(nominal):
     follows the handle round (its trajectory corrected by the contact forces)."""
     s = nominal['series']
     t, phase = np.array(s['t']), np.array(s['phase'])
-    force, joint = np.array(s['force_task_filtered']), np.array(s['joint'])
-    turning = (phase == 3) & (joint < -0.1) & (joint > -0.6)
+    force, joint = np.array(s['force_free']), np.array(s['joint'])
+    turning = (phase == PHASES.index('interacting')) & (joint < -0.1) & (joint > -0.6)
     assert turning.any()
     assert np.median(force[turning]) < 0.9 * nominal['force_cap_N']
-    end = t[phase == 4][0]
+    end = t[phase == PHASES.index('done')][0]
     assert joint[t <= end][-1] < -0.7
 
 
 def test_door_handle_turn_with_perception_error():
     """3 deg / 1 cm of believed-pose error (about and from O, the door's centre: up to
     ~2.7 cm at the handle): still turned to the stop, the cap reached, peak <= 1.2 cap."""
-    result = run_door(rotation_deg=3.0, translation_m=0.01, seed=1)
+    result = run_door(rotation_deg=3.0, translation_m=0.01, seed=2)
     check_door_result(result)
 
 
 def test_same_seed_same_result():
     a = run_door(rotation_deg=3.0, translation_m=0.01, seed=2, record_every=50)
     b = run_door(rotation_deg=3.0, translation_m=0.01, seed=2, record_every=50)
-    assert a['peak_force_along_task_N'] == b['peak_force_along_task_N']
+    assert a['peak_force_free_N'] == b['peak_force_free_N']
     assert a['duration_s'] == b['duration_s']
     assert a['series'] == b['series']
 

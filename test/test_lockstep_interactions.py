@@ -91,8 +91,8 @@ def main() -> int:
     for name in sorted(SCENARIOS):
         res = run_named_scenario(name, record_every=50)
         brief = {k: res[k] for k in ('success', 'reason', 'checks', 'object_travel',
-                                     'peak_force_N', 'peak_force_along_task_N',
-                                     'peak_torque_Nm', 'duration_s')}
+                                     'peak_force_N', 'peak_force_free_N',
+                                     'peak_torque_hand_Nm', 'duration_s')}
         print(name, json.dumps(brief))
         ok &= res['success']
     return 0 if ok else 1

@@ -13,7 +13,8 @@ from physint_ros.core.control.transport import TransportController
 from physint_ros.core.grasp_selection import GraspSelector
 from physint_ros.core.pick_place import plan_pick_place
 from physint_ros.core.scenario import load_scenario
-from physint_ros.sim.lockstep import Lockstep, SuccessSpec
+from physint_ros.core.episode import Episode
+from physint_ros.sim.lockstep import Lockstep
 
 DT = 0.002
 
@@ -76,9 +77,7 @@ def test_transport_stops_on_unexpected_contact(plan, scenario):
 
 
 def test_lockstep_reaches_and_closes_on_the_selected_grasp(plan, scenario):
-    ls = Lockstep(plan, scenario.models, world_M_base=scenario.robot.world_M_base,
-                  timeout_s=20.0, success=SuccessSpec(pose_goal=scenario.success.pose_goal,
-                                                      force_cap=False))
+    ls = Lockstep(plan, Episode(scenario, timeout_s=20.0))
     while ls.grasp_phase not in ('interacting', 'failed') and ls.sensors.t < 20.0:
         ls.step()
     assert ls.grasp_phase == 'interacting', ls.g_out.reason
@@ -90,9 +89,7 @@ def test_lockstep_reaches_and_closes_on_the_selected_grasp(plan, scenario):
 
 
 def test_pick_place_lockstep_places_the_block_within_tolerance(plan, scenario):
-    ls = Lockstep(plan, scenario.models, world_M_base=scenario.robot.world_M_base,
-                  timeout_s=scenario.timeout_s,
-                  success=SuccessSpec(pose_goal=scenario.success.pose_goal, force_cap=False))
+    ls = Lockstep(plan, Episode(scenario))
     result = ls.run()
     assert result['checks']['task_done'], result['reason']
     assert result['placement_error_m'] <= 0.02

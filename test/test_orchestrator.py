@@ -11,6 +11,7 @@ import pytest
 from std_msgs.msg import String
 
 from physint_ros import procs
+from physint_ros.core.episode import Episode
 from physint_ros.cli.run import node_argv, parse_sets, rate_hz
 from physint_ros.core.scenario import (ForceCapCriterion, load_scenario, success_checks,
                                        SuccessCriterion)
@@ -68,6 +69,7 @@ def test_node_command_lines_carry_the_scenario_and_the_params_files():
         translation_m = None
         sensor_set = 'ft'
         wall_clock = False
+        episode = Episode(scenario, seed=4, rotation_deg=5.0)
 
     extra = parse_sets(['grasp_controller:rate_hz:=1000.0'])
     argv = node_argv('grasp_controller', scenario, Args, extra)
@@ -79,8 +81,10 @@ def test_node_command_lines_carry_the_scenario_and_the_params_files():
     emulator = node_argv('mujoco_emulator', scenario, Args, {})
     assert 'sim_time:=true' in emulator and 'rate_clock:=500.0' in emulator
     oms = node_argv('object_model_server', scenario, Args, {})
+    # the episode's draw, explicitly: the scenario's translation bound (0), exact off
     assert f'scenario:={scenario.source}' in oms and 'rotation_error_deg:=5.0' in oms
-    assert 'seed:=4' in oms and not any(a.startswith('translation') for a in oms)
+    assert 'seed:=4' in oms and 'translation_error_m:=0.0' in oms
+    assert 'exact_error:=false' in oms and 'seed:=4' in emulator
     with pytest.raises(ValueError, match='NODE:PARAM:=VALUE'):
         parse_sets(['planner:rate:=3'])
 

@@ -8,5 +8,6 @@ object_model_server:
     rotation_error_deg: -1.0      # believed-pose rotation error bound (deg); < 0: the scenario's
     translation_error_m: -1.0     # believed-pose translation error bound (m); < 0: the scenario's
     seed: -1                      # seed of the error draw; < 0: the scenario's (0 without one)
+    exact_error: false            # true: exactly the bounds (random axis, direction)
     pose_rate_hz: 10.0            # objects/<name>/pose rate (Hz)
     frame_id: world

@@ -54,14 +54,15 @@ import time
 from typing import Any
 
 from physint_ros.core.kinematics import PANDA_READY
-from physint_ros.core.scenario import load_scenario, Scenario, ScenarioError, success_checks
+from physint_ros.cli.plot import plot_profile
+from physint_ros.core.episode import Episode
+from physint_ros.core.scenario import load_scenario, Scenario, ScenarioError
 from physint_ros.dds import localhost_env
 from physint_ros import procs
 from physint_ros.resources import config_dir
 
 NODES = ('mujoco_emulator', 'object_model_server', 'interaction_planner', 'grasp_controller',
          'task_controller')
-SETTLE_S = 0.5          # keep measuring after the end: an overshoot after the stop counts
 REPLAN_AFTER_S = 3.0    # re-send a request that got no plan nor error
 SIM_CLOCK_HZ = 500.0    # /clock rate on simulation time: one tick per control period
 # Nodes on simulation time. The object server and the planner keep the wall clock: they
@@ -97,6 +98,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--translation-m', type=float, default=None,
                    help='believed-pose translation error bound (overrides the scenario)')
     p.add_argument('--seed', type=int, default=None, help='seed of the pose error and noise')
+    p.add_argument('--exact', action='store_true',
+                   help='apply the error bounds as exact magnitudes (random axis, direction)')
     p.add_argument('--sensor-set', choices=('ft', 'ft_tactile'), default=None)
     p.add_argument('--rtf', type=float, default=None,
                    help='emulator real-time factor (sim s per wall s; default: its params '
@@ -120,17 +123,16 @@ def node_argv(name: str, scenario: Scenario, args, extra: dict[str, list[str]]) 
             if name == 'mujoco_emulator' else ['use_sim_time:=true']
     if name in ('mujoco_emulator', 'object_model_server'):
         params.append(f'scenario:={scenario.source}')
-    if name == 'mujoco_emulator' and args.seed is not None:
-        params.append(f'seed:={args.seed}')
+    episode = getattr(args, 'episode', None)
+    if name == 'mujoco_emulator' and episode is not None:
+        params.append(f'seed:={episode.seed}')         # the sensor noise, as in lockstep
     if name == 'mujoco_emulator' and getattr(args, 'rtf', None) is not None:
         params.append(f'real_time_factor:={float(args.rtf)}')
-    if name == 'object_model_server':
-        if args.rotation_deg is not None:
-            params.append(f'rotation_error_deg:={float(args.rotation_deg)}')
-        if args.translation_m is not None:
-            params.append(f'translation_error_m:={float(args.translation_m)}')
-        if args.seed is not None:
-            params.append(f'seed:={args.seed}')
+    if name == 'object_model_server' and episode is not None:
+        # the episode's draw, made there with the same function (core.episode)
+        params += [f'rotation_error_deg:={episode.rotation_deg!r}',
+                   f'translation_error_m:={episode.translation_m!r}',
+                   f'seed:={episode.seed}', f'exact_error:={str(episode.exact).lower()}']
     if name == 'grasp_controller':
         params.append(f'sensor_set:={args.sensor_set or scenario.sensor_set}')
     if name in ('interaction_planner', 'task_controller', 'grasp_controller'):
@@ -158,72 +160,11 @@ def parse_sets(sets: list[str]) -> dict[str, list[str]]:
 
 
 # --- measurements (no ROS) --------------------------------------------------------------------
-@dataclass
-class Series:
-    """Time series of the interaction for the plot and the peaks (wall s since start)."""
-
-    t: list[float] = field(default_factory=list)
-    f_task: list[float] = field(default_factory=list)
-    f_lateral: list[float] = field(default_factory=list)
-    m_hand: list[tuple[float, float, float]] = field(default_factory=list)
-    joint_t: list[float] = field(default_factory=list)
-    joint_q: list[float] = field(default_factory=list)
-
-
 def rate_hz(times: list[float]) -> float:
     """Average rate of arrival times (s): (n - 1) / span; 0 with fewer than two."""
     if len(times) < 2 or times[-1] <= times[0]:
         return 0.0
     return (len(times) - 1) / (times[-1] - times[0])
-
-
-def plot_profile(series: Series, path: Path, title: str, force_cap: float | None,
-                 overshoot: float, phase_marks: list[tuple[float, str]]) -> None:
-    """Force along the task axis and torques about the hand axes against time (000 Fig. 6
-    style), with the joint travel below; written with matplotlib's Agg backend."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True,
-                             gridspec_kw={'height_ratios': [3, 2, 1.4]})
-    ax_f, ax_m, ax_q = axes
-    t = np.asarray(series.t)
-    if t.size:
-        ax_f.plot(t, series.f_task, label='force along the task axis (hand on object)',
-                  color='tab:blue')
-        ax_f.plot(t, series.f_lateral, label='|force| across the task axis', color='tab:gray',
-                  lw=0.8)
-        m = np.asarray(series.m_hand)
-        for k, (axis, color) in enumerate(zip('xyz', ('tab:red', 'tab:green', 'tab:purple'))):
-            ax_m.plot(t, m[:, k], label=f'torque about hand {axis}', color=color, lw=0.9)
-    if force_cap:
-        ax_f.axhline(force_cap, color='tab:orange', ls='--', lw=1, label=f'cap {force_cap:g} N')
-        ax_f.axhline(force_cap * (1 + overshoot), color='tab:red', ls=':', lw=1,
-                     label=f'cap + {overshoot:.0%}')
-    if series.joint_t:
-        ax_q.plot(series.joint_t, series.joint_q, color='k', lw=1)
-    for ax in axes:
-        for t_mark, name in phase_marks:
-            ax.axvline(t_mark, color='0.75', lw=0.8)
-    for t_mark, name in phase_marks:
-        ax_f.annotate(name, (t_mark, 1.0), xycoords=('data', 'axes fraction'), fontsize=7,
-                      rotation=90, va='top', ha='right', color='0.4')
-    ax_f.set_ylabel('force (N)')
-    ax_m.set_ylabel('torque (N·m)')
-    ax_q.set_ylabel('joint travel\n(rad or m)')
-    ax_q.set_xlabel('wall time since the request (s)')
-    for ax in (ax_f, ax_m):
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(loc='upper left', fontsize=8)
-    ax_f.set_title(title)
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 # --- the run -------------------------------------------------------------------------------
@@ -250,24 +191,21 @@ class Run:
         self.emulator_status: dict | None = None
         self.object_joints: dict[str, float] = {}
         self.joints_received = False
-        self.object_poses: dict[str, Any] = {}
-        self.world_M_ee = None                  # ee_pose (emulator), for the lift judge
-        self.lift_judge = None                  # core.scenario.LiftJudge, from the first pose
+        self.roots: dict[str, Any] = {}         # ground-truth frame O of every object
         self.wrench_received = False
         self.hMg = None
         self.twist_times = {'grasp': [], 'task': []}
         self.measuring = False
-        self.interacting_since: float | None = None
         self.phase_marks: list[tuple[float, str]] = []
-        self.series = Series()
-        self.peaks = {'force': 0.0, 'free': 0.0, 'constrained': 0.0, 'torque': 0.0}
         self.request_t: float | None = None
-        self.q0: float | None = None
-        self.travel_max = 0.0
-        self.task_core = None
-        self.h_M_s = None
+        self.request_sim_t: float | None = None
+        self.sim_t: float | None = None         # the newest emulator stamp (graph clock)
+        self.begun: dict | None = None          # ground truth at the request
+        self.force_cap: float | None = None
         self.request_id = ''
         self.sim_span: tuple[float, float] | None = None   # emulator stamps while measuring
+        # the trial: the draw the object-model server makes, the judge, the settle time
+        self.episode: Episode = args.episode
 
     def now(self) -> float:
         return time.monotonic() - self.t0
@@ -317,15 +255,11 @@ class Run:
             node.create_subscription(TwistStamped, topic(f'{channel}/twist'),
                                      lambda _raw, c=channel: self._on_twist(c), counting,
                                      raw=True)
-        goal = self.scenario.success.pose_goal
-        if goal is not None:
-            node.create_subscription(PoseStamped, topic(f'sim/objects/{goal.object}/pose'),
-                                     lambda m: self._on_object_pose(goal.object, m),
+        for obj in self.scenario.objects:       # ground truth: pose goal, disturbance, lift
+            node.create_subscription(PoseStamped, topic(f'sim/objects/{obj.name}/pose'),
+                                     lambda m, n=obj.name: self._on_object_pose(n, m),
                                      QOS_SENSOR)
-        lift = self.scenario.success.lift
-        if lift is not None:       # ground truth of the lifted body and the emulator's flange
-            node.create_subscription(PoseStamped, topic(f'sim/objects/{lift.object}/pose'),
-                                     self._on_lift_pose, QOS_SENSOR)
+        if self.scenario.success.lift is not None:   # the lift's slip: the true hand frame
             node.create_subscription(PoseStamped, topic('ee_pose'), self._on_ee_pose,
                                      QOS_SENSOR)
         self.executor = EventsExecutor()
@@ -369,9 +303,14 @@ class Run:
         self.plan = plan
         self.plan_received_t = self.now()
         hand = load_hand(plan.hand if plan.hand != 'ideal' else 'barrett')
-        self.task_core = TaskController(plan, hand.ft_sensor)   # for its frames only
-        self.h_M_s = plan.hand_frame.to_se3().actInv(hand.ft_sensor)
+        self.force_cap = None if plan.joint_path else TaskController(plan).force_cap
         self.hMg = plan.HMG_star.to_se3()
+        b = self.begun or {}
+        first = self.episode.t0 is None
+        self.episode.begin(plan, hand.ft_sensor, b.get('t', self.sim_t or 0.0),
+                           b.get('joints', self.object_joints), b.get('roots', self.roots))
+        if first:
+            self.episode.phase(b.get('t', self.sim_t or 0.0), 'planning')
 
     def _decode_status(self, msg):
         from physint_msgs_py.records import TaskStatus
@@ -393,9 +332,9 @@ class Run:
         if status is None or status.request_id != self.request_id:
             return
         if self.task_status is None or status.phase != self.task_status.phase:
-            self.phase_marks.append((self.now() - (self.request_t or 0.0), status.phase))
-            if status.phase == 'interacting' and self.interacting_since is None:
-                self.interacting_since = self.now()
+            self.phase_marks.append((self._t_rel(), status.phase))
+            if status.phase in ('done', 'failed') and self.episode.t0 is not None:
+                self.episode.phase(self.sim_t, status.phase)
             log(f'task: {status.phase}' + (f' ({status.reason})' if status.reason else ''))
         self.task_status = status
 
@@ -403,6 +342,8 @@ class Run:
         status = self._decode_status(msg)
         if status is not None and status.request_id == self.request_id:
             if self.grasp_status is None or status.phase != self.grasp_status.phase:
+                if self.episode.t0 is not None and self.sim_t is not None:
+                    self.episode.phase(self.sim_t, status.phase)
                 log(f'grasp: {status.phase}' + (f' ({status.reason})' if status.reason else ''))
             self.grasp_status = status
 
@@ -412,57 +353,51 @@ class Run:
         except json.JSONDecodeError:
             pass
 
+    def _t_rel(self) -> float:
+        """Time since the request on the graph's clock (the episode's clock)."""
+        if self.sim_t is None or self.request_sim_t is None:
+            return 0.0
+        return self.sim_t - self.request_sim_t
+
+    def _stamp(self, msg) -> float:
+        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        self.sim_t = stamp if self.sim_t is None else max(self.sim_t, stamp)
+        return stamp
+
+    def _judging(self) -> bool:
+        return self.measuring and self.episode.t0 is not None
+
     def _on_joints(self, msg) -> None:
         from physint_ros.nodes.common import joint_positions
         try:
-            self.object_joints.update(joint_positions(msg))
+            joints = joint_positions(msg)
         except ValueError:
             return
+        self.object_joints.update(joints)
         self.joints_received = True        # also a scene without moving joints (pick_place)
+        stamp = self._stamp(msg)
         if self.measuring:
-            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
             self.sim_span = (self.sim_span[0] if self.sim_span else stamp, stamp)
-        joint = self.scenario.success.joint
-        if joint and joint in self.object_joints and self.measuring and self.q0 is not None:
-            q = self.object_joints[joint]
-            self.travel_max = max(self.travel_max, abs(q - self.q0))
-            self.series.joint_t.append(self.now() - self.request_t)
-            self.series.joint_q.append(q - self.q0)
+        if self._judging():
+            self.episode.joints(stamp, self.object_joints)
 
     def _on_ee_pose(self, msg) -> None:
         from physint_msgs_py.convert import se3_from_pose_msg
         try:
-            self.world_M_ee = se3_from_pose_msg(msg.pose)
-        except ValueError:
-            pass
-
-    def _on_lift_pose(self, msg) -> None:
-        """Feed the lift judge (core.scenario.LiftJudge, the lockstep's judge): started
-        from the first ground-truth pose after the request, then every sample with the
-        hand frame (ee_pose · EMH of the plan) and whether the task reported done."""
-        from physint_msgs_py.convert import se3_from_pose_msg
-        from physint_ros.core.scenario import LiftJudge
-        try:
-            world_M_o = se3_from_pose_msg(msg.pose)
+            world_M_ee = se3_from_pose_msg(msg.pose)
         except ValueError:
             return
-        if not self.measuring:
-            return
-        if self.lift_judge is None:
-            self.lift_judge = LiftJudge(self.scenario.success.lift, world_M_o)
-        if self.world_M_ee is None or self.plan is None:
-            return
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        done = self.task_status is not None and self.task_status.phase == 'done'
-        self.lift_judge.observe(stamp, world_M_o, self.world_M_ee * self.plan.hand_frame.to_se3(),
-                                done)
+        self.episode.hand(self._stamp(msg), world_M_ee)
 
     def _on_object_pose(self, name: str, msg) -> None:
         from physint_msgs_py.convert import se3_from_pose_msg
         try:
-            self.object_poses[name] = se3_from_pose_msg(msg.pose)
+            self.roots[name] = se3_from_pose_msg(msg.pose)
         except ValueError:
-            pass
+            return
+        stamp = self._stamp(msg)
+        if self._judging():
+            self.episode.body(stamp, name, self.roots[name])
 
     def _on_grasp_link(self, msg) -> None:
         from physint_msgs_py.convert import se3_from_pose_msg
@@ -476,30 +411,15 @@ class Run:
             self.twist_times[channel].append(time.monotonic())
 
     def _on_wrench(self, msg) -> None:
-        import numpy as np
         from physint_msgs_py.convert import wrench_from_msg
         self.wrench_received = True
-        if not self.measuring or self.interacting_since is None or self.task_core is None:
-            return
         try:
             wrench = wrench_from_msg(msg.wrench)
         except ValueError:
             return
-        task = self.task_core
-        f_t = task.hand_on_object_in_task(wrench, self.hMg)
-        f_free = float(f_t[:3] @ task.dir_t) if task.kind != 'angular' else 0.0
-        f_lat = float(np.linalg.norm(f_t[:3] - f_free * task.dir_t))
-        w_hand = -(self.h_M_s.dualAction @ wrench)          # hand on object, at H, H axes
-        p = self.peaks
-        p['force'] = max(p['force'], float(np.linalg.norm(f_t[:3])))
-        p['free'] = max(p['free'], f_free)
-        p['constrained'] = max(p['constrained'], f_lat)
-        p['torque'] = max(p['torque'], float(np.linalg.norm(w_hand[3:])))
-        s = self.series
-        s.t.append(self.now() - self.request_t)
-        s.f_task.append(f_free)
-        s.f_lateral.append(f_lat)
-        s.m_hand.append(tuple(float(v) for v in w_hand[3:]))
+        stamp = self._stamp(msg)
+        if self._judging() and self.hMg is not None:
+            self.episode.wrench(stamp, wrench, self.hMg)
 
     # --- phases of the run ------------------------------------------------------------------
     def _start_children(self) -> None:
@@ -611,9 +531,11 @@ class Run:
             self._make_node()
             reason = self._wait_graph()
             if reason is None:
-                joint = self.scenario.success.joint
-                self.q0 = self.object_joints.get(joint) if joint else None
+                # the trial starts here: the ground truth it is judged from
+                self.begun = {'t': self.sim_t, 'joints': dict(self.object_joints),
+                              'roots': dict(self.roots)}
                 self.request_t = self.now()
+                self.request_sim_t = self.sim_t
                 self.measuring = True
                 # the scenario's timeout counts on the graph's clock (simulated seconds by
                 # default); the wall deadline only guards against a stalled emulator
@@ -625,8 +547,9 @@ class Run:
                     if phase != 'done':
                         break
                 self.end_t = self.now()
+                self.episode.end(self.sim_t if self.sim_t is not None else 0.0, phase, reason)
                 if not self.interrupted:
-                    self.spin(self._settle_s())
+                    self._settle()
                 self.measuring = False
         except Exception as err:  # noqa: BLE001 - report, then still stop the children
             reason = f'orchestrator error: {type(err).__name__}: {err}'
@@ -648,52 +571,28 @@ class Run:
                     log(f'--- {child.name} log tail ---\n{child.log_tail()}')
         return self._summary(phase, reason or '', shutdown, record_counts)
 
-    def _settle_s(self) -> float:
-        """Measuring time after the end: SETTLE_S, or a lift's hold (simulated seconds at
-        the run's real-time factor, plus a margin for the last messages)."""
-        lift = self.scenario.success.lift
-        if lift is None:
-            return SETTLE_S
+    def _settle(self) -> None:
+        """Keep measuring until the episode has settled on the graph's clock (an overshoot
+        after the stop counts; a lift's hold), with a wall guard for a stalled emulator."""
         rtf = self.args.rtf if self.args.rtf else 1.0
-        return max(SETTLE_S, lift.hold_s / rtf + 1.0)
+        guard = time.monotonic() + self.episode.settle_s / rtf + 5.0
+        while not self.episode.finished(self.sim_t or 0.0) and time.monotonic() < guard \
+                and not self.interrupted:
+            self.spin(0.05)
 
     # --- summary ----------------------------------------------------------------------------
     def _summary(self, phase: str, reason: str, shutdown: dict, record_counts) -> dict:
         sc = self.scenario
-        joint = sc.success.joint
-        q_end = self.object_joints.get(joint) if joint else None
-        travel_final = abs(q_end - self.q0) if joint and q_end is not None and \
-            self.q0 is not None else None
-        cap = self.task_core.force_cap if self.task_core is not None else None
-        checks = success_checks(sc.success, task_done=phase == 'done',
-                                joint_travel=self.travel_max if self.q0 is not None else None,
-                                peak_force_along_task=self.peaks['free'], force_cap=cap,
-                                world_M_object_final=self.object_poses.get(
-                                    sc.success.pose_goal.object) if sc.success.pose_goal
-                                else None)
-        lift_figures = {}
-        if sc.success.lift is not None:
-            judge = self.lift_judge
-            if judge is None:
-                checks.update({'lift_height': False, 'lift_held': False,
-                               'lift_no_slip': False})
-            else:
-                checks.update(judge.checks())
-                lift_figures = judge.summary()
-        success = phase == 'done' and all(checks.values()) and not self.interrupted
-        if phase == 'done' and not success and not self.interrupted:
-            failed = [k for k, v in checks.items() if not v]
-            reason = f'{reason}; but not met: {", ".join(failed)}'
+        episode = self.episode
+        episode.end(self.sim_t or 0.0, phase, reason)
+        judged = episode.result(self.force_cap)
+        if self.interrupted:
+            judged['success'] = False
         marks = sorted(self.phase_marks)
         durations: dict[str, float] = {}
         if self.plan_received_t is not None and self.request_t is not None:
-            durations['planning'] = round(self.plan_received_t - self.request_t, 4)
-        end_rel = (getattr(self, 'end_t', self.now()) - (self.request_t or 0.0))
-        for k, (t_mark, name) in enumerate(marks):
-            if name in ('done', 'failed', 'idle'):
-                continue
-            t_next = marks[k + 1][0] if k + 1 < len(marks) else end_rel
-            durations[name] = round(durations.get(name, 0.0) + t_next - t_mark, 4)
+            durations['planning_wall'] = round(self.plan_received_t - self.request_t, 4)
+        durations.update(judged['phase_durations_s'])
         rates_wall = {c: round(rate_hz(t), 1) for c, t in self.twist_times.items()}
         rates = dict(rates_wall)
         if not self.args.wall_clock and self.sim_span and \
@@ -701,26 +600,12 @@ class Run:
             span = self.sim_span[1] - self.sim_span[0]   # per second of simulated time
             rates = {c: round(len(t) / span, 1) for c, t in self.twist_times.items()}
         emu = self.emulator_status or {}
+        end_wall = getattr(self, 'end_t', self.now()) - (self.request_t or 0.0)
         summary = {
-            'success': bool(success),
-            'reason': reason,
+            **judged,
             'scenario': sc.name,
-            'checks': checks,
-            'final_phase': phase,
-            'duration_s': round(end_rel, 3) if self.request_t is not None else None,
-            'duration_sim_s': round(self.sim_span[1] - self.sim_span[0], 3)
-            if self.sim_span and not self.args.wall_clock else None,
             'phase_durations_s': durations,
-            **lift_figures,
-            'force_cap_N': cap,
-            'peak_force_N': round(self.peaks['force'], 3),
-            'peak_force_free_N': round(self.peaks['free'], 3),
-            'peak_force_constrained_N': round(self.peaks['constrained'], 3),
-            'peak_torque_hand_Nm': round(self.peaks['torque'], 4),
-            'object_joint': joint,
-            'object_travel': round(self.travel_max, 4) if self.q0 is not None else None,
-            'object_travel_final': round(travel_final, 4) if travel_final is not None
-            else None,
+            'duration_wall_s': round(end_wall, 3) if self.request_t is not None else None,
             'control_rate_hz': min(rates.values()) if all(rates.values()) else 0.0,
             'control_rates_hz': rates,
             'control_rates_wall_hz': rates_wall,
@@ -734,22 +619,13 @@ class Run:
             'shutdown': shutdown,
             'children': {c.name: c.pid for c in self.children},
         }
-        goal = sc.success.pose_goal
-        if goal is not None:
-            import numpy as np
-            import pinocchio as pin
-            final = self.object_poses.get(goal.object)
-            error = goal.world_M_goal.actInv(final) if final is not None else None
-            summary['placement_error_m'] = None if error is None else \
-                round(float(np.linalg.norm(error.translation)), 5)
-            summary['placement_error_deg'] = None if error is None else \
-                round(math.degrees(float(np.linalg.norm(pin.log3(error.rotation)))), 3)
+        series = summary.pop('series')
         if self.args.plot:
             try:
                 fc = sc.success.force_cap
-                plot_profile(self.series, self.args.plot,
-                             f'{sc.name}: {"success" if success else "failure"}', cap,
-                             fc.max_overshoot if fc else 0.2, marks)
+                plot_profile(series, self.args.plot,
+                             f'{sc.name}: {"success" if summary["success"] else "failure"}',
+                             self.force_cap, fc.max_overshoot if fc else 0.2, marks)
                 summary['plot'] = str(self.args.plot)
             except Exception as err:  # noqa: BLE001 - the summary still goes out
                 log(f'plot failed: {err}')
@@ -777,6 +653,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.rtf is not None and args.rtf != 1.0 and args.wall_clock:
         print('error: --rtf other than 1 needs simulation time (drop --wall-clock)',
               file=sys.stderr)
+        return 2
+    try:
+        args.episode = Episode(scenario, seed=args.seed, rotation_deg=args.rotation_deg,
+                               translation_m=args.translation_m, exact=args.exact,
+                               sensor_set=args.sensor_set, timeout_s=args.timeout)
+    except ValueError as err:
+        print(f'error: {err}', file=sys.stderr)
         return 2
     domain_id = args.domain_id if args.domain_id is not None else default_domain_id()
     localhost_env(os.environ, domain_id)     # this process too, before rclpy is loaded

@@ -146,6 +146,17 @@ class Posture:
 
 
 @dataclass(frozen=True)
+class PadSpec:
+    """A fingertip tactile pad (config/hands/<hand>.yaml geometry.pad): the emulator's taxel
+    grid and the estimator's pressure-to-depth model come from the same numbers."""
+
+    rows: int
+    cols: int
+    pitch: float                  # m between taxel centres
+    stiffness_kpa_per_mm: float   # pressure per penetration depth
+
+
+@dataclass(frozen=True)
 class HandAdaptor:
     """A hand config plus the ideal-preshape -> posture mapping (001 §5.1 hand adaptor)."""
 
@@ -162,6 +173,7 @@ class HandAdaptor:
     # action -> {ideal preshape -> posture}: overrides of `mapping` for one object action
     # (a lift encloses a whole box: config/hands/barrett.yaml action_adaptor)
     action_mapping: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
+    pad: PadSpec | None = None                    # geometry.pad; None: a hand without pads
 
     def posture_names(self, preshape: str, action: str | None = None) -> tuple[str, ...]:
         """The postures this hand may adopt for an ideal preshape, in preference order (for
@@ -398,7 +410,24 @@ def hand_from_dict(data: Any, source: str = '<dict>') -> HandAdaptor:
     max_turn = None if data.get('max_turn_rad') is None else \
         _number(source, data['max_turn_rad'], 'max_turn_rad', positive=True)
     return HandAdaptor(name, source, thickness, thresholds, mass, com, adaptor,
-                       postures, ft_sensor, max_turn, action_mapping)
+                       postures, ft_sensor, max_turn, action_mapping, _pad(source, data))
+
+
+def _pad(source: str, data: Mapping) -> PadSpec | None:
+    """`geometry.pad: {rows, cols, pitch, stiffness_kpa_per_mm}`, or None without one."""
+    geometry = data.get('geometry') or {}
+    raw = geometry.get('pad') if isinstance(geometry, Mapping) else None
+    if raw is None:
+        return None
+    raw = _mapping(source, raw, 'geometry.pad')
+    for key in ('rows', 'cols', 'pitch', 'stiffness_kpa_per_mm'):
+        if key not in raw:
+            _fail(source, f'geometry.pad.{key}', 'required')
+    rows, cols = (int(_number(source, raw[k], f'geometry.pad.{k}', positive=True))
+                  for k in ('rows', 'cols'))
+    return PadSpec(rows, cols, _number(source, raw['pitch'], 'geometry.pad.pitch', positive=True),
+                   _number(source, raw['stiffness_kpa_per_mm'],
+                           'geometry.pad.stiffness_kpa_per_mm', positive=True))
 
 
 def _action_adaptor(source: str, value: Any, postures: Mapping[str, Posture]

@@ -324,17 +324,11 @@ def tactile_from_image(msg, rows: int = 8, cols: int = 5):
 
 def declare_core_params(node: Node, prefix: str, defaults: dict,
                         exclude: Iterable[str] = ()) -> dict:
-    """Declare `<prefix>.<key>` for every number / bool default of a core class's
-    DEFAULTS (None-valued ones keep the core's own rule; `exclude`d ones are set by the
-    node) and return the values."""
-    out = {}
-    exclude = set(exclude)
-    for key, value in defaults.items():
-        if key in exclude or value is None or isinstance(value, (str, list, tuple, dict)):
-            continue
-        value = float(value) if isinstance(value, int) and not isinstance(value, bool) \
-            else value
-        out[key] = declare(node, f'{prefix}.{key}', value,
-                           f'{prefix} parameter {key} (core default {defaults[key]!r}); '
-                           f'applies from the next plan')
-    return out
+    """Declare `<prefix>.<key>` for every declarable default of a core class's DEFAULTS
+    (core.pipeline.declarable: numbers and bools; `exclude`d ones are set by the node or
+    come from the hand) and return the values."""
+    from physint_ros.core.pipeline import declarable
+    return {key: declare(node, f'{prefix}.{key}', value,
+                         f'{prefix} parameter {key} (core default {defaults[key]!r}); '
+                         f'applies from the next plan')
+            for key, value in declarable(defaults, exclude).items()}

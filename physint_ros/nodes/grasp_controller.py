@@ -34,10 +34,11 @@ from std_msgs.msg import String
 from physint_msgs_py.convert import (pose_stamped_msg, se3_from_pose_msg, twist_stamped_msg,
                                      wrench_from_msg, wrench_stamped_msg)
 from physint_msgs_py.records import PhysicalInteractionTask, SENSOR_SETS, TaskStatus
-from physint_ros.core.control.ft import FTConditioner
+from physint_ros.core import pipeline
 from physint_ros.core.control.grasp_controller import GraspController, GraspInputs
 from physint_ros.core.estimation.grasp_link import GraspLinkEstimator, GraspLinkInputs
 from physint_ros.core.hands import load_hand
+from physint_ros.core.pipeline import HAND_ESTIMATOR_KEYS
 from physint_ros.core.kinematics import ArmKinematics
 from physint_ros.core.pad_frames import FINGERS, PadFrames
 from physint_ros.nodes.common import (check_startup_parameters, declare, declare_core_params,
@@ -84,7 +85,8 @@ class GraspControllerNode(Node):
         self._grasp_params = declare_core_params(self, 'grasp', GraspController.DEFAULTS,
                                                  exclude=('use_tactile',))
         self._estimator_params = declare_core_params(self, 'estimator',
-                                                     GraspLinkEstimator.DEFAULTS)
+                                                     GraspLinkEstimator.DEFAULTS,
+                                                     exclude=HAND_ESTIMATOR_KEYS)
         self._rules = {name: positive for name in ('rate_hz', 'status_rate_hz',
                                                    'hand_command_rate_hz', 'estimate_rate_hz',
                                                    'wrench_timeout_s',
@@ -108,7 +110,7 @@ class GraspControllerNode(Node):
         except (ValueError, FileNotFoundError) as err:
             raise ValueError(f'{NODE_NAME}: parameter hand: {err}') from None
         self._hand = hand
-        self._ft = self._make_conditioner(hand)
+        self._ft = pipeline.conditioner(hand, self.pipeline_params())
         self._ee_M_sensor = hand.ft_sensor
 
         # state of the streams (converted values, receipt times on the node clock)
@@ -161,11 +163,17 @@ class GraspControllerNode(Node):
                                f'sensor set {self.get_parameter("sensor_set").value})')
 
     # --- configuration ---------------------------------------------------------------------
-    def _make_conditioner(self, hand) -> FTConditioner:
-        ft = FTConditioner.from_hand_config(hand,
-                                            cutoff_hz=self.get_parameter('ft_cutoff_hz').value)
-        ft.tare(self.get_parameter('tare_samples').value)
-        return ft
+    def pipeline_params(self) -> pipeline.PipelineParams:
+        """The pipeline's parameters as this node runs it (core.pipeline: the lockstep loop
+        builds the same objects from the same file)."""
+        return pipeline.PipelineParams(
+            sensor_set=self.get_parameter('sensor_set').value,
+            ft_cutoff_hz=self.get_parameter('ft_cutoff_hz').value,
+            tare_samples=self.get_parameter('tare_samples').value,
+            estimate_rate_hz=self.get_parameter('estimate_rate_hz').value,
+            grasp={k: self.get_parameter(f'grasp.{k}').value for k in self._grasp_params},
+            estimator={k: self.get_parameter(f'estimator.{k}').value
+                       for k in self._estimator_params})
 
     def _kinematics(self, plan: PhysicalInteractionTask):
         """The arm kinematics (loaded once, on the first plan with a reach path)."""
@@ -191,15 +199,11 @@ class GraspControllerNode(Node):
         try:
             hand = load_hand(plan.hand, self._hands_dir) if plan.hand != self._hand.name \
                 else self._hand
-            sensor_set = self.get_parameter('sensor_set').value
-            grasp = GraspController(plan, hand, world_M_base=robot_base_se3(self),
-                                    kin=self._kinematics(plan),
-                                    **{'use_tactile': sensor_set == 'ft_tactile',
-                                       **self._grasp_params})
-            estimator = GraspLinkEstimator(plan, sensor_set=sensor_set,
-                                           ee_M_sensor=hand.ft_sensor,
-                                           pad_frames=PadFrames(plan.hand_frame.to_se3()),
-                                           **self._estimator_params)
+            params = self.pipeline_params()
+            grasp = pipeline.grasp_controller(plan, hand, params, robot_base_se3(self),
+                                              kin=self._kinematics(plan))
+            estimator = pipeline.estimator(plan, hand, params,
+                                           pad_frames=PadFrames(plan.hand_frame.to_se3()))
         except (ValueError, FileNotFoundError) as err:
             self.get_logger().error(f'cannot execute plan {plan.request_id!r}: {err}')
             self._publish_status(TaskStatus(phase='failed', reason=f'bad plan: {err}',
@@ -208,15 +212,11 @@ class GraspControllerNode(Node):
         if hand is not self._hand:
             self._hand = hand
             self._ee_M_sensor = hand.ft_sensor
-            self._ft = self._make_conditioner(hand)
-        elif self.get_parameter('tare_on_plan').value:
-            self._ft.tare(self.get_parameter('tare_samples').value)
-        if plan.hand_posture in getattr(hand, 'postures', {}) and dict(
-                hand.postures[plan.hand_posture].joints) == dict(plan.hand_joint_targets):
-            # gravity compensation with the posture's centre of mass (curled fingers move it)
-            self._ft.com_sensor = hand.posture_center_of_mass(plan.hand_posture)
+            self._ft = pipeline.conditioner(hand, params, plan)
         else:
-            self._ft.com_sensor = np.asarray(hand.center_of_mass, dtype=float)
+            if self.get_parameter('tare_on_plan').value:
+                self._ft.tare(self.get_parameter('tare_samples').value)
+            self._ft.com_sensor = pipeline.hand_center_of_mass(hand, plan)
         self._plan, self._grasp, self._estimator = plan, grasp, estimator
         self._grasp_phase = 'idle'
         self._task_status = None

@@ -52,9 +52,10 @@ from physint_ros.nodes.common import (check_startup_parameters, declare, non_neg
                                       topic, validate_parameters)
 from physint_ros.sim import scenario_scene
 from physint_ros.sim.emulator import (CHANNELS, CommandError, Commands, ConfigError, Emulator,
-                                      EmulatorConfig, RealTimePacer, TWIST_FRAMES,
+                                      RealTimePacer, TWIST_FRAMES,
                                       TwistCommand)
 from physint_ros.sim.scene import build_scene, FINGERS, HAND_JOINTS, SceneError
+from physint_ros.sim.emulator_params import emulator_config
 
 NODE_NAME = 'mujoco_emulator'
 STREAMS = ('joint_states', 'ee_pose', 'wrench', 'tactile', 'object_joints', 'clock', 'status')
@@ -273,14 +274,7 @@ class MujocoEmulatorNode(Node):
             if hand0:
                 scene = build_scene(setup.objects, world_M_base=setup.world_M_base, q_arm0=q0,
                                     hand0=hand0, hand=scene.hand, timestep=p['timestep'])
-            config = EmulatorConfig(
-                control_period=p['control_period'],
-                watchdog={c: p[f'watchdog_{c}'] for c in CHANNELS},
-                safety_force_cap=p['safety_force_cap'],
-                safety_torque_cap=p['safety_torque_cap'],
-                ft_force_noise=p['ft_force_noise'], ft_torque_noise=p['ft_torque_noise'],
-                tactile_noise=p['tactile_noise'], seed=int(p['seed']),
-                finger_speed=p['finger_speed'])
+            config = emulator_config(p)      # the lockstep loop builds the same
             return Emulator(scene, config)
         except (ConfigError, SceneError, ObjectModelError, FileNotFoundError) as err:
             raise ValueError(f'{NODE_NAME}: {err}') from None

@@ -7,22 +7,22 @@ optional world poses), and publishes
   placed at its *believed* world pose;
 - `physint/objects/<name>/pose` (geometry_msgs/PoseStamped in `world`, at `pose_rate_hz`):
   the believed pose of each object frame O = the true world_M_object composed with a
-  seeded random error bounded by `rotation_error_deg` and `translation_error_m`.
+  seeded random error bounded by `rotation_error_deg` and `translation_error_m`, drawn by
+  core.episode.draw_believed_poses: the lockstep loop's draw for the same seed and bounds.
 
 The true poses stay inside this node (and the emulator); nothing downstream sees them.
 """
 from __future__ import annotations
 
 from geometry_msgs.msg import PoseStamped
-import numpy as np
 from rclpy.node import Node
 from std_msgs.msg import String
 
 from physint_msgs_py.convert import pose_stamped_msg
 from physint_msgs_py.records import ObjectModels
 from physint_ros.core.object_model import ObjectModel, ObjectModelError
-from physint_ros.core.scenario import (load_object_models, load_scenario, perturb_pose,
-                                       ScenarioError)
+from physint_ros.core.episode import believed_models, draw_believed_poses
+from physint_ros.core.scenario import load_object_models, load_scenario, ScenarioError
 from physint_ros.nodes.common import (check_startup_parameters, declare, non_negative,
                                       now_s, positive, QOS_LATCHED, QOS_STATE, run_node,
                                       topic, validate_parameters)
@@ -60,6 +60,8 @@ class ObjectModelServer(Node):
                 'error (m); < 0: the scenario\'s (0 without one)')
         declare(self, 'seed', -1, 'seed of the believed-pose error draw; < 0: the '
                 'scenario\'s (0 without one)')
+        declare(self, 'exact_error', False, 'apply the bounds as exact magnitudes (random '
+                'axis and direction) instead of uniform up to them')
         declare(self, 'pose_rate_hz', 10.0, 'publish rate of objects/<name>/pose (Hz)',
                 minimum=0.1, maximum=1000.0)
         declare(self, 'frame_id', 'world', 'frame of the published poses', read_only=True)
@@ -109,13 +111,12 @@ class ObjectModelServer(Node):
 
     def _draw_believed_poses(self) -> dict:
         rot, trans = self._bounds()
-        rng = np.random.default_rng(self._seed())
-        return {m.name: perturb_pose(m.world_M_object(), rot, trans, rng)
-                for m in self._models}
+        return draw_believed_poses(self._models, rot, trans, self._seed(),
+                                   exact=self.get_parameter('exact_error').value)
 
     def _after_set(self, params) -> None:
         names = {p.name for p in params}
-        if names & {'rotation_error_deg', 'translation_error_m', 'seed'}:
+        if names & {'rotation_error_deg', 'translation_error_m', 'seed', 'exact_error'}:
             self._believed = self._draw_believed_poses()
             self._publish_models()
             self.get_logger().info(f'believed poses redrawn (bound {self._bounds()[0]:g} '
@@ -126,11 +127,7 @@ class ObjectModelServer(Node):
 
     # --- publishing ------------------------------------------------------------------------
     def _publish_models(self) -> None:
-        models = []
-        for m in self._models:
-            world_M_root = self._believed[m.name]
-            root_M_parent = m.part(m.root).parent_M_part.inverse()
-            models.append(m.with_world_pose(world_M_root * root_M_parent).to_dict())
+        models = [m.to_dict() for m in believed_models(self._models, self._believed)]
         record = ObjectModels(models=models, source_files=[m.source for m in self._models])
         self._models_pub.publish(String(data=record.to_json()))
 

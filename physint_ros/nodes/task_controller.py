@@ -31,6 +31,7 @@ from physint_msgs_py.records import GraspLinkEstimate, PhysicalInteractionTask, 
 from physint_ros.core.control.task_controller import TaskController, TaskInputs
 from physint_ros.core.control.transport import TransportController
 from physint_ros.core.estimation.grasp_link import GraspLinkState
+from physint_ros.core import pipeline
 from physint_ros.core.hands import load_hand
 from physint_ros.nodes.common import (check_startup_parameters, declare, declare_core_params,
                                       decode_or_log, joint_state_msg, Latest, now_s, positive,
@@ -72,6 +73,8 @@ class TaskControllerNode(Node):
                 'world pose of the arm base for pick_place (the transport follows the '
                 'plan\'s joint path from it): x y z roll pitch yaw (m, rad)')
         self._task_params = declare_core_params(self, 'task', TaskController.DEFAULTS)
+        self._transport_params = declare_core_params(self, 'transport',
+                                                     TransportController.DEFAULTS)
         self._rules = {name: positive for name in ('rate_hz', 'wrench_timeout_s',
                                                    'pose_timeout_s', 'grasp_link_timeout_s',
                                                    'grasp_status_timeout_s', 'status_rate_hz')}
@@ -110,6 +113,14 @@ class TaskControllerNode(Node):
         self._timer = self.create_timer(1.0 / self._p['rate_hz'], self._on_timer)
         self.get_logger().info(f'waiting for a plan (rate {self._p["rate_hz"]:g} Hz)')
 
+    def pipeline_params(self) -> pipeline.PipelineParams:
+        """The task-phase parameters as this node runs them (core.pipeline: the lockstep
+        loop builds the same controllers from the same file)."""
+        return pipeline.PipelineParams(
+            task={k: self.get_parameter(f'task.{k}').value for k in self._task_params},
+            transport={k: self.get_parameter(f'transport.{k}').value
+                       for k in self._transport_params})
+
     def _after_set(self, params) -> None:
         for param in params:
             if param.name in self._p:
@@ -125,13 +136,9 @@ class TaskControllerNode(Node):
             return
         try:
             hand_name = plan.hand if plan.hand != 'ideal' else self.get_parameter('hand').value
-            ee_M_sensor = load_hand(hand_name,
-                                    self.get_parameter('hands_dir').value or None).ft_sensor
-            if plan.joint_path:
-                task = TransportController(plan, robot_base_se3(self),
-                                           ee_M_sensor)
-            else:
-                task = TaskController(plan, ee_M_sensor, **self._task_params)
+            hand = load_hand(hand_name, self.get_parameter('hands_dir').value or None)
+            task = pipeline.task_controller(plan, hand, self.pipeline_params(),
+                                            robot_base_se3(self))
         except (ValueError, FileNotFoundError) as err:
             self.get_logger().error(f'cannot execute plan {plan.request_id!r}: {err}')
             self._status_pub.publish(string_msg(TaskStatus(

@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 import yaml
 
+from physint_ros.core.hands import PadSpec
 from physint_ros.core.kinematics import ARM_JOINTS, MODEL_FILE, PANDA_READY
 from physint_ros.core.object_model import load_object_model, ObjectModel
 from physint_ros.core.se3 import quat_xyzw, se3_from_xyz_rpy
@@ -56,14 +57,6 @@ class SceneError(ValueError):
 
 
 # --- hand configuration (config/hands/<hand>.yaml) ---------------------------------------
-@dataclass(frozen=True)
-class PadSpec:
-    rows: int
-    cols: int
-    pitch: float                  # m between taxel centres
-    stiffness_kpa_per_mm: float   # pressure per penetration depth
-
-
 @dataclass(frozen=True)
 class HandConfig:
     """What the emulator reads from the hand file: mass and centre of mass beyond the F/T
