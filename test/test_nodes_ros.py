@@ -21,6 +21,7 @@ from physint_msgs_py.records import (ObjectModels, PhysicalInteractionTask, Task
                                      TaskStatus)
 from physint_ros.core.kinematics import PANDA_READY
 from physint_ros.core.planner import plan as make_plan
+from physint_ros.core.episode import Episode
 from physint_ros.core.scenario import load_scenario, perturb_pose
 from physint_ros.nodes.common import (QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATE,
                                       QOS_STATUS)
@@ -80,9 +81,13 @@ def test_models_and_believed_pose_arrive(graph, servers):
     msg = poses.items[-1]
     assert msg.header.frame_id == 'world'
     believed = se3_from_pose_msg(msg.pose)
-    true = load_scenario('door_handle_turn').object('office_door').model.world_M_object()
-    expected = perturb_pose(true, 5.0, 0.02, np.random.default_rng(3))
+    scenario = load_scenario('door_handle_turn')
+    true = scenario.object('office_door').model.world_M_object()
+    # the episode's draw for seed 3: what the lockstep loop believes with the same seed
+    expected = Episode(scenario, seed=3, rotation_deg=5.0,
+                       translation_m=0.02).believed_poses()['office_door']
     assert believed.isApprox(expected, 1e-6)
+    assert expected.isApprox(perturb_pose(true, 5.0, 0.02, np.random.default_rng(3)), 1e-12)
     error = true.actInv(believed)
     assert 0 < np.degrees(np.linalg.norm(pin.log3(error.rotation))) <= 5.0 + 1e-6
     assert np.linalg.norm(believed.translation - true.translation) <= 0.02 + 1e-9
