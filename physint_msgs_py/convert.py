@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 from std_msgs.msg import Header
 
-from physint_ros.core.se3 import quat_xyzw, se3_from_xyz_quat
+from physint_msgs_py.quaternion import quat_xyzw, se3_from_xyz_quat
 
 
 def time_msg(t: float) -> Time:

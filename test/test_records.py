@@ -5,9 +5,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from physint_msgs_py import convert, quaternion
 from physint_msgs_py import (Frame, GraspLinkEstimate, ObjectModels, PhysicalInteractionTask,
                              RecordError, TaskRequest, TaskStatus)
-from physint_msgs_py import convert
+from physint_ros.core import se3
 
 
 def _plan() -> PhysicalInteractionTask:
@@ -80,6 +81,15 @@ def test_task_request_validation():
                                'direction': [0, 0, 0]})
     with pytest.raises(RecordError, match='not valid JSON'):
         TaskRequest.from_json('{"version": 1,')
+
+
+def test_quaternion_is_ros_ordered():
+    M = se3.se3_from_xyz_rpy([0, 0, 0], [0, 0, np.pi / 2])
+    np.testing.assert_allclose(quaternion.quat_xyzw(M.rotation),
+                               [0, 0, np.sin(np.pi / 4), np.cos(np.pi / 4)], atol=1e-12)
+    back = quaternion.se3_from_xyz_quat([0, 0, 0], quaternion.quat_xyzw(M.rotation))
+    assert back.isApprox(M, 1e-12)
+    assert se3.quat_xyzw is quaternion.quat_xyzw     # the core re-exports, one implementation
 
 
 def test_pose_message_round_trip_matches_pinocchio():

@@ -58,14 +58,6 @@ def test_log_exp_round_trip(rng):
     assert se3.exp6(se3.log6(M)).isApprox(M, 1e-10)
 
 
-def test_quaternion_is_ros_ordered():
-    M = se3.se3_from_xyz_rpy([0, 0, 0], [0, 0, np.pi / 2])
-    np.testing.assert_allclose(se3.quat_xyzw(M.rotation),
-                               [0, 0, np.sin(np.pi / 4), np.cos(np.pi / 4)], atol=1e-12)
-    back = se3.se3_from_xyz_quat([0, 0, 0], se3.quat_xyzw(M.rotation))
-    assert back.isApprox(M, 1e-12)
-
-
 def test_frame_from_z_is_right_handed_and_keeps_z():
     M = se3.frame_from_z([0, 0, -2], [1, 1, 0])
     R = M.rotation

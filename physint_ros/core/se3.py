@@ -11,6 +11,10 @@ from typing import Mapping, Sequence
 import numpy as np
 import pinocchio as pin
 
+# The ROS quaternion order belongs to the message layer (which never imports the core);
+# re-exported here for the sim and node users of quat_xyzw.
+from physint_msgs_py.quaternion import quat_xyzw  # noqa: F401
+
 
 def se3_from_xyz_rpy(xyz: Sequence[float], rpy: Sequence[float]) -> pin.SE3:
     """Pose from a translation (m) and roll-pitch-yaw angles (rad, R = Rz·Ry·Rx)."""
@@ -20,19 +24,6 @@ def se3_from_xyz_rpy(xyz: Sequence[float], rpy: Sequence[float]) -> pin.SE3:
 def se3_from_xyz_R(xyz: Sequence[float], R: Sequence[Sequence[float]]) -> pin.SE3:
     """Pose from a translation (m) and a 3x3 rotation matrix (rows)."""
     return pin.SE3(np.asarray(R, dtype=float), np.asarray(xyz, dtype=float))
-
-
-def se3_from_xyz_quat(xyz: Sequence[float], xyzw: Sequence[float]) -> pin.SE3:
-    """Pose from a translation and a ROS-ordered quaternion (x, y, z, w)."""
-    x, y, z, w = map(float, xyzw)
-    quat = pin.Quaternion(w, x, y, z)
-    quat.normalize()
-    return pin.SE3(quat.matrix(), np.asarray(xyz, dtype=float))
-
-
-def quat_xyzw(R: np.ndarray) -> np.ndarray:
-    """ROS-ordered unit quaternion (x, y, z, w) of a rotation matrix."""
-    return np.array(pin.Quaternion(np.asarray(R, dtype=float)).coeffs())
 
 
 def twist_transform(iMj: pin.SE3) -> np.ndarray:
