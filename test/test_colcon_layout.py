@@ -6,7 +6,6 @@ a node through the same lookup `ros2 run` does (get_package_prefix + lib/<pkg>/<
 """
 import os
 from pathlib import Path
-import shutil
 import subprocess
 import sys
 import time

@@ -6,7 +6,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from physint_msgs_py.records import PhysicalInteractionTask, TaskRequest
+from physint_msgs_py.records import Frame, PhysicalInteractionTask, TaskRequest
 from physint_ros.core.scenario import (load_scenario, perturb_pose, scenario_from_dict,
                                        ScenarioError)
 
@@ -78,8 +78,7 @@ def test_object_path_relative_to_the_scenario_file(tmp_path, config_dir):
 
 
 def test_hand_written_task_and_object_task():
-    from physint_ros.core.se3 import frame_to_dict
-    eye = frame_to_dict(pin.SE3.Identity())
+    eye = Frame.from_se3(pin.SE3.Identity()).to_dict()
     task = {'object': 'office_door', 'part': 'handle', 'class': 'door_handle',
             'action': 'turn', 'preshape': 'hook_power', 'hand': 'barrett',
             'hand_posture': 'hook_power', 'hand_joint_targets': {}, 'hand_frame': eye,

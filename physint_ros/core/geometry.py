@@ -40,7 +40,6 @@ if TYPE_CHECKING:  # pragma: no cover
     from physint_ros.core.hands import SizeThresholds
 
 FACE_LABELS = ('+x', '-x', '+y', '-y', '+z', '-z')
-SIZE_CLASSES = ('elongated', 'compact', 'large', 'small', 'other')
 _COS45 = math.sqrt(0.5)
 _TIE = 1e-9
 

@@ -56,9 +56,4 @@ class PadFrames:
         return {f: world_M_hand.actInv(self.data.oMf[fid]) for f, fid in self._pads.items()}
 
 
-def pad_frames_for(ee_M_hand: pin.SE3) -> PadFrames:
-    """The pad-frame function of the package's robot model for a hand frame EMH."""
-    return PadFrames(ee_M_hand)
-
-
-__all__ = ['PadFrames', 'pad_frames_for', 'FINGERS']
+__all__ = ['PadFrames', 'FINGERS']

@@ -33,8 +33,6 @@ from physint_ros.core.grasp_selection import GraspCandidate, GraspSelector, Retr
     SelectionResult
 from physint_ros.core.object_model import ObjectModel
 
-PICK_PLACE_ACTIONS = ('pick_place', 'lift')
-
 
 class PickPlaceError(ValueError):
     """A pick-and-place request that cannot be planned (the message says why)."""

@@ -25,8 +25,6 @@ import pinocchio as pin
 from physint_msgs_py.records import PRESHAPES as PRESHAPE_NAMES
 from physint_ros.core.se3 import se3_from_xyz_rpy
 
-KINDS = ('power', 'precision', 'one_finger')
-
 # Sc per kind (001 §5.4.1): the grasp-redundant rotation is 0, everything else 1.
 SC_BY_KIND = {
     'power': (1, 1, 1, 1, 0, 1),       # rotation about Y_H free (e.g. about a handle axis)

@@ -52,12 +52,6 @@ class GraspCandidate:
         """Flange pose in O for the hand frame EMH of the posture."""
         return self.oMh * eMh.inverse()
 
-    @classmethod
-    def from_oMe(cls, oMe: pin.SE3, eMh: pin.SE3, posture: str, score: float = 0.0,
-                 label: str = '', width: float | None = None) -> 'GraspCandidate':
-        """A candidate given as a flange pose in O (synthesisers that output EE poses)."""
-        return cls(oMe * eMh, posture, float(score), label, width)
-
     def to_dict(self) -> dict:
         return {'label': self.label, 'posture': self.posture, 'score': float(self.score),
                 'part': self.part, 'preshape': self.preshape, 'width': self.width,

@@ -35,7 +35,6 @@ from physint_ros.core.kinematics import ArmKinematics
 from physint_ros.core.object_model import ObjectModel
 
 MODES = ('free', 'pick', 'place')
-GROUPS = ('arm', 'hand', 'object')
 # Model-file geometries that belong to the hand (the rest of the file's geoms are the arm;
 # the file's finger geoms are replaced by HandGeometry's closed fingers).
 _HAND_FRAMES = ('link8', 'palm')
@@ -331,17 +330,6 @@ class CollisionScene:
             if d < self.pair_rho[k]:
                 return False
         return True
-
-    def colliding_pairs(self, q: np.ndarray, mode: str = 'free') -> list[tuple[str, str, float]]:
-        """Names and distances (m) of the pairs closer than their safety radius (debugging)."""
-        d = self.pair_distances(q)
-        out = []
-        active = self.active[_mode(mode)]
-        for k in np.nonzero(active & (d < self.pair_rho))[0]:
-            pair = self.geom_model.collisionPairs[int(k)]
-            out.append((self.geom_model.geometryObjects[pair.first].name,
-                        self.geom_model.geometryObjects[pair.second].name, float(d[k])))
-        return out
 
 
 def _mode(mode: str) -> str:

@@ -114,13 +114,6 @@ def path_length(path: list[np.ndarray]) -> float:
     return float(sum(np.linalg.norm(b - a) for a, b in zip(path[:-1], path[1:])))
 
 
-def path_cost(space: PathSpace, path: list[np.ndarray], resolution: float) -> float:
-    """Line integral of C(q) along the path (trapezoids on the resampled path)."""
-    pts = resample(path, resolution)
-    costs = [space.cost(q) for q in pts]
-    return _integral(pts, costs)
-
-
 def _integral(pts, costs) -> float:
     total = 0.0
     for k in range(len(pts) - 1):
