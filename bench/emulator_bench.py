@@ -97,10 +97,10 @@ def objects_scaling(n: int, counts=(0, 1, 2, 4, 8)) -> list[dict]:
 
 def _pressed_pad_emulator(hand: HandConfig) -> Emulator:
     world_M_pad = DEFAULT_BASE * ArmKinematics().fk(PANDA_READY, 'f3_pad')
-    M = world_M_pad * pin.SE3(np.eye(3), np.array([0.003, 0.0, 0.0065]))
+    world_M_plate = world_M_pad * pin.SE3(np.eye(3), np.array([0.003, 0.0, 0.0065]))
     plate = object_model_from_dict({
-        'name': 'plate', 'pose': {'xyz': M.translation.tolist(),
-                                  'rpy': pin.rpy.matrixToRpy(M.rotation).tolist()},
+        'name': 'plate', 'pose': {'xyz': world_M_plate.translation.tolist(),
+                                  'rpy': pin.rpy.matrixToRpy(world_M_plate.rotation).tolist()},
         'parts': [{'name': 'plate', 'size': [0.05, 0.04, 0.01], 'class': 'fixed'}]})
     emu = Emulator(build_scene([plate], hand=hand),
                    EmulatorConfig(ft_force_noise=0.0, ft_torque_noise=0.0))

@@ -46,12 +46,15 @@ from physint_ros.core.se3 import se3_from_xyz_rpy  # noqa: E402
 
 OBJECTS = REPO / 'config' / 'objects'
 PICK_POSITIONS = ((0.45, -0.25), (0.60, -0.25), (0.50, -0.42), (0.38, -0.38), (0.55, -0.12))
-TEE_GOAL = se3_from_xyz_rpy([0.527, 0.36, 0.524], [0, 0, 0])   # cross bar 1.5 cm off the back
+# cross bar 1.5 cm off the back
+WORLD_M_TEE_GOAL = se3_from_xyz_rpy([0.527, 0.36, 0.524], [0, 0, 0])
 TEE_PLACE = Retreat((-1.0, 0.0, 0.0), 0.17)                     # slides in along +x
 TEE_Z = 0.514
-TOOL_USE_GOAL = se3_from_xyz_rpy([0.55, 0.30, 0.722], [0.0, math.pi / 2, math.pi])  # shaft down
+# shaft down
+WORLD_M_TOOL_USE_GOAL = se3_from_xyz_rpy([0.55, 0.30, 0.722], [0.0, math.pi / 2, math.pi])
 TOOL_USE_PLACE = Retreat((0.0, 0.0, 1.0), 0.12)                 # shaft out of the 9 cm hole
-HANDOVER_GOAL = se3_from_xyz_rpy([0.55, 0.40, 0.85], [0.0, 0.0, -math.pi / 2])  # handle to +y
+# handle to +y
+WORLD_M_HANDOVER_GOAL = se3_from_xyz_rpy([0.55, 0.40, 0.85], [0.0, 0.0, -math.pi / 2])
 HANDLE_FREE_M = 0.02
 
 
@@ -128,7 +131,7 @@ def pick_place_scene(selector, generator, seed: int, yaws: int, positions, retri
             trial = len(rows)
             attempts = []
             for attempt in range(1 + retries):
-                t = run_trial(selector, generator, obj, TEE_GOAL, obstacles,
+                t = run_trial(selector, generator, obj, WORLD_M_TEE_GOAL, obstacles,
                               (seed, trial, attempt), TEE_PLACE)
                 attempts.append(t)
                 if t['ours']['verified'] or t['naive']['verified']:
@@ -199,9 +202,9 @@ def tool_scene(selector, generator, seed: int, trials: int):
     tool0 = load('gs_screwdriver')
     table, socket, person = load('gs_table'), load('gs_work_socket'), load('gs_person')
     tasks = {
-        'use': dict(goal=TOOL_USE_GOAL, obstacles=[table, socket], place=TOOL_USE_PLACE,
+        'use': dict(goal=WORLD_M_TOOL_USE_GOAL, obstacles=[table, socket], place=TOOL_USE_PLACE,
                     touch=()),
-        'handover': dict(goal=HANDOVER_GOAL, obstacles=[table, person], place=Retreat(),
+        'handover': dict(goal=WORLD_M_HANDOVER_GOAL, obstacles=[table, person], place=Retreat(),
                          touch=('gs_person/hand_zone',)),
     }
     rng_pose = np.random.default_rng([seed, 999])

@@ -39,9 +39,10 @@ def _finite(values: np.ndarray, what: str) -> np.ndarray:
     return values
 
 
-def pose_msg(M: pin.SE3) -> Pose:
-    x, y, z, w = quat_xyzw(M.rotation)
-    px, py, pz = (float(v) for v in M.translation)
+def pose_msg(iMj: pin.SE3) -> Pose:
+    """Pose message of iMj (the frame_id of a stamped message names frame i)."""
+    x, y, z, w = quat_xyzw(iMj.rotation)
+    px, py, pz = (float(v) for v in iMj.translation)
     return Pose(position=Point(x=px, y=py, z=pz),
                 orientation=Quaternion(x=float(x), y=float(y), z=float(z), w=float(w)))
 
@@ -56,8 +57,9 @@ def se3_from_pose_msg(msg: Pose) -> pin.SE3:
     return se3_from_xyz_quat(xyz, quat)
 
 
-def pose_stamped_msg(M: pin.SE3, frame_id: str, t: float) -> PoseStamped:
-    return PoseStamped(header=header(frame_id, t), pose=pose_msg(M))
+def pose_stamped_msg(iMj: pin.SE3, frame_id: str, t: float) -> PoseStamped:
+    """PoseStamped of iMj with frame_id = frame i, stamped t (s)."""
+    return PoseStamped(header=header(frame_id, t), pose=pose_msg(iMj))
 
 
 def _vec3(v: Sequence[float]) -> Vector3:

@@ -69,8 +69,8 @@ def test_reachable_door_handle_is_approved_with_real_configurations(checker, doo
 
 def test_door_out_of_reach_is_rejected_at_once_with_the_pose_named(checker, door):
     sc, model, plan = door
-    far = se3_from_xyz_rpy([1.60, 0.30, 0.0], [0.0, 0.0, -math.pi / 2])
-    result = checker.check(plan, model, far, sc.robot.world_M_base, None)
+    world_M_far = se3_from_xyz_rpy([1.60, 0.30, 0.0], [0.0, 0.0, -math.pi / 2])
+    result = checker.check(plan, model, world_M_far, sc.robot.world_M_base, None)
     assert not result.feasible
     assert 'office_door/handle turn: out of reach: pre-grasp: no IK solution' in result.reason
     assert result.plan is None
@@ -122,10 +122,10 @@ def test_task_motion_turns_g_about_the_handle_axis(door):
     _, model, plan = door
     samples = task_motion(model, plan, 4)
     assert [n for n, _ in samples] == ['task 25%', 'task 50%', 'task 75%', 'task 100%']
-    G0 = plan.grasp_frame.to_se3()
-    G1 = samples[-1][1]
-    angle = np.linalg.norm(pin.log3(G1.rotation @ G0.rotation.T))
+    o_M_g0 = plan.grasp_frame.to_se3()
+    o_M_g1 = samples[-1][1]
+    angle = np.linalg.norm(pin.log3(o_M_g1.rotation @ o_M_g0.rotation.T))
     assert angle == pytest.approx(plan.limits['travel_joint'], abs=1e-9)
     # the handle goes down (sense '-'), G moves along the plan's direction at the start
-    first = samples[0][1].translation - G0.translation
+    first = samples[0][1].translation - o_M_g0.translation
     assert float(first @ np.asarray(plan.direction)) > 0

@@ -187,16 +187,16 @@ def test_trajectory_tangent_aligns_the_task_frame_with_the_motion():
 def test_free_estimator_returns_the_model_prior_and_locks_on_interaction():
     plan = make_plan()
     est = GraspLinkEstimator(plan, ee_M_sensor=EE_M_S)
-    prior = pin.SE3(rot([0, 1, 0], 3.0), np.array([0.001, 0.002, 0.004]))
+    hMg_prior = pin.SE3(rot([0, 1, 0], 3.0), np.array([0.001, 0.002, 0.004]))
     state = est.step(GraspLinkInputs(world_M_ee_default(plan), np.zeros(6), None,
-                                     hMg_model=prior, grasp_phase='grasping'), 0.0)
+                                     hMg_model=hMg_prior, grasp_phase='grasping'), 0.0)
     assert not state.engaged and state.sources == ['model'] and state.quality < 0.5
-    assert state.hMg.isApprox(prior)
+    assert state.hMg.isApprox(hMg_prior)
     state = est.step(GraspLinkInputs(world_M_ee_default(plan), np.zeros(6), None,
-                                     hMg_model=prior, grasp_phase='interacting'), 0.01)
+                                     hMg_model=hMg_prior, grasp_phase='interacting'), 0.01)
     assert state.engaged and est.engaged
     np.testing.assert_allclose(state.hMg.translation, 0.0)      # where the grasp holds it
-    np.testing.assert_allclose(state.hMg.rotation, prior.rotation, atol=1e-12)
+    np.testing.assert_allclose(state.hMg.rotation, hMg_prior.rotation, atol=1e-12)
     with pytest.raises(ValueError, match='sensor_set'):
         GraspLinkEstimator(plan, sensor_set='vision')
 

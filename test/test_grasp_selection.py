@@ -21,7 +21,7 @@ from physint_ros.core.object_model import load_object_model, object_model_from_d
 from physint_ros.core.se3 import se3_from_xyz_rpy
 
 OBJECTS = Path(__file__).resolve().parent.parent / 'config' / 'objects'
-TEE_GOAL = se3_from_xyz_rpy([0.527, 0.36, 0.524], [0, 0, 0])
+WORLD_M_TEE_GOAL = se3_from_xyz_rpy([0.527, 0.36, 0.524], [0, 0, 0])
 TEE_PLACE = Retreat((-1.0, 0.0, 0.0), 0.17)
 
 
@@ -195,7 +195,7 @@ def test_only_the_feasible_candidate_is_chosen(selector, tee_scene):
     labels = ['stem:power:+z:closey:r0:s+0.060', 'bar:power:+z:closex:r0:s+0.030',
               'stem:power:+z:closey:r0:s-0.090']
     candidates = [pool[k] for k in labels]
-    res = select_grasp(obj, obj.name, TEE_GOAL, obstacles, candidates,
+    res = select_grasp(obj, obj.name, WORLD_M_TEE_GOAL, obstacles, candidates,
                        rng=np.random.default_rng(1), selector=selector,
                        place_retreat=TEE_PLACE)
     assert res.success
@@ -203,10 +203,10 @@ def test_only_the_feasible_candidate_is_chosen(selector, tee_scene):
     assert res.breakdown() == {'ok': 1, 'ik_failed_pick': 0, 'ik_failed_place': 2,
                                'no_path': 0}
     assert res.path.shape[1] == 7 and len(res.path) > 2
-    ok, why = selector.verify(res, obj, obj.name, TEE_GOAL, obstacles)
+    ok, why = selector.verify(res, obj, obj.name, WORLD_M_TEE_GOAL, obstacles)
     assert ok, why
     # the naive baseline takes the top-scoring candidate and fails at the place
-    naive = select_grasp(obj, obj.name, TEE_GOAL, obstacles, candidates,
+    naive = select_grasp(obj, obj.name, WORLD_M_TEE_GOAL, obstacles, candidates,
                          rng=np.random.default_rng(1), selector=selector, naive=True,
                          place_retreat=TEE_PLACE)
     assert not naive.success and naive.candidates[0].status == 'ik_failed_place'
@@ -222,7 +222,7 @@ def test_same_seed_same_selection(selector, tee_scene):
     candidates = [pool['stem:power:+z:closey:r180:s-0.060'],
                   pool['stem:power:+z:closey:r0:s-0.090'],
                   pool['stem:precision:+z:closey:r0:s-0.060']]
-    runs = [select_grasp(obj, obj.name, TEE_GOAL, obstacles, candidates,
+    runs = [select_grasp(obj, obj.name, WORLD_M_TEE_GOAL, obstacles, candidates,
                          rng=np.random.default_rng(42), selector=selector,
                          place_retreat=TEE_PLACE) for _ in range(2)]
     assert runs[0].success
@@ -235,18 +235,18 @@ def test_same_seed_same_selection(selector, tee_scene):
 def test_bad_inputs_are_reported(selector, tee_scene):
     obj, obstacles = tee_scene
     with pytest.raises(TypeError, match='rng'):
-        select_grasp(obj, obj.name, TEE_GOAL, obstacles, rng=0, selector=selector)
+        select_grasp(obj, obj.name, WORLD_M_TEE_GOAL, obstacles, rng=0, selector=selector)
     with pytest.raises(ValueError, match='no object'):
-        select_grasp([obj], 'nope', TEE_GOAL, obstacles, rng=np.random.default_rng(0),
+        select_grasp([obj], 'nope', WORLD_M_TEE_GOAL, obstacles, rng=np.random.default_rng(0),
                      selector=selector)
     with pytest.raises(ValueError, match='object_may_touch'):
-        select_grasp(obj, obj.name, TEE_GOAL, obstacles, [], rng=np.random.default_rng(0),
+        select_grasp(obj, obj.name, WORLD_M_TEE_GOAL, obstacles, [], rng=np.random.default_rng(0),
                      selector=selector, object_may_touch=['ghost'])
     with pytest.raises(ValueError, match='width'):
         HandGeometry.from_config().finger_boxes('cylindrical_power', 0.05)
     box = object_model_from_dict({'name': 'b', 'parts': [{'name': 'p',
                                                          'size': [0.02, 0.02, 0.02]}]})
-    res = select_grasp(box, 'b', TEE_GOAL, [], [], rng=np.random.default_rng(0),
+    res = select_grasp(box, 'b', WORLD_M_TEE_GOAL, [], [], rng=np.random.default_rng(0),
                        selector=selector)
     assert not res.success and res.candidates == []
     assert isinstance(GraspCandidate(pin.SE3.Identity(), 'cylindrical_power').oMe(
@@ -259,21 +259,21 @@ def test_handover_leaves_the_handle_to_the_person(selector):
     def load(name):
         return load_object_model(OBJECTS / f'{name}.yaml')
     tool, table, person = load('gs_screwdriver'), load('gs_table'), load('gs_person')
-    goal = se3_from_xyz_rpy([0.55, 0.40, 0.85], [0.0, 0.0, -np.pi / 2])
+    world_M_goal = se3_from_xyz_rpy([0.55, 0.40, 0.85], [0.0, 0.0, -np.pi / 2])
     pool = _pool_by_label(tool)
     candidates = [pool['handle:power:+z:closey:r0:s+0.030'],
                   pool['shaft:power:+z:closey:r0:s+0.030']]
-    res = select_grasp(tool, tool.name, goal, [table, person], candidates,
+    res = select_grasp(tool, tool.name, world_M_goal, [table, person], candidates,
                        rng=np.random.default_rng(2), selector=selector,
                        object_may_touch=['gs_person/hand_zone'])
     assert res.success and res.grasp.part == 'shaft'
     assert res.candidates[0].status == 'ik_failed_place'
     oMe = res.grasp.oMe(selector.hand.posture_eMh(res.grasp.posture))
     handle = tool.part('handle')
-    clear = min(box_distance(b.size, goal * oMe * b.eM_box, handle.size,
-                             goal * tool.object_M_part('handle'))
+    clear = min(box_distance(b.size, world_M_goal * oMe * b.eM_box, handle.size,
+                             world_M_goal * tool.object_M_part('handle'))
                 for b in selector.hand.boxes(res.grasp.posture, res.grasp.width))
     assert clear >= 0.02
-    ok, why = selector.verify(res, tool, tool.name, goal, [table, person],
+    ok, why = selector.verify(res, tool, tool.name, world_M_goal, [table, person],
                               ['gs_person/hand_zone'])
     assert ok, why

@@ -76,15 +76,16 @@ def test_flange_at_known_configuration(kin):
 def test_jacobian_matches_finite_differences(kin, reference):
     q = PANDA_READY + 0.1
     J = kin.jacobian(q, 'ee', reference)
-    M0 = kin.fk(q)
+    base_M_ee0 = kin.fk(q)
     eps = 1e-6
     for i in range(7):
         dq = np.zeros(7)
         dq[i] = eps
-        M1 = kin.fk(q + dq)
-        v_local = pin.log6(M0.actInv(M1)).vector / eps      # twist in ee axes about ee origin
+        base_M_ee1 = kin.fk(q + dq)
+        # twist in ee axes about the ee origin
+        v_local = pin.log6(base_M_ee0.actInv(base_M_ee1)).vector / eps
         if reference == 'base':
-            R = M0.rotation
+            R = base_M_ee0.rotation
             v = np.concatenate([R @ v_local[:3], R @ v_local[3:]])
         else:
             v = v_local

@@ -166,15 +166,16 @@ def test_every_shipped_scenario_loads(config_dir):
 def test_perturb_pose_respects_its_bounds_and_seed():
     world_M_object = pin.SE3(pin.rpy.rpyToMatrix(0.1, -0.2, 0.3), np.array([0.7, 0.2, 1.0]))
     for seed in range(50):
-        believed = perturb_pose(world_M_object, 5.0, 0.02, np.random.default_rng(seed))
-        error = world_M_object.inverse() * believed
-        assert np.degrees(np.linalg.norm(pin.log3(error.rotation))) <= 5.0 + 1e-9
-        assert np.linalg.norm(believed.translation - world_M_object.translation) <= 0.02 + 1e-12
-    a = perturb_pose(world_M_object, 5.0, 0.02, np.random.default_rng(7))
-    b = perturb_pose(world_M_object, 5.0, 0.02, np.random.default_rng(7))
-    assert a.isApprox(b)
-    exact = perturb_pose(world_M_object, 0.0, 0.0, np.random.default_rng(1))
-    assert exact.isApprox(world_M_object)
+        world_M_believed = perturb_pose(world_M_object, 5.0, 0.02, np.random.default_rng(seed))
+        object_M_believed = world_M_object.inverse() * world_M_believed
+        assert np.degrees(np.linalg.norm(pin.log3(object_M_believed.rotation))) <= 5.0 + 1e-9
+        assert np.linalg.norm(world_M_believed.translation - world_M_object.translation) \
+            <= 0.02 + 1e-12
+    world_M_a = perturb_pose(world_M_object, 5.0, 0.02, np.random.default_rng(7))
+    world_M_b = perturb_pose(world_M_object, 5.0, 0.02, np.random.default_rng(7))
+    assert world_M_a.isApprox(world_M_b)
+    world_M_exact = perturb_pose(world_M_object, 0.0, 0.0, np.random.default_rng(1))
+    assert world_M_exact.isApprox(world_M_object)
 
 
 # --- success.lift ----------------------------------------------------------------------------

@@ -136,8 +136,8 @@ def rotate_about_approach(plan: PhysicalInteractionTask, angle_deg: float
     Rz = pin.utils.rotate('z', math.radians(angle_deg))
 
     def turned(frame: Frame) -> Frame:
-        M = frame.to_se3()
-        return _frame(pin.SE3(M.rotation @ Rz, M.translation))
+        oMf = frame.to_se3()                       # a frame of the plan, in O
+        return _frame(pin.SE3(oMf.rotation @ Rz, oMf.translation))
 
     changes = {'grasp_frame': turned(plan.grasp_frame),
                'pregrasp_frame': turned(plan.pregrasp_frame),
@@ -152,9 +152,9 @@ def rotate_about_approach(plan: PhysicalInteractionTask, angle_deg: float
     return replace(plan, **changes)
 
 
-def _frame(M: pin.SE3) -> Frame:
-    return Frame([float(v) + 0.0 for v in M.translation],
-                 [[float(v) + 0.0 for v in row] for row in M.rotation])
+def _frame(iMj: pin.SE3) -> Frame:
+    return Frame([float(v) + 0.0 for v in iMj.translation],
+                 [[float(v) + 0.0 for v in row] for row in iMj.rotation])
 
 
 def dof_part(model: ObjectModel, plan: PhysicalInteractionTask) -> str | None:

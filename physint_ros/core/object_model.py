@@ -52,9 +52,9 @@ class Joint:
     def motion(self, q: float) -> pin.SE3:
         """partAtZero M partAtQ: the displacement of the part frame at joint value q."""
         if self.type == 'revolute':
-            p = pin.SE3(np.eye(3), self.origin)
-            rot = pin.SE3(pin.exp3(self.axis * q), np.zeros(3))
-            return p * rot * p.inverse()
+            part_M_pivot = pin.SE3(np.eye(3), self.origin)     # a frame on the axis
+            pivot_M_turned = pin.SE3(pin.exp3(self.axis * q), np.zeros(3))
+            return part_M_pivot * pivot_M_turned * part_M_pivot.inverse()
         if self.type == 'prismatic':
             return pin.SE3(np.eye(3), self.axis * q)
         return pin.SE3.Identity()
@@ -192,13 +192,13 @@ class ObjectModel:
     def object_M_part_at(self, name: str, q: Mapping[str, float]) -> pin.SE3:
         """Pose of a part in O's zero-configuration frame with joint values `q` by part name
         (missing joints at zero). A root joint moves the whole object, O included."""
-        M = pin.SE3.Identity()
+        o_M_p = pin.SE3.Identity()
         for p in reversed(self.ancestors(name)):
             step = pin.SE3.Identity() if p.parent is None else p.parent_M_part
             if p.joint is not None:
                 step = step * p.joint.motion(float(q.get(p.name, 0.0)))
-            M = M * step
-        return M
+            o_M_p = o_M_p * step
+        return o_M_p
 
     def with_world_pose(self, world_M_base: pin.SE3) -> 'ObjectModel':
         """The same model placed elsewhere in the world (scenario override)."""
@@ -227,9 +227,9 @@ class ObjectModel:
         return out
 
 
-def _pose_dict(M: pin.SE3) -> dict:
-    return {'xyz': [float(v) for v in M.translation],
-            'rpy': [float(v) for v in pin.rpy.matrixToRpy(M.rotation)]}
+def _pose_dict(iMj: pin.SE3) -> dict:
+    return {'xyz': [float(v) for v in iMj.translation],
+            'rpy': [float(v) for v in pin.rpy.matrixToRpy(iMj.rotation)]}
 
 
 # --- loading and validation ----------------------------------------------------------------

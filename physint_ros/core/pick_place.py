@@ -70,9 +70,9 @@ def is_pick_place(request: TaskRequest) -> bool:
                                               request.goal is not None)
 
 
-def _frame(M: pin.SE3) -> Frame:
+def _frame(iMj: pin.SE3) -> Frame:
     """Frame without -0.0 (DESIGN.md: clean output frames)."""
-    f = Frame.from_se3(M)
+    f = Frame.from_se3(iMj)
     return Frame([v + 0.0 for v in f.xyz], [[v + 0.0 for v in row] for row in f.R])
 
 

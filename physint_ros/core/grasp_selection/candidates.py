@@ -83,10 +83,11 @@ def _box_shape(size: np.ndarray) -> coal.Box:
     return coal.Box(*map(float, size))
 
 
-def _distance(shape_a, M_a: pin.SE3, shape_b, M_b: pin.SE3) -> float:
+def _distance(shape_a, ref_M_a: pin.SE3, shape_b, ref_M_b: pin.SE3) -> float:
+    """Distance (m) between two shapes placed in one common frame `ref`."""
     req, res = coal.DistanceRequest(), coal.DistanceResult()
-    return float(coal.distance(shape_a, coal.Transform3s(M_a.rotation, M_a.translation),
-                               shape_b, coal.Transform3s(M_b.rotation, M_b.translation),
+    return float(coal.distance(shape_a, coal.Transform3s(ref_M_a.rotation, ref_M_a.translation),
+                               shape_b, coal.Transform3s(ref_M_b.rotation, ref_M_b.translation),
                                req, res))
 
 
@@ -231,10 +232,11 @@ class BoxGraspGenerator:
         return out
 
 
-def _box_corners(size: np.ndarray, M: pin.SE3) -> np.ndarray:
+def _box_corners(size: np.ndarray, ref_M_box: pin.SE3) -> np.ndarray:
+    """The 8 corners (rows, m) of a box of full extents `size`, in the frame `ref`."""
     half = np.asarray(size, dtype=float) / 2
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-    return (M.rotation @ (signs * half).T).T + M.translation
+    return (ref_M_box.rotation @ (signs * half).T).T + ref_M_box.translation
 
 
 def top_candidate(candidates: Sequence[GraspCandidate]) -> GraspCandidate:

@@ -240,13 +240,13 @@ class GraspSelector:
         base_M_world = world_M_base.inverse()
         out = CandidateResult(cand, 'ok')
         ends = {}
-        targets = {'pick': base_M_world * world_M_object * oMe,
-                   'place': base_M_world * world_M_goal * oMe}
+        base_M_e_at = {'pick': base_M_world * world_M_object * oMe,
+                       'place': base_M_world * world_M_goal * oMe}
         # Premature exits first (004 Fig. 3): a pick or place pose where the hand, the wrist
         # or the object itself is within its safety radius needs no IK at all.
         for which in ('pick', 'place'):
             t = time.perf_counter()
-            clear = scene.flange_pose_clear(targets[which], which)
+            clear = scene.flange_pose_clear(base_M_e_at[which], which)
             setattr(out, f'time_{which}_s', time.perf_counter() - t)
             if not clear:
                 out.status = f'ik_failed_{which}'
@@ -255,7 +255,7 @@ class GraspSelector:
                 return out
         for which in ('pick', 'place'):
             t = time.perf_counter()
-            base_M_e = targets[which]
+            base_M_e = base_M_e_at[which]
             first = _posture_seeds(base_M_e)
             seeds = first + ik_seeds(self.kin, rng, cfg.comfort.ik_attempts - 1)[1:]
             alternatives = []
@@ -370,9 +370,9 @@ class GraspSelector:
         world_M_e = base_M_world.inverse() * base_M_e
         steps = max(1, int(np.ceil(retreat.distance_m / cfg.lift_step_m)))
         for k in range(1, steps + 1):
-            up = pin.SE3(np.eye(3), retreat.world_offset(k / steps))
-            target = base_M_world * up * world_M_e
-            q_next = self.ik.project(path[-1], target)
+            world_M_lifted = pin.SE3(np.eye(3), retreat.world_offset(k / steps))
+            base_M_e_lifted = base_M_world * world_M_lifted * world_M_e
+            q_next = self.ik.project(path[-1], base_M_e_lifted)
             if q_next is None:
                 return None
             check = 'free' if k == steps else mode
