@@ -6,7 +6,7 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from physint_msgs_py.records import PhysicalInteractionTask, TaskRequest
+from physint_msgs_py.records import Frame, PhysicalInteractionTask, TaskRequest
 from physint_ros.core.scenario import (load_scenario, perturb_pose, scenario_from_dict,
                                        ScenarioError)
 
@@ -78,8 +78,7 @@ def test_object_path_relative_to_the_scenario_file(tmp_path, config_dir):
 
 
 def test_hand_written_task_and_object_task():
-    from physint_ros.core.se3 import frame_to_dict
-    eye = frame_to_dict(pin.SE3.Identity())
+    eye = Frame.from_se3(pin.SE3.Identity()).to_dict()
     task = {'object': 'office_door', 'part': 'handle', 'class': 'door_handle',
             'action': 'turn', 'preshape': 'hook_power', 'hand': 'barrett',
             'hand_posture': 'hook_power', 'hand_joint_targets': {}, 'hand_frame': eye,
@@ -167,15 +166,16 @@ def test_every_shipped_scenario_loads(config_dir):
 def test_perturb_pose_respects_its_bounds_and_seed():
     world_M_object = pin.SE3(pin.rpy.rpyToMatrix(0.1, -0.2, 0.3), np.array([0.7, 0.2, 1.0]))
     for seed in range(50):
-        believed = perturb_pose(world_M_object, 5.0, 0.02, np.random.default_rng(seed))
-        error = world_M_object.inverse() * believed
-        assert np.degrees(np.linalg.norm(pin.log3(error.rotation))) <= 5.0 + 1e-9
-        assert np.linalg.norm(believed.translation - world_M_object.translation) <= 0.02 + 1e-12
-    a = perturb_pose(world_M_object, 5.0, 0.02, np.random.default_rng(7))
-    b = perturb_pose(world_M_object, 5.0, 0.02, np.random.default_rng(7))
-    assert a.isApprox(b)
-    exact = perturb_pose(world_M_object, 0.0, 0.0, np.random.default_rng(1))
-    assert exact.isApprox(world_M_object)
+        world_M_believed = perturb_pose(world_M_object, 5.0, 0.02, np.random.default_rng(seed))
+        object_M_believed = world_M_object.inverse() * world_M_believed
+        assert np.degrees(np.linalg.norm(pin.log3(object_M_believed.rotation))) <= 5.0 + 1e-9
+        assert np.linalg.norm(world_M_believed.translation - world_M_object.translation) \
+            <= 0.02 + 1e-12
+    world_M_a = perturb_pose(world_M_object, 5.0, 0.02, np.random.default_rng(7))
+    world_M_b = perturb_pose(world_M_object, 5.0, 0.02, np.random.default_rng(7))
+    assert world_M_a.isApprox(world_M_b)
+    world_M_exact = perturb_pose(world_M_object, 0.0, 0.0, np.random.default_rng(1))
+    assert world_M_exact.isApprox(world_M_object)
 
 
 # --- success.lift ----------------------------------------------------------------------------
