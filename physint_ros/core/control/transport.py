@@ -75,7 +75,11 @@ class TransportController:
         'final_tol_m': 0.002, 'final_tol_deg': 1.0,
         'final_settle_s': 0.3,          # hold at the place pose before releasing
         'lower_zone_m': 0.06,           # waypoints this close to the place pose: descent
-        'place_force_N': 6.0,           # support felt during the descent (force change, N)
+        # support felt during the descent (force change, N). 4 N: on the 30 Hz compensated
+        # wrench the nodes and the lockstep loop share, the 0.12 kg block settling on the
+        # table peaks at 4-5.3 N (measured); 6 N (set on a 60 Hz signal) was never reached
+        # and the hand hunted 3-5 mm above the place pose until the transport timeout.
+        'place_force_N': 4.0,
         'contact_persist_s': 0.02,      # an unexpected contact must last this long
         'release_s': 1.0, 'retreat_m': 0.08,
         'char_length_m': 0.1,           # rotation -> length in the feed-forward (m/rad)
