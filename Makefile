@@ -21,8 +21,12 @@ demo: venv
 test: venv
 	$(BIN)/python -m pytest -q test
 
+# docs/benchmarks.md: every scenario, 100 trials per scenario x sensor set at +-5 deg / +-2 cm
+# and at +-10 deg / +-4 cm, 2 jobs (hours on 2 cores).
 bench: venv
-	$(BIN)/python bench/plan_bench.py
+	$(BIN)/python bench/make_benchmarks_md.py --out docs/benchmarks.md \
+		--bounds 5:0.02 --bounds 10:0.04 -- --all --trials 100 --jobs 2 --seed 0 \
+		--sensor-sets ft,ft_tactile
 
 clean:
 	rm -rf $(VENV) build install log *.egg-info

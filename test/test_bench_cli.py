@@ -60,6 +60,7 @@ def test_trial_seeds_are_per_trial_not_sequential_and_shared_by_sensor_sets():
     assert bench.trial_seed(7, 'config/scenarios/door_open.yaml', 0) == one[0].seed
     seeds = {bench.trial_seed(s, n, i) for s in (0, 1) for n in ('a', 'b') for i in range(50)}
     assert len(seeds) == 200
+    assert all(0 <= s < 2 ** 31 for s in seeds)   # the emulator node's int32 parameter
     assert all((t.max_rotation_deg, t.max_translation_m) == (5.0, 0.02) for t in two)
 
 

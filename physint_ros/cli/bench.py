@@ -112,9 +112,10 @@ def scenario_name(scenario: str) -> str:
 
 def trial_seed(seed: int, scenario: str, index: int) -> int:
     """Seed of trial `index` of `scenario`: a function of (seed, name, index) alone, so a
-    trial's draw does not depend on which other scenarios or trials are in the bench."""
+    trial's draw does not depend on which other scenarios or trials are in the bench.
+    31 bits: the emulator node's `seed` parameter is a signed 32-bit integer."""
     entropy = [seed, zlib.crc32(scenario_name(scenario).encode()), index]
-    return int(np.random.SeedSequence(entropy).generate_state(1, np.uint32)[0])
+    return int(np.random.SeedSequence(entropy).generate_state(1, np.uint32)[0]) >> 1
 
 
 def make_trials(scenarios: Sequence[str], sensor_sets: Sequence[str], trials: int,

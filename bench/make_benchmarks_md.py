@@ -1,0 +1,192 @@
+"""Regenerate docs/benchmarks.md: physint-bench once per error-bound setting, then one page
+with the tables, the figures and what produced them (command, trials, seed, date, machine,
+git commit).
+
+    .venv/bin/python bench/make_benchmarks_md.py [--out docs/benchmarks.md] \
+        [--bounds 5:0.02 --bounds 10:0.04] [--note TEXT] -- PHYSINT-BENCH ARGS...
+
+Everything after `--` goes to physint-bench unchanged (scenarios or --all, --trials,
+--seed, --jobs, --sensor-sets, --transport, ...); this script adds the bounds, --json and
+--plots. A separate script rather than a `physint-bench --markdown` option because the page
+joins several bench runs (one per bound setting) and records the machine and the commit,
+which a measuring tool has no business collecting; physint-bench's --json is the interface.
+Figures and per-trial JSON go to <out without .md>/<bounds>/ (docs/benchmarks/5deg_2cm/).
+"""
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import os
+from pathlib import Path
+import platform
+import shlex
+import subprocess
+import sys
+import time
+
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
+
+from physint_ros.cli.bench import format_table  # noqa: E402
+
+
+def parse_bounds(text: str) -> tuple[float, float]:
+    """`DEG:M` -> (max rotation deg, max translation m)."""
+    try:
+        deg, m = (float(v) for v in text.split(':'))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'bounds are DEG:M (e.g. 5:0.02), got {text!r}')
+    return deg, m
+
+
+def bounds_tag(deg: float, m: float) -> str:
+    return f'{deg:g}deg_{100 * m:g}cm'
+
+
+def bounds_label(deg: float, m: float) -> str:
+    return f'±{deg:g}° / ±{100 * m:g} cm'
+
+
+def cpu_model() -> str:
+    try:
+        for line in Path('/proc/cpuinfo').read_text().splitlines():
+            if line.startswith('model name'):
+                return line.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def machine() -> dict:
+    import mujoco
+    import numpy
+    return {'cpu': cpu_model(), 'cores': os.cpu_count(), 'os': platform.platform(),
+            'python': platform.python_version(), 'mujoco': mujoco.__version__,
+            'numpy': numpy.__version__}
+
+
+def git_commit() -> str:
+    """HEAD, marked when the tree has uncommitted changes (the page would not reproduce)."""
+    def git(*args):
+        return subprocess.run(['git', *args], cwd=REPO, capture_output=True, text=True,
+                              check=True).stdout.strip()
+    try:
+        head = git('rev-parse', 'HEAD')
+        dirty = git('status', '--porcelain', '--untracked-files=no')
+    except (OSError, subprocess.CalledProcessError):
+        return 'unknown (not a git checkout)'
+    return head + (' + uncommitted changes' if dirty else '')
+
+
+def run_bench(bench_args: list[str], deg: float, m: float, out_dir: Path) -> dict:
+    """One physint-bench run; returns its JSON report plus the command and wall time.
+    Exit 1 (a cell below --min-success) still makes a page; 2 is an error."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    args = [*bench_args, '--max-rotation-deg', f'{deg:g}', '--max-translation-m', f'{m:g}',
+            '--json', str(out_dir / 'trials.json'), '--plots', str(out_dir)]
+    env = {**os.environ, 'PYTHONPATH': os.pathsep.join(
+        [str(REPO)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p])}
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, '-m', 'physint_ros.cli.bench', *args], cwd=REPO,
+                          env=env)
+    if proc.returncode not in (0, 1):
+        raise SystemExit(f'physint-bench exited {proc.returncode}: {shlex.join(args)}')
+    report = json.loads((out_dir / 'trials.json').read_text())
+    report.pop('trial_results')
+    return {**report, 'command': 'physint-bench ' + shlex.join(args),
+            'wall_min': (time.perf_counter() - t0) / 60}
+
+
+def _python() -> str:
+    exe = Path(sys.executable)
+    return os.path.relpath(exe, REPO) if exe.is_relative_to(REPO) else str(exe)
+
+
+def _rel(path: str, page: Path) -> str:
+    return os.path.relpath(Path(path).resolve(), page.resolve().parent)
+
+
+def comparison_table(runs: list[tuple[tuple[float, float], dict]]) -> list[str]:
+    """Success rate (Wilson 95 %) per scenario x sensor set, one column per bound setting."""
+    head = ['scenario', 'sensors'] + [bounds_label(*b) for b, _ in runs]
+    keys = list(dict.fromkeys((r['scenario'], r['sensor_set'])
+                              for _, rep in runs for r in rep['table']))
+    lines = ['| ' + ' | '.join(head) + ' |', '|---|---|' + '---:|' * len(runs)]
+    for key in keys:
+        cells = list(key)
+        for _, rep in runs:
+            row = next((r for r in rep['table'] if (r['scenario'], r['sensor_set']) == key),
+                       None)
+            cells.append('-' if row is None else
+                         f'{row["successes"]}/{row["trials"]} ({100 * row["ci95"][0]:.0f}-'
+                         f'{100 * row["ci95"][1]:.0f}%)')
+        lines.append('| ' + ' | '.join(cells) + ' |')
+    return lines
+
+
+def run_section(bounds: tuple[float, float], rep: dict, page: Path) -> list[str]:
+    lines = [f'## {bounds_label(*bounds)}', '',
+             f'`{rep["command"]}` ({rep["trials"]} trials, {rep["wall_min"]:.1f} min wall '
+             f'with {rep["jobs"]} job(s){", Ray" if rep.get("cluster") else ""})', '',
+             format_table(rep['table'], markdown=True), '']
+    if rep['failures']:
+        lines += ['Failure reasons (all cells): ' + ', '.join(
+            f'{k} ×{v}' for k, v in rep['failures'].items()) + '.', '']
+    plots = rep.get('plots') or []
+    for p in plots:
+        name = Path(p).stem
+        caption = 'success rate' if name == 'success_rates' else \
+            name.removeprefix('force_') + ': force profile of trial 0'
+        lines.append(f'![{caption}]({_rel(p, page)})')
+    return lines + ['']
+
+
+def render(runs: list[tuple[tuple[float, float], dict]], page: Path, argv: list[str],
+           note: str | None, info: dict, commit: str) -> str:
+    first = runs[0][1]
+    lines = ['# Benchmarks', '']
+    if note:
+        lines += [f'> **{note}**', '']
+    lines += [
+        'Generated by `bench/make_benchmarks_md.py`; `make bench` regenerates this page '
+        '(do not edit it by hand).', '',
+        f'- command: `{shlex.join([_python(), "bench/make_benchmarks_md.py", *argv])}`',
+        f'- trials: {first["trials_per_cell"]} per scenario x sensor set and bound setting, '
+        f'transport `{first["transport"]}`, seed {first["seed"]}; trial i of a scenario has '
+        'seed SeedSequence((seed, crc32(name), i)), every sensor set runs the same seeds, '
+        'the runner draws the pose error within the bounds (rotation uniform in ±bound '
+        'about a random axis, translation uniform in [0, bound] in a random direction)',
+        f'- date: {dt.datetime.now(dt.timezone.utc):%Y-%m-%d %H:%M} UTC',
+        f'- machine: {info["cpu"]}, {info["cores"]} cores, {info["os"]}, Python '
+        f'{info["python"]}, MuJoCo {info["mujoco"]}, numpy {info["numpy"]}',
+        f'- git commit: {commit}', '',
+        'Columns: successes / trials; rate; 95 % Wilson score interval; median duration '
+        '(simulated s, all trials); median and max over trials of the peak force along the '
+        'task direction (free axis) and across it (constrained axes).', '',
+        '## Success rate by bound setting', '', *comparison_table(runs), '']
+    for bounds, rep in runs:
+        lines += run_section(bounds, rep, page)
+    return '\n'.join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    split = argv.index('--') if '--' in argv else len(argv)
+    own, bench_args = argv[:split], argv[split + 1:]
+    p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    p.add_argument('--out', type=Path, default=REPO / 'docs' / 'benchmarks.md')
+    p.add_argument('--bounds', type=parse_bounds, action='append', default=None,
+                   metavar='DEG:M', help='error bounds, repeatable (default 5:0.02, 10:0.04)')
+    p.add_argument('--note', default=None, help='a line quoted at the top (e.g. SMOKE RUN)')
+    args = p.parse_args(own)
+    bounds = args.bounds or [(5.0, 0.02), (10.0, 0.04)]
+    figures = args.out.with_suffix('')
+    runs = [(b, run_bench(bench_args, *b, figures / bounds_tag(*b))) for b in bounds]
+    args.out.write_text(render(runs, args.out, argv, args.note, machine(), git_commit()))
+    print(f'wrote {args.out}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
