@@ -28,7 +28,7 @@ import time
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from physint_ros.cli.bench import format_table  # noqa: E402
+from physint_ros.cli.bench import format_paired, format_table  # noqa: E402
 
 
 def parse_bounds(text: str) -> tuple[float, float]:
@@ -82,9 +82,10 @@ def git_commit() -> str:
 def run_bench(bench_args: list[str], deg: float, m: float, out_dir: Path) -> dict:
     """One physint-bench run; returns its JSON report plus the command and wall time.
     Exit 1 (a cell below --min-success) still makes a page; 2 is an error."""
+    out_dir = out_dir.resolve()   # physint-bench runs in the repository
     out_dir.mkdir(parents=True, exist_ok=True)
     args = [*bench_args, '--max-rotation-deg', f'{deg:g}', '--max-translation-m', f'{m:g}',
-            '--json', str(out_dir / 'trials.json'), '--plots', str(out_dir)]
+            '--json', _shown(out_dir / 'trials.json'), '--plots', _shown(out_dir)]
     env = {**os.environ, 'PYTHONPATH': os.pathsep.join(
         [str(REPO)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p])}
     t0 = time.perf_counter()
@@ -98,9 +99,14 @@ def run_bench(bench_args: list[str], deg: float, m: float, out_dir: Path) -> dic
             'wall_min': (time.perf_counter() - t0) / 60}
 
 
+def _shown(path: Path) -> str:
+    """A path as the page shows it: relative to the repository when inside it."""
+    path = Path(path).absolute()
+    return str(path.relative_to(REPO)) if path.is_relative_to(REPO) else str(path)
+
+
 def _python() -> str:
-    exe = Path(sys.executable)
-    return os.path.relpath(exe, REPO) if exe.is_relative_to(REPO) else str(exe)
+    return _shown(Path(sys.executable))
 
 
 def _rel(path: str, page: Path) -> str:
@@ -130,9 +136,16 @@ def run_section(bounds: tuple[float, float], rep: dict, page: Path) -> list[str]
              f'`{rep["command"]}` ({rep["trials"]} trials, {rep["wall_min"]:.1f} min wall '
              f'with {rep["jobs"]} job(s){", Ray" if rep.get("cluster") else ""})', '',
              format_table(rep['table'], markdown=True), '']
-    if rep['failures']:
-        lines += ['Failure reasons (all cells): ' + ', '.join(
-            f'{k} ×{v}' for k, v in rep['failures'].items()) + '.', '']
+    if rep.get('paired'):
+        lines += ['Paired by trial seed (the same pose error with either sensor set); '
+                  'McNemar: exact two-sided test on the discordant pairs.', '',
+                  format_paired(rep['paired'], markdown=True), '']
+    failed = [r for r in rep['table'] if r['failures']]
+    if failed:
+        lines += ['Failure reasons:', '']
+        lines += [f'- {r["scenario"]} / {r["sensor_set"]}: ' + ', '.join(
+            f'{k} ×{v}' for k, v in r['failures'].items()) for r in failed]
+        lines.append('')
     plots = rep.get('plots') or []
     for p in plots:
         name = Path(p).stem

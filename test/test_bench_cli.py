@@ -47,6 +47,24 @@ def test_wilson_interval_edge_cases():
         bench.wilson_interval(11, 10)
 
 
+def test_mcnemar_exact_matches_hand_computed_values():
+    assert bench.mcnemar_exact(0, 0) == 1.0
+    assert bench.mcnemar_exact(0, 5) == pytest.approx(2 / 32)               # 2 * 0.5^5
+    assert bench.mcnemar_exact(9, 1) == pytest.approx(2 * (1 + 10) / 1024)  # 2 P(X <= 1)
+    assert bench.mcnemar_exact(3, 3) == 1.0
+
+
+def test_paired_counts_by_trial_seed():
+    outs = {(0, 'ft'): True, (0, 'ft_tactile'): True, (1, 'ft'): False,
+            (1, 'ft_tactile'): True, (2, 'ft'): False, (2, 'ft_tactile'): False,
+            (3, 'ft'): False, (3, 'ft_tactile'): True}
+    results = [_result('door_open', s, i, ok, {}) for (i, s), ok in outs.items()]
+    results.append(_result('button_push', 'ft', 0, True, {}))      # no partner: no row
+    assert bench.paired(results) == [{
+        'scenario': 'door_open', 'pairs': 4, 'both': 1, 'neither': 1, 'only_ft': 0,
+        'only_ft_tactile': 2, 'mcnemar_p': 0.5}]
+
+
 # --- trials and seeds -------------------------------------------------------------------------
 def test_trial_seeds_are_per_trial_not_sequential_and_shared_by_sensor_sets():
     one = bench.make_trials(['door_open'], ['ft', 'ft_tactile'], 3, 5.0, 0.02, seed=7)

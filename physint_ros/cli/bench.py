@@ -19,7 +19,8 @@ put back into trial order, so one seed gives one table however the trials ran.
 
 The table gives, by scenario x sensor set, successes/trials with the 95 % Wilson score
 interval, the median simulated duration (all trials) and the median / max peak force along
-the task direction (free axis) and across it (constrained axes). The last line printed is
+the task direction (free axis) and across it (constrained axes); a second table pairs the
+sensor sets trial by trial (exact McNemar test on the discordant pairs). The last line is
 one JSON object of the figures. Exit status 0; 1 when a cell's success rate is below
 --min-success; 2 on bad arguments or an unknown scenario.
 """
@@ -407,6 +408,55 @@ def failures(results: Sequence[TrialResult]) -> dict[str, int]:
     return dict(Counter(r.failure_reason for r in results if not r.success).most_common())
 
 
+def mcnemar_exact(b: int, c: int) -> float:
+    """Two-sided exact McNemar p-value of b vs c discordant pairs (a binomial test at 1/2):
+    the paired test for two sensor sets run on the same seeds; concordant pairs carry no
+    information about the difference."""
+    n = b + c
+    if n == 0:
+        return 1.0
+    tail = sum(math.comb(n, i) for i in range(min(b, c) + 1)) / 2 ** n
+    return min(1.0, 2 * tail)
+
+
+def paired(results: Sequence[TrialResult]) -> list[dict]:
+    """Per scenario, the trials run with both sensor sets on one seed: how many succeeded
+    with both, with neither, with only one; and the exact McNemar p of the difference."""
+    a, b = SENSOR_SETS
+    outcome: dict[str, dict[int, dict[str, bool]]] = {}
+    for r in results:
+        by_index = outcome.setdefault(scenario_name(r.trial.scenario), {})
+        by_index.setdefault(r.trial.index, {})[r.trial.sensor_set] = r.success
+    rows = []
+    for scenario, by_index in outcome.items():
+        pairs = [(o[a], o[b]) for o in by_index.values() if a in o and b in o]
+        if not pairs:
+            continue
+        only_a = sum(x and not y for x, y in pairs)
+        only_b = sum(y and not x for x, y in pairs)
+        rows.append({'scenario': scenario, 'pairs': len(pairs),
+                     'both': sum(x and y for x, y in pairs),
+                     'neither': sum(not x and not y for x, y in pairs),
+                     'only_ft': only_a, 'only_ft_tactile': only_b,
+                     'mcnemar_p': mcnemar_exact(only_a, only_b)})
+    return rows
+
+
+def format_paired(rows: Sequence[dict], markdown: bool = False) -> str:
+    """The paired comparison ft vs ft_tactile, as text or a markdown table."""
+    head = ('scenario', 'pairs', 'both ok', 'neither', 'only ft', 'only ft_tactile',
+            'McNemar p')
+    body = [[r['scenario'], str(r['pairs']), str(r['both']), str(r['neither']),
+             str(r['only_ft']), str(r['only_ft_tactile']), f'{r["mcnemar_p"]:.3g}']
+            for r in rows]
+    if markdown:
+        return '\n'.join(['| ' + ' | '.join(head) + ' |', '|---|' + '---:|' * (len(head) - 1)]
+                         + ['| ' + ' | '.join(c) + ' |' for c in body])
+    widths = [max(len(x) for x in col) for col in zip(head, *body)]
+    fmt = '  '.join(f'{{:<{w}}}' if i == 0 else f'{{:>{w}}}' for i, w in enumerate(widths))
+    return '\n'.join([fmt.format(*head)] + [fmt.format(*c) for c in body])
+
+
 def _num(v: float | None, fmt: str = '.1f') -> str:
     return '-' if v is None else format(v, fmt)
 
@@ -542,7 +592,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--max-translation-m', type=float, default=0.02,
                    help='bound of the believed-pose translation error (m)')
     p.add_argument('--seed', type=int, default=0, help='bench seed (>= 0)')
-    p.add_argument('--jobs', type=int, default=1, help='trials run at once')
+    p.add_argument('--jobs', type=int, default=1,
+                   help='trials run at once (worker processes, or Ray tasks in flight)')
     p.add_argument('--cluster', choices=('ray',), default=None,
                    help='run trials as Ray tasks (local Ray with --jobs CPUs unless '
                    '--ray-address)')
@@ -598,7 +649,7 @@ def _report(args, argv, results: list[TrialResult], rows: list[dict], wall: floa
             'success_rate': ok / len(results), 'wall_s': round(wall, 2),
             'max_rotation_deg': args.max_rotation_deg,
             'max_translation_m': args.max_translation_m,
-            'table': rows, 'failures': failures(results)}
+            'table': rows, 'paired': paired(results), 'failures': failures(results)}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -617,6 +668,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     rows = tabulate(results)
     report = _report(args, argv, results, rows, time.perf_counter() - t0)
     print(format_table(rows))
+    if report['paired']:
+        print(format_paired(report['paired']))
     if report['failures']:
         print('failures: ' + ', '.join(f'{k} x{v}' for k, v in report['failures'].items()))
     if args.plots:
