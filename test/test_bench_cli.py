@@ -5,9 +5,8 @@ serial against --jobs 2 end to end."""
 import json
 import subprocess
 
-import pytest
-
 from physint_ros.cli import bench
+import pytest
 
 WALL_CLOCK_KEYS = {'wall_time_s', 'elapsed_ms', 'wall_s'}
 

@@ -292,7 +292,7 @@ def _ray(trials, transport, jobs, domain_base, address):
     import ray
     started = not ray.is_initialized()
     if started and address:
-        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+        ray.init(address=address, log_to_driver=False)
     elif started:
         _export_package_path()
         ray.init(num_cpus=jobs, include_dashboard=False, log_to_driver=False)
