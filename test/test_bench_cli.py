@@ -185,14 +185,13 @@ def _result(scenario, sensors, index, ok, out):
     return bench.to_result(trial, 'button push', {'success': ok, **out}, 1.0)
 
 
-def test_table_rows_columns_and_force_key_fallbacks():
+def test_table_rows_and_columns():
     results = [
         _result('button_push', 'ft', 0, True, {'duration_s': 8.0, 'peak_force_free_N': 5.0,
                                                'peak_force_constrained_N': 1.0}),
-        # today's lockstep keys: read as free / constrained
         _result('button_push', 'ft', 1, False, {'duration_s': 10.0,
-                                                'peak_force_along_task_N': 7.0,
-                                                'peak_force_lateral_N': 3.0,
+                                                'peak_force_free_N': 7.0,
+                                                'peak_force_constrained_N': 3.0,
                                                 'reason': 'timeout (40 s)'}),
         _result('button_push', 'ft', 2, True, {'duration_s': 9.0, 'peak_force_free_N': 6.0,
                                                'peak_force_constrained_N': 2.0}),

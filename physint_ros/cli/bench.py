@@ -30,7 +30,6 @@ import argparse
 from collections import Counter
 import concurrent.futures as cf
 from dataclasses import asdict, dataclass
-import inspect
 import json
 import math
 import multiprocessing
@@ -51,10 +50,11 @@ TRANSPORTS = ('inproc', 'ros', 'synthetic')
 DOMAIN_ID_MAX = 232          # the highest ROS_DOMAIN_ID Fast DDS maps to valid ports
 ROS_TRIAL_TIMEOUT_S = 300.0
 # (new result key, the lockstep key it replaces): read the new one, fall back to the old
-FREE_FORCE_KEYS = ('peak_force_free_N', 'peak_force_along_task_N')
-CONSTRAINED_FORCE_KEYS = ('peak_force_constrained_N', 'peak_force_lateral_N')
-FREE_SERIES_KEYS = ('force_free', 'force_task')
-CONSTRAINED_SERIES_KEYS = ('force_constrained', 'force_lateral')
+# the episode's signals (core.episode), the same keys in-process and through ROS
+FREE_FORCE_KEYS = ('peak_force_free_N',)
+CONSTRAINED_FORCE_KEYS = ('peak_force_constrained_N',)
+FREE_SERIES_KEYS = ('force_free',)
+CONSTRAINED_SERIES_KEYS = ('force_constrained',)
 TABLE_COLUMNS = ('scenario', 'sensors', 'success', 'rate', '95% CI', 'median t [s]',
                  'free F med [N]', 'free F max [N]', 'constr. F med [N]',
                  'constr. F max [N]')
@@ -158,24 +158,12 @@ def scenario_action(scenario: str) -> str:
 
 
 # --- runners: (trial, ROS domain id) -> result dict -------------------------------------------
-def _accepts_exact_error() -> bool:
-    """Whether the lockstep API takes `exact_error` (named, or forwarded through
-    run_named_scenario's **kw to Lockstep): without it, the bounds are the magnitudes."""
-    from physint_ros.sim import lockstep
-    params = inspect.signature(lockstep.run_named_scenario).parameters
-    if 'exact_error' in params:
-        return True
-    forwards = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
-    return forwards and 'exact_error' in inspect.signature(lockstep.Lockstep).parameters
-
-
 def run_inproc(trial: Trial, domain_id: int) -> dict:
     """Lockstep in this process (no ROS: the domain is unused)."""
     from physint_ros.sim.lockstep import run_named_scenario
-    extra = {'exact_error': False} if _accepts_exact_error() else {}
     return run_named_scenario(trial.scenario, rotation_deg=trial.max_rotation_deg,
                               translation_m=trial.max_translation_m, seed=trial.seed,
-                              sensor_set=trial.sensor_set, **extra)
+                              exact_error=False, sensor_set=trial.sensor_set)
 
 
 def run_ros(trial: Trial, domain_id: int, timeout_s: float = ROS_TRIAL_TIMEOUT_S) -> dict:
