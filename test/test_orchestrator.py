@@ -11,8 +11,9 @@ import pytest
 from std_msgs.msg import String
 
 from physint_ros import procs
+from physint_ros.cli.monitor import rate_hz
+from physint_ros.cli.supervisor import node_argv, parse_sets
 from physint_ros.core.episode import Episode
-from physint_ros.cli.run import node_argv, parse_sets, rate_hz
 from physint_ros.core.scenario import (ForceCapCriterion, load_scenario, success_checks,
                                        SuccessCriterion)
 from physint_ros.dds import localhost_env

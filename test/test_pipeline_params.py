@@ -1,7 +1,7 @@
 """One assembly: the controller nodes run the in-process pipeline's parameters.
 
 The grasp_controller and task_controller processes are started exactly as physint-run
-starts them (cli.run.node_argv: the params files, the scenario's sensor set); their
+starts them (cli.supervisor.node_argv: the params files, the scenario's sensor set); their
 parameter servers, read through the standard rcl_interfaces services across processes,
 must hold the values core.pipeline.PipelineParams gives the lockstep loop."""
 from __future__ import annotations
@@ -13,7 +13,7 @@ from rcl_interfaces.msg import ParameterType
 from rcl_interfaces.srv import GetParameters, ListParameters
 
 from physint_ros import procs
-from physint_ros.cli.run import node_argv
+from physint_ros.cli.supervisor import node_argv
 from physint_ros.core.episode import Episode
 from physint_ros.core.pipeline import GROUP_NODE, PipelineParams
 from physint_ros.core.scenario import load_scenario

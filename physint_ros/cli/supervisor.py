@@ -1,0 +1,178 @@
+"""physint-run's supervisor: the five node processes and the graph they form.
+
+- the node command lines (`node_argv`: the params file, the scenario, the episode's draw,
+  the clock; `parse_sets`: the --set overrides);
+- `Supervisor`: starts the nodes (physint_ros.procs, each in its own process group, with
+  the localhost DDS settings of the run's domain), reports a child that died, stops them
+  all (SIGINT, SIGTERM, SIGKILL), turns SIGINT / SIGTERM of the orchestrator into a flag,
+  and waits for the graph to be ready, asking the monitor (cli/monitor.py) what its node
+  sees.
+
+No rclpy import here: the graph queries go through the monitor's node.
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+import signal
+import sys
+import time
+
+from physint_ros import procs
+from physint_ros.core.kinematics import PANDA_READY
+from physint_ros.core.scenario import Scenario
+from physint_ros.dds import localhost_env
+from physint_ros.resources import config_dir
+
+NODES = ('mujoco_emulator', 'object_model_server', 'interaction_planner', 'grasp_controller',
+         'task_controller')
+SIM_CLOCK_HZ = 500.0    # /clock rate on simulation time: one tick per control period
+# Nodes on simulation time. The object server and the planner keep the wall clock: they
+# run no control loop, and a /clock subscription at 500 Hz costs each ~13 % of a core.
+SIM_CLOCK_NODES = ('mujoco_emulator', 'grasp_controller', 'task_controller')
+
+
+def log(text: str) -> None:
+    print(f'[physint-run] {text}', file=sys.stderr, flush=True)
+
+
+# --- node command lines ----------------------------------------------------------------------
+def node_argv(name: str, scenario: Scenario, args, extra: dict[str, list[str]]) -> list[str]:
+    """The command line of one node process."""
+    argv = [sys.executable, '-m', f'physint_ros.nodes.{name}', '--ros-args']
+    params_file = config_dir() / 'params' / f'{name}.yaml'
+    if params_file.is_file():
+        argv += ['--params-file', str(params_file)]
+    params: list[str] = []
+    if not args.wall_clock and name in SIM_CLOCK_NODES:   # the emulator's clock (run.py)
+        params += ['sim_time:=true', f'rate_clock:={SIM_CLOCK_HZ}'] \
+            if name == 'mujoco_emulator' else ['use_sim_time:=true']
+    if name in ('mujoco_emulator', 'object_model_server'):
+        params.append(f'scenario:={scenario.source}')
+    episode = getattr(args, 'episode', None)
+    if name == 'mujoco_emulator' and episode is not None:
+        params.append(f'seed:={episode.seed}')         # the sensor noise, as in lockstep
+    if name == 'mujoco_emulator' and getattr(args, 'rtf', None) is not None:
+        params.append(f'real_time_factor:={float(args.rtf)}')
+    if name == 'object_model_server' and episode is not None:
+        # the episode's draw, made there with the same function (core.episode)
+        params += [f'rotation_error_deg:={episode.rotation_deg!r}',
+                   f'translation_error_m:={episode.translation_m!r}',
+                   f'seed:={episode.seed}', f'exact_error:={str(episode.exact).lower()}']
+    if name == 'grasp_controller':
+        params.append(f'sensor_set:={args.sensor_set or scenario.sensor_set}')
+    if name in ('interaction_planner', 'task_controller', 'grasp_controller'):
+        # the arm paths: pick_place's transport, every plan's approved reach
+        base = [*scenario.robot.base_xyz, *scenario.robot.base_rpy]
+        params.append(f'robot_base:=[{", ".join(repr(float(v)) for v in base)}]')
+    if name == 'interaction_planner':
+        q0 = scenario.robot.joints if scenario.robot.joints is not None else PANDA_READY
+        params.append(f'robot_joints:=[{", ".join(repr(float(v)) for v in q0)}]')
+    params += extra.get(name, [])
+    for param in params:
+        argv += ['-p', param]
+    return argv
+
+
+def parse_sets(sets: list[str]) -> dict[str, list[str]]:
+    """--set NODE:PARAM:=VALUE items as {node: ['PARAM:=VALUE', ...]}; ValueError on a
+    malformed item or an unknown node."""
+    out: dict[str, list[str]] = {}
+    for item in sets:
+        node, sep, rest = item.partition(':')
+        if not sep or node not in NODES or ':=' not in rest:
+            raise ValueError(f'--set: expected NODE:PARAM:=VALUE with NODE one of '
+                             f'{", ".join(NODES)}, got {item!r}')
+        out.setdefault(node, []).append(rest)
+    return out
+
+
+# --- the processes -------------------------------------------------------------------------
+class Supervisor:
+    """The run's child processes and the orchestrator's signals."""
+
+    def __init__(self, scenario: Scenario, args, domain_id: int, log_dir: Path):
+        self.scenario = scenario
+        self.args = args
+        self.domain_id = domain_id
+        self.log_dir = log_dir
+        self.children: list[procs.Child] = []
+        self.interrupted = False
+        self._old_handlers: dict = {}
+
+    # signals: SIGINT / SIGTERM only set `interrupted`; the run then stops in order
+    def catch_signals(self) -> None:
+        self._old_handlers = {s: signal.signal(s, self._on_signal)
+                              for s in (signal.SIGINT, signal.SIGTERM)}
+
+    def restore_signals(self) -> None:
+        for s, handler in self._old_handlers.items():
+            signal.signal(s, handler)
+        self._old_handlers = {}
+
+    def _on_signal(self, signum, _frame) -> None:
+        if not self.interrupted:
+            log(f'{signal.Signals(signum).name}: stopping')
+        self.interrupted = True
+
+    def start(self) -> None:
+        """Start the five nodes (NODES) on the run's domain, logs in `log_dir`."""
+        env = localhost_env(dict(os.environ), self.domain_id)
+        env['PYTHONUNBUFFERED'] = '1'
+        extra = parse_sets(self.args.set)
+        for name in NODES:
+            argv = node_argv(name, self.scenario, self.args, extra)
+            self.children.append(procs.start(name, argv, env, self.log_dir))
+        log(f'started {", ".join(f"{c.name} ({c.pid})" for c in self.children)}; domain '
+            f'{self.domain_id}; logs in {self.log_dir}')
+
+    def dead_child(self) -> procs.Child | None:
+        return next((c for c in self.children if not c.alive()), None)
+
+    def stop(self) -> dict[str, str]:
+        """Stop every child; {name: how it ended}."""
+        return procs.stop_all(self.children)
+
+    def log_tails(self, reason: str) -> None:
+        """The log tail of every child that failed or that the reason names, to stderr."""
+        for child in self.children:
+            if child.returncode not in (0, None) or reason and child.name in reason:
+                log(f'--- {child.name} log tail ---\n{child.log_tail()}')
+
+    # --- the graph ---------------------------------------------------------------------------
+    def graph_missing(self, monitor) -> list[str]:
+        """What the graph still lacks, as seen by the monitor's node: the five nodes, the
+        streams the monitor has received, the planner's and the controllers'
+        subscriptions."""
+        node = monitor.node
+        missing = []
+        names = set(node.get_node_names())
+        missing += [f'node {n}' for n in NODES if n not in names]
+        missing += monitor.streams_missing()
+        if monitor.request_pub.get_subscription_count() < 1:
+            missing.append('planner on task_request')
+        if monitor.spec_pub.get_subscription_count() < 1:
+            missing.append('planner on task_spec')
+        plan_subs = {i.node_name for i in node.get_subscriptions_info_by_topic('/physint/plan')}
+        missing += [f'{n} on plan' for n in ('grasp_controller', 'task_controller')
+                    if n not in plan_subs]
+        return missing
+
+    def wait_graph(self, monitor, timeout: float) -> str | None:
+        """Spin the monitor until the graph is ready: None then, else the reason it is not
+        (interrupted, a child died, `timeout` s passed)."""
+        deadline = time.monotonic() + timeout
+        while True:
+            monitor.spin(0.1)
+            if self.interrupted:
+                return 'interrupted while waiting for the graph'
+            dead = self.dead_child()
+            if dead is not None:
+                return f'{dead.name} exited with status {dead.returncode} during start-up'
+            missing = self.graph_missing(monitor)
+            if not missing:
+                log(f'graph ready after {monitor.now():.1f} s')
+                return None
+            if time.monotonic() > deadline:
+                return (f'graph not ready after {timeout:g} s: missing '
+                        f'{"; ".join(missing)}')
