@@ -59,7 +59,7 @@ def ros(name: str, rot: float, trans: float, seed: int, domain: int) -> dict:
                 'wall_s': round(time.perf_counter() - t0, 1)}
     return {'success': summary.get('success'), 'reason': summary.get('reason'),
             'object_travel': summary.get('object_travel'),
-            'duration_s': summary.get('duration_sim_s'),
+            'duration_s': summary.get('duration_s'),
             'wall_s': round(time.perf_counter() - t0, 1)}
 
 

@@ -55,7 +55,7 @@ def test_door_handle_turn_succeeds_end_to_end(door_run):
     assert summary['object_travel'] >= 0.7                     # handle at its stop
     assert 0.9 * 15.0 <= summary['peak_force_free_N'] <= 1.2 * 15.0
     assert summary['control_rate_hz'] > 100.0
-    assert summary['duration_sim_s'] < 40.0 and elapsed < RUN_DEADLINE_S
+    assert summary['duration_s'] < 40.0 and elapsed < RUN_DEADLINE_S
     assert {'planning', 'reaching', 'grasping', 'interacting'} <= \
         set(summary['phase_durations_s'])
 

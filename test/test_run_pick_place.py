@@ -39,6 +39,6 @@ def test_pick_place_succeeds_end_to_end(tmp_path):
     # and 20.0 N in two measured runs), stays well under the emulator's 80 N safety cap.
     assert summary['emulator']['stopped'] is False, summary['emulator']
     assert summary['peak_force_N'] < 40.0, summary['peak_force_N']
-    assert summary['duration_sim_s'] < 60.0 and elapsed < RUN_DEADLINE_S
+    assert summary['duration_s'] < 60.0 and elapsed < RUN_DEADLINE_S
     assert node_processes(DOMAIN) == []
     assert all(how == 'exit 0' for how in summary['shutdown'].values()), summary['shutdown']
