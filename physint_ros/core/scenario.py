@@ -545,7 +545,7 @@ def success_checks(success: SuccessCriterion, *, task_done: bool,
 class LiftJudge:
     """Judges a `LiftGoal` from ground-truth samples (the emulator's body pose of the object
     and the true hand frame), the same in-process (sim/lockstep.py) and through ROS
-    (cli/run.py, from `sim/objects/<name>/pose`), so the two transports cannot disagree.
+    (cli/monitor.py, from `sim/objects/<name>/pose`), so the two transports cannot disagree.
 
     `observe` every sample; the hold starts at the first sample with `done` (the task
     controller reported done: the lift has ended) and lasts `goal.hold_s`. Over the hold:
