@@ -25,85 +25,59 @@ can be measured downstream (bench/loop_bench.py).
 """
 from __future__ import annotations
 
-from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
-import numpy as np
-from rclpy.node import Node
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import String
 
-from physint_msgs_py.convert import (pose_stamped_msg, se3_from_pose_msg, twist_stamped_msg,
-                                     wrench_from_msg, wrench_stamped_msg)
+from physint_msgs_py.convert import (pose_stamped_msg, se3_from_pose_msg, wrench_from_msg,
+                                     wrench_stamped_msg)
 from physint_msgs_py.records import PhysicalInteractionTask, SENSOR_SETS, TaskStatus
 from physint_ros.core import pipeline
 from physint_ros.core.control.grasp_controller import GraspController, GraspInputs
 from physint_ros.core.estimation.grasp_link import GraspLinkEstimator, GraspLinkInputs
 from physint_ros.core.hands import load_hand
-from physint_ros.core.pipeline import HAND_ESTIMATOR_KEYS
 from physint_ros.core.kinematics import ArmKinematics
 from physint_ros.core.pad_frames import FINGERS, PadFrames
-from physint_ros.nodes.common import (check_startup_parameters, declare, declare_core_params,
-                                      decode_or_log, joint_positions, joint_state_msg, Latest,
-                                      now_s, one_of, positive, posture_msg, QOS_COMMAND,
-                                      QOS_LATCHED, QOS_SENSOR, QOS_STATE, QOS_STATUS,
-                                      robot_base_se3, robot_pose, run_node, stamp_s, string_msg,
-                                      tactile_from_image, topic, validate_parameters)
+from physint_ros.nodes.common import (joint_positions, joint_state_msg, Latest, now_s, one_of,
+                                      positive, QOS_COMMAND, QOS_SENSOR, QOS_STATE,
+                                      QOS_STATUS, robot_base_se3, run_node, stamp_s,
+                                      string_msg, tactile_from_image, topic)
+from physint_ros.nodes.controller_base import ControllerNode, Throttle
 
 NODE_NAME = 'grasp_controller'
-ZERO6 = np.zeros(6)
 
 
-class GraspControllerNode(Node):
+class GraspControllerNode(ControllerNode):
+
+    PIPELINE_FIELDS = ('sensor_set', 'ft_cutoff_hz', 'tare_samples', 'estimate_rate_hz')
 
     def __init__(self):
-        super().__init__(NODE_NAME)
-        declare(self, 'rate_hz', 500.0, 'control rate (Hz)', minimum=1.0, maximum=5000.0)
-        declare(self, 'sensor_set', 'ft_tactile', 'ft (F/T only) or ft_tactile',
-                choices=SENSOR_SETS)
-        declare(self, 'hand', 'barrett', 'hand config (config/hands) used for the F/T '
-                'compensation before a plan names one', read_only=True)
-        declare(self, 'hands_dir', '', 'folder of hand configs (empty: config/hands); the '
-                'same as the planner\'s', read_only=True)
-        declare(self, 'ft_cutoff_hz', 30.0, 'low-pass cutoff of the compensated wrench (Hz)',
-                minimum=0.0)
-        declare(self, 'tare_samples', 50, 'raw samples averaged by a tare', minimum=1,
-                maximum=100000)
-        declare(self, 'tare_on_plan', True, 'tare again when a new plan arrives')
-        declare(self, 'wrench_timeout_s', 0.05, 'a wrench older than this is stale (s)',
-                minimum=0.0)
-        declare(self, 'pose_timeout_s', 0.05, 'an ee pose older than this is stale (s)',
-                minimum=0.0)
-        declare(self, 'tactile_timeout_s', 0.1, 'a tactile image older than this is stale (s)',
-                minimum=0.0)
-        declare(self, 'object_pose_timeout_s', 1.0, 'a believed object pose older than this '
-                'is stale (s)', minimum=0.0)
-        declare(self, 'status_rate_hz', 10.0, 'grasp/status republish rate (Hz); phase '
-                'changes are sent at once', minimum=0.1)
-        declare(self, 'hand_command_rate_hz', 10.0, 'hand/command republish rate (Hz); '
-                'changed targets are sent at once', minimum=0.1)
-        declare(self, 'estimate_rate_hz', 100.0, 'grasp_link and grasp_link/estimate rate '
-                '(Hz, at most rate_hz); the lock of the grasp is sent at once', minimum=0.1)
-        self._grasp_params = declare_core_params(self, 'grasp', GraspController.DEFAULTS,
-                                                 exclude=('use_tactile',))
-        self._estimator_params = declare_core_params(self, 'estimator',
-                                                     GraspLinkEstimator.DEFAULTS,
-                                                     exclude=HAND_ESTIMATOR_KEYS)
-        self._rules = {name: positive for name in ('rate_hz', 'status_rate_hz',
-                                                   'hand_command_rate_hz', 'estimate_rate_hz',
-                                                   'wrench_timeout_s',
-                                                   'pose_timeout_s', 'tactile_timeout_s',
-                                                   'object_pose_timeout_s')}
-        declare(self, 'robot_base', [0.0, 0.0, 0.5, 0.0, 0.0, 0.0],
-                'world pose of the arm base: the reach follows the plan\'s approved joint '
-                'path (reach_path) from it: x y z roll pitch yaw (m, rad)')
-        self._rules['sensor_set'] = one_of(*SENSOR_SETS)
-        self._rules['robot_base'] = robot_pose
-        check_startup_parameters(self, self._rules)
-        self.add_on_set_parameters_callback(
-            lambda params: validate_parameters(self._rules, params))
-        self.add_post_set_parameters_callback(self._after_set)
-        self._p = {name: self.get_parameter(name).value for name in self._rules}
+        super().__init__(
+            NODE_NAME, twist_topic='grasp/twist', status_topic='grasp/status',
+            hand_description='hand config (config/hands) used for the F/T compensation '
+            'before a plan names one',
+            robot_base_description='world pose of the arm base: the reach follows the '
+            'plan\'s approved joint path (reach_path) from it: x y z roll pitch yaw (m, rad)')
+        self.declare('sensor_set', 'ft_tactile', 'ft (F/T only) or ft_tactile',
+                     rule=one_of(*SENSOR_SETS), choices=SENSOR_SETS)
+        self.declare('ft_cutoff_hz', 30.0, 'low-pass cutoff of the compensated wrench (Hz)',
+                     minimum=0.0)
+        self.declare('tare_samples', 50, 'raw samples averaged by a tare', minimum=1,
+                     maximum=100000)
+        self.declare('tare_on_plan', True, 'tare again when a new plan arrives')
+        self.declare('tactile_timeout_s', 0.1, 'a tactile image older than this is stale (s)',
+                     rule=positive, minimum=0.0)
+        self.declare('object_pose_timeout_s', 1.0, 'a believed object pose older than this '
+                     'is stale (s)', rule=positive, minimum=0.0)
+        self.declare('hand_command_rate_hz', 10.0, 'hand/command republish rate (Hz); '
+                     'changed targets are sent at once', rule=positive, minimum=0.1)
+        self.declare('estimate_rate_hz', 100.0, 'grasp_link and grasp_link/estimate rate '
+                     '(Hz, at most rate_hz); the lock of the grasp is sent at once',
+                     rule=positive, minimum=0.1)
+        self.declare_core_group('grasp')        # less use_tactile: from sensor_set
+        self.declare_core_group('estimator')    # less the hand's pad properties
+        self._check_parameters()
 
-        self._hands_dir = self.get_parameter('hands_dir').value or None
         self._kin: ArmKinematics | None = None   # loaded on the first plan with a reach path
         try:
             hand = load_hand(self.get_parameter('hand').value, self._hands_dir)
@@ -113,41 +87,30 @@ class GraspControllerNode(Node):
         self._ft = pipeline.conditioner(hand, self.pipeline_params())
         self._ee_M_sensor = hand.ft_sensor
 
-        # state of the streams (converted values, receipt times on the node clock)
-        self._ee = Latest()
-        self._wrench = Latest()
+        # state of the node's own streams (the ee pose and wrench are ControllerNode's)
         self._joints: dict[str, float] = {}
         self._tactile = {f: Latest() for f in FINGERS}
         self._object = Latest()
         self._task_status: TaskStatus | None = None
         # core objects of the current plan
-        self._plan: PhysicalInteractionTask | None = None
         self._grasp: GraspController | None = None
         self._estimator: GraspLinkEstimator | None = None
         self._grasp_phase = 'idle'
         self._object_sub = None
-        self._last_status = ''
-        self._last_status_t = -1e9
-        self._last_targets: dict[str, float] = {}
-        self._last_targets_t = -1e9
-        self._last_estimate = (-1e9, False)
+        self._targets_rate = Throttle({})
+        self._estimate_rate = Throttle(False)    # keyed by the estimate's `engaged`
         self._task_fingers: dict[str, float] | None = None   # the transport's release
 
-        self._twist_pub = self.create_publisher(TwistStamped, topic('grasp/twist'),
-                                                QOS_COMMAND)
+        self._start_control()   # grasp/twist, arm/posture_reference, grasp/status, plan,
+        #                         ee_pose, the timer
         self._hand_pub = self.create_publisher(JointState, topic('hand/command'), QOS_COMMAND)
-        self._posture_pub = self.create_publisher(JointState, topic('arm/posture_reference'),
-                                                  QOS_COMMAND)
-        self._status_pub = self.create_publisher(String, topic('grasp/status'), QOS_STATUS)
         self._link_pub = self.create_publisher(PoseStamped, topic('grasp_link'), QOS_COMMAND)
         self._estimate_pub = self.create_publisher(String, topic('grasp_link/estimate'),
                                                    QOS_COMMAND)
         self._wrench_pub = self.create_publisher(WrenchStamped, topic('ft/wrench_compensated'),
                                                  QOS_SENSOR)
-        self.create_subscription(String, topic('plan'), self._on_plan, QOS_LATCHED)
         self.create_subscription(WrenchStamped, topic('ft/wrench'), self._on_wrench,
                                  QOS_SENSOR)
-        self.create_subscription(PoseStamped, topic('ee_pose'), self._on_ee_pose, QOS_SENSOR)
         self.create_subscription(JointState, topic('hand/joint_states'), self._on_hand_joints,
                                  QOS_SENSOR)
         for finger in FINGERS:
@@ -158,23 +121,10 @@ class GraspControllerNode(Node):
                                  QOS_STATUS)
         self.create_subscription(JointState, topic('task/hand_targets'),
                                  self._on_task_fingers, QOS_COMMAND)
-        self._timer = self.create_timer(1.0 / self._p['rate_hz'], self._on_timer)
         self.get_logger().info(f'waiting for a plan (rate {self._p["rate_hz"]:g} Hz, '
                                f'sensor set {self.get_parameter("sensor_set").value})')
 
     # --- configuration ---------------------------------------------------------------------
-    def pipeline_params(self) -> pipeline.PipelineParams:
-        """The pipeline's parameters as this node runs it (core.pipeline: the lockstep loop
-        builds the same objects from the same file)."""
-        return pipeline.PipelineParams(
-            sensor_set=self.get_parameter('sensor_set').value,
-            ft_cutoff_hz=self.get_parameter('ft_cutoff_hz').value,
-            tare_samples=self.get_parameter('tare_samples').value,
-            estimate_rate_hz=self.get_parameter('estimate_rate_hz').value,
-            grasp={k: self.get_parameter(f'grasp.{k}').value for k in self._grasp_params},
-            estimator={k: self.get_parameter(f'estimator.{k}').value
-                       for k in self._estimator_params})
-
     def _kinematics(self, plan: PhysicalInteractionTask):
         """The arm kinematics (loaded once, on the first plan with a reach path)."""
         if plan.reach_path and self._kin is None:
@@ -182,33 +132,24 @@ class GraspControllerNode(Node):
         return self._kin
 
     def _after_set(self, params) -> None:
+        super()._after_set(params)
         for param in params:
-            if param.name in self._p:
-                self._p[param.name] = param.value
-            if param.name == 'rate_hz':
-                self._timer.timer_period_ns = int(1e9 / param.value)
-                self._timer.reset()
             if param.name == 'ft_cutoff_hz':
                 self._ft.cutoff_hz = float(param.value)
 
-    # --- subscriptions: convert and keep ----------------------------------------------------
-    def _on_plan(self, msg: String) -> None:
-        plan = decode_or_log(self, PhysicalInteractionTask, msg, 'plan')
-        if plan is None or (self._plan is not None and plan.to_json() == self._plan.to_json()):
-            return
-        try:
-            hand = load_hand(plan.hand, self._hands_dir) if plan.hand != self._hand.name \
-                else self._hand
-            params = self.pipeline_params()
-            grasp = pipeline.grasp_controller(plan, hand, params, robot_base_se3(self),
-                                              kin=self._kinematics(plan))
-            estimator = pipeline.estimator(plan, hand, params,
-                                           pad_frames=PadFrames(plan.hand_frame.to_se3()))
-        except (ValueError, FileNotFoundError) as err:
-            self.get_logger().error(f'cannot execute plan {plan.request_id!r}: {err}')
-            self._publish_status(TaskStatus(phase='failed', reason=f'bad plan: {err}',
-                                            request_id=plan.request_id, stamp=now_s(self)))
-            return
+    # --- plans -------------------------------------------------------------------------------
+    def _load_plan(self, plan: PhysicalInteractionTask):
+        hand = load_hand(plan.hand, self._hands_dir) if plan.hand != self._hand.name \
+            else self._hand
+        params = self.pipeline_params()
+        grasp = pipeline.grasp_controller(plan, hand, params, robot_base_se3(self),
+                                          kin=self._kinematics(plan))
+        estimator = pipeline.estimator(plan, hand, params,
+                                       pad_frames=PadFrames(plan.hand_frame.to_se3()))
+        return hand, params, grasp, estimator
+
+    def _adopt_plan(self, plan: PhysicalInteractionTask, core) -> None:
+        hand, params, grasp, estimator = core
         if hand is not self._hand:
             self._hand = hand
             self._ee_M_sensor = hand.ft_sensor
@@ -229,6 +170,7 @@ class GraspControllerNode(Node):
         self.get_logger().info(f'plan {plan.request_id!r}: {plan.object}/{plan.part} '
                                f'{plan.action} with {plan.preshape} ({plan.hand_posture})')
 
+    # --- subscriptions: convert and keep ----------------------------------------------------
     def _on_wrench(self, msg: WrenchStamped) -> None:
         world_M_ee = self._ee.value
         if world_M_ee is None:
@@ -247,12 +189,6 @@ class GraspControllerNode(Node):
         out = wrench_stamped_msg(compensated, msg.header.frame_id or 'ft_sensor', stamp)
         out.header.stamp = msg.header.stamp
         self._wrench_pub.publish(out)
-
-    def _on_ee_pose(self, msg: PoseStamped) -> None:
-        try:
-            self._ee.set(se3_from_pose_msg(msg.pose), now_s(self), stamp_s(msg))
-        except ValueError as err:
-            self.get_logger().error(f'ignoring ee_pose: {err}', throttle_duration_sec=1.0)
 
     def _on_hand_joints(self, msg: JointState) -> None:
         try:
@@ -275,9 +211,8 @@ class GraspControllerNode(Node):
             self.get_logger().error(f'ignoring object pose: {err}', throttle_duration_sec=1.0)
 
     def _on_task_status(self, msg: String) -> None:
-        status = decode_or_log(self, TaskStatus, msg, 'task/status')
-        if status is not None and self._plan is not None and \
-                status.request_id == self._plan.request_id:
+        status = self._status_of_plan(msg, 'task/status')
+        if status is not None:
             self._task_status = status
 
     def _on_task_fingers(self, msg: JointState) -> None:
@@ -290,16 +225,13 @@ class GraspControllerNode(Node):
                                     throttle_duration_sec=1.0)
 
     # --- the control step --------------------------------------------------------------------
-    def _on_timer(self) -> None:
-        if self._plan is None:
-            return
-        t = now_s(self)
+    def _step(self, t: float) -> None:
         p = self._p
         world_M_ee = self._ee.fresh(t, p['pose_timeout_s'])
         world_M_object = self._object.fresh(t, p['object_pose_timeout_s'])
         if world_M_ee is None or world_M_object is None:
             what = 'ee_pose' if world_M_ee is None else f'objects/{self._plan.object}/pose'
-            self._twist_pub.publish(twist_stamped_msg(ZERO6, 'ee', t))
+            self._hold_still(t)
             self._publish_status(TaskStatus(
                 phase=self._grasp_phase, reason=f'{what} stale: holding still',
                 request_id=self._plan.request_id, stamp=t), t)
@@ -318,15 +250,11 @@ class GraspControllerNode(Node):
         out = self._grasp.step(GraspInputs(world_M_ee, world_M_object, joints, tactile, wrench,
                                            state if state.engaged else None, task_phase), t)
         self._grasp_phase = out.phase
-        stamp = self._wrench.stamp if wrench is not None else t
-        self._twist_pub.publish(twist_stamped_msg(out.twist_ee, 'ee', stamp))
-        if out.posture is not None:     # the approved configuration (null space only)
-            self._posture_pub.publish(posture_msg(out.posture, t))
-        if state.engaged != self._last_estimate[1] or \
-                t - self._last_estimate[0] >= 1.0 / p['estimate_rate_hz']:
+        self._publish_motion(out, wrench, t)
+        if self._estimate_rate.due(state.engaged, t, p['estimate_rate_hz']):
             self._link_pub.publish(pose_stamped_msg(state.hMg, 'hand', t))
             self._estimate_pub.publish(string_msg(state.to_record(t)))
-            self._last_estimate = (t, state.engaged)
+            self._estimate_rate.sent(state.engaged, t)
         self._publish_targets(self._task_fingers or out.finger_targets, t)
         self._publish_status(TaskStatus(phase=out.phase, reason=out.reason,
                                         request_id=self._plan.request_id, stamp=t), t)
@@ -334,18 +262,9 @@ class GraspControllerNode(Node):
     def _publish_targets(self, targets: dict[str, float], t: float) -> None:
         if not targets:
             return
-        if targets != self._last_targets or \
-                t - self._last_targets_t >= 1.0 / self._p['hand_command_rate_hz']:
+        if self._targets_rate.due(targets, t, self._p['hand_command_rate_hz']):
             self._hand_pub.publish(joint_state_msg(targets, t))
-            self._last_targets, self._last_targets_t = dict(targets), t
-
-    def _publish_status(self, status: TaskStatus, t: float | None = None) -> None:
-        key = status.phase          # a new phase goes out at once, reasons at the rate
-        t = status.stamp if t is None else t
-        if key != self._last_status or \
-                t - self._last_status_t >= 1.0 / self._p['status_rate_hz']:
-            self._status_pub.publish(string_msg(status))
-            self._last_status, self._last_status_t = key, t
+            self._targets_rate.sent(dict(targets), t)
 
 
 def main(args=None):

@@ -20,27 +20,23 @@ used (`now` when stale), for latency measurement.
 """
 from __future__ import annotations
 
-from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
-import numpy as np
-from rclpy.node import Node
+from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from physint_msgs_py.convert import se3_from_pose_msg, twist_stamped_msg, wrench_from_msg
+from physint_msgs_py.convert import wrench_from_msg
 from physint_msgs_py.records import GraspLinkEstimate, PhysicalInteractionTask, TaskStatus
 from physint_ros.core.control.task_controller import TaskController, TaskInputs
 from physint_ros.core.control.transport import TransportController
 from physint_ros.core.estimation.grasp_link import GraspLinkState
 from physint_ros.core import pipeline
 from physint_ros.core.hands import load_hand
-from physint_ros.nodes.common import (check_startup_parameters, declare, declare_core_params,
-                                      decode_or_log, joint_state_msg, Latest, now_s, positive,
-                                      posture_msg, QOS_COMMAND, QOS_LATCHED, QOS_SENSOR,
-                                      QOS_STATUS, robot_base_se3, robot_pose, run_node, stamp_s,
-                                      string_msg, topic, validate_parameters)
+from physint_ros.nodes.common import (decode_or_log, joint_state_msg, Latest, now_s, positive,
+                                      QOS_COMMAND, QOS_SENSOR, QOS_STATUS, robot_base_se3,
+                                      run_node, stamp_s, string_msg, topic)
+from physint_ros.nodes.controller_base import ControllerNode, Throttle
 
 NODE_NAME = 'task_controller'
-ZERO6 = np.zeros(6)
 
 
 def grasp_link_state(record: GraspLinkEstimate) -> GraspLinkState:
@@ -50,111 +46,63 @@ def grasp_link_state(record: GraspLinkEstimate) -> GraspLinkState:
                           sources=list(record.sources), contact=record.contact, engaged=True)
 
 
-class TaskControllerNode(Node):
+class TaskControllerNode(ControllerNode):
 
     def __init__(self):
-        super().__init__(NODE_NAME)
-        declare(self, 'rate_hz', 500.0, 'control rate (Hz)', minimum=1.0, maximum=5000.0)
-        declare(self, 'wrench_timeout_s', 0.05, 'a wrench older than this is stale (s)',
-                minimum=0.0)
-        declare(self, 'pose_timeout_s', 0.05, 'an ee pose older than this is stale (s)',
-                minimum=0.0)
-        declare(self, 'grasp_link_timeout_s', 0.1, 'a grasp-link estimate older than this is '
-                'stale (s)', minimum=0.0)
-        declare(self, 'grasp_status_timeout_s', 1.0, 'a grasp/status older than this is '
-                'stale: hold still (s)', minimum=0.0)
-        declare(self, 'status_rate_hz', 10.0, 'task/status republish rate (Hz); phase '
-                'changes are sent at once', minimum=0.1)
-        declare(self, 'hand', 'barrett', 'hand config (config/hands) giving the F/T sensor '
-                'pose when the plan does not name a hand', read_only=True)
-        declare(self, 'hands_dir', '', 'folder of hand configs (empty: config/hands); the '
-                'same as the planner\'s', read_only=True)
-        declare(self, 'robot_base', [0.0, 0.0, 0.5, 0.0, 0.0, 0.0],
-                'world pose of the arm base for pick_place (the transport follows the '
-                'plan\'s joint path from it): x y z roll pitch yaw (m, rad)')
-        self._task_params = declare_core_params(self, 'task', TaskController.DEFAULTS)
-        self._transport_params = declare_core_params(self, 'transport',
-                                                     TransportController.DEFAULTS)
-        self._rules = {name: positive for name in ('rate_hz', 'wrench_timeout_s',
-                                                   'pose_timeout_s', 'grasp_link_timeout_s',
-                                                   'grasp_status_timeout_s', 'status_rate_hz')}
-        self._rules['robot_base'] = robot_pose
-        check_startup_parameters(self, self._rules)
-        self.add_on_set_parameters_callback(
-            lambda params: validate_parameters(self._rules, params))
-        self.add_post_set_parameters_callback(self._after_set)
-        self._p = {name: self.get_parameter(name).value for name in self._rules}
-        self._last_fingers: dict[str, float] | None = None
-        self._last_fingers_t = -1e9
+        super().__init__(
+            NODE_NAME, twist_topic='task/twist', status_topic='task/status',
+            hand_description='hand config (config/hands) giving the F/T sensor pose when the '
+            'plan does not name a hand',
+            robot_base_description='world pose of the arm base for pick_place (the '
+            'transport follows the plan\'s joint path from it): x y z roll pitch yaw (m, rad)')
+        self.declare('grasp_link_timeout_s', 0.1, 'a grasp-link estimate older than this is '
+                     'stale (s)', rule=positive, minimum=0.0)
+        self.declare('grasp_status_timeout_s', 1.0, 'a grasp/status older than this is '
+                     'stale: hold still (s)', rule=positive, minimum=0.0)
+        self.declare_core_group('task')
+        self.declare_core_group('transport')
+        self._check_parameters()
 
-        self._ee = Latest()
-        self._wrench = Latest()
+        # state of the node's own streams (the ee pose and wrench are ControllerNode's)
         self._link = Latest()
         self._grasp_status = Latest()
-        self._plan: PhysicalInteractionTask | None = None
-        self._task: TaskController | None = None
-        self._last_phase = ''
-        self._last_status_t = -1e9
+        self._task: TaskController | TransportController | None = None
+        self._fingers_rate = Throttle(None)
 
-        self._twist_pub = self.create_publisher(TwistStamped, topic('task/twist'), QOS_COMMAND)
-        self._posture_pub = self.create_publisher(JointState, topic('arm/posture_reference'),
-                                                  QOS_COMMAND)
-        self._status_pub = self.create_publisher(String, topic('task/status'), QOS_STATUS)
+        self._start_control()   # task/twist, arm/posture_reference, task/status, plan,
+        #                         ee_pose, the timer
         self._fingers_pub = self.create_publisher(JointState, topic('task/hand_targets'),
                                                   QOS_COMMAND)
-        self.create_subscription(String, topic('plan'), self._on_plan, QOS_LATCHED)
         self.create_subscription(WrenchStamped, topic('ft/wrench_compensated'),
                                  self._on_wrench, QOS_SENSOR)
         self.create_subscription(String, topic('grasp_link/estimate'), self._on_estimate,
                                  QOS_COMMAND)
         self.create_subscription(String, topic('grasp/status'), self._on_grasp_status,
                                  QOS_STATUS)
-        self.create_subscription(PoseStamped, topic('ee_pose'), self._on_ee_pose, QOS_SENSOR)
-        self._timer = self.create_timer(1.0 / self._p['rate_hz'], self._on_timer)
         self.get_logger().info(f'waiting for a plan (rate {self._p["rate_hz"]:g} Hz)')
 
-    def pipeline_params(self) -> pipeline.PipelineParams:
-        """The task-phase parameters as this node runs them (core.pipeline: the lockstep
-        loop builds the same controllers from the same file)."""
-        return pipeline.PipelineParams(
-            task={k: self.get_parameter(f'task.{k}').value for k in self._task_params},
-            transport={k: self.get_parameter(f'transport.{k}').value
-                       for k in self._transport_params})
+    # --- plans -------------------------------------------------------------------------------
+    def _load_plan(self, plan: PhysicalInteractionTask):
+        hand_name = plan.hand if plan.hand != 'ideal' else self.get_parameter('hand').value
+        hand = load_hand(hand_name, self._hands_dir)
+        return pipeline.task_controller(plan, hand, self.pipeline_params(),
+                                        robot_base_se3(self))
 
-    def _after_set(self, params) -> None:
-        for param in params:
-            if param.name in self._p:
-                self._p[param.name] = param.value
-            if param.name == 'rate_hz':
-                self._timer.timer_period_ns = int(1e9 / param.value)
-                self._timer.reset()
-
-    # --- subscriptions -----------------------------------------------------------------------
-    def _on_plan(self, msg: String) -> None:
-        plan = decode_or_log(self, PhysicalInteractionTask, msg, 'plan')
-        if plan is None or (self._plan is not None and plan.to_json() == self._plan.to_json()):
-            return
-        try:
-            hand_name = plan.hand if plan.hand != 'ideal' else self.get_parameter('hand').value
-            hand = load_hand(hand_name, self.get_parameter('hands_dir').value or None)
-            task = pipeline.task_controller(plan, hand, self.pipeline_params(),
-                                            robot_base_se3(self))
-        except (ValueError, FileNotFoundError) as err:
-            self.get_logger().error(f'cannot execute plan {plan.request_id!r}: {err}')
-            self._status_pub.publish(string_msg(TaskStatus(
-                phase='failed', reason=f'bad plan: {err}', request_id=plan.request_id,
-                stamp=now_s(self))))
-            return
+    def _adopt_plan(self, plan: PhysicalInteractionTask, task) -> None:
         self._plan, self._task = plan, task
         self._grasp_status = Latest()
         self._link = Latest()
-        self._last_phase = ''
-        self._last_fingers, self._last_fingers_t = None, -1e9
+        self._status_rate.key = ''          # the plan's first phase goes out at once
+        self._fingers_rate = Throttle(None)
         what = f'transport along {len(task.waypoints)} waypoints' \
             if isinstance(task, TransportController) else f'travel {task.travel_goal}'
         self.get_logger().info(f'plan {plan.request_id!r}: {plan.object}/{plan.part} '
                                f'{plan.action}, force cap {task.force_cap} N, {what}')
 
+    def _publish_bad_plan(self, status: TaskStatus) -> None:
+        self._status_pub.publish(string_msg(status))    # at once, not rate-limited
+
+    # --- subscriptions -----------------------------------------------------------------------
     def _on_wrench(self, msg: WrenchStamped) -> None:
         try:
             self._wrench.set(wrench_from_msg(msg.wrench), now_s(self), stamp_s(msg))
@@ -168,27 +116,17 @@ class TaskControllerNode(Node):
             self._link.set(grasp_link_state(record), now_s(self), record.stamp)
 
     def _on_grasp_status(self, msg: String) -> None:
-        status = decode_or_log(self, TaskStatus, msg, 'grasp/status')
-        if status is not None and self._plan is not None and \
-                status.request_id == self._plan.request_id:
+        status = self._status_of_plan(msg, 'grasp/status')
+        if status is not None:
             self._grasp_status.set(status, now_s(self), status.stamp)
 
-    def _on_ee_pose(self, msg: PoseStamped) -> None:
-        try:
-            self._ee.set(se3_from_pose_msg(msg.pose), now_s(self), stamp_s(msg))
-        except ValueError as err:
-            self.get_logger().error(f'ignoring ee_pose: {err}', throttle_duration_sec=1.0)
-
     # --- the control step --------------------------------------------------------------------
-    def _on_timer(self) -> None:
-        if self._plan is None:
-            return
-        t = now_s(self)
+    def _step(self, t: float) -> None:
         p = self._p
         world_M_ee = self._ee.fresh(t, p['pose_timeout_s'])
         grasp_status = self._grasp_status.fresh(t, p['grasp_status_timeout_s'])
         if world_M_ee is None or grasp_status is None:
-            self._twist_pub.publish(twist_stamped_msg(ZERO6, 'ee', t))
+            self._hold_still(t)
             if self._task.phase not in ('done', 'failed'):
                 what = 'ee_pose' if world_M_ee is None else 'grasp/status'
                 self._publish_status(TaskStatus(
@@ -201,10 +139,7 @@ class TaskControllerNode(Node):
         link = self._link.fresh(t, p['grasp_link_timeout_s']) \
             if grasp_status.phase == 'interacting' else None
         out = self._task.step(TaskInputs(wrench, link, grasp_status.phase, world_M_ee), t)
-        stamp = self._wrench.stamp if wrench is not None else t
-        self._twist_pub.publish(twist_stamped_msg(out.twist_ee, 'ee', stamp))
-        if out.posture is not None:     # the approved configuration (null space only)
-            self._posture_pub.publish(posture_msg(out.posture, t))
+        self._publish_motion(out, wrench, t)
         self._publish_fingers(getattr(out, 'finger_targets', None), t)
         status = out.status
         status.request_id = self._plan.request_id
@@ -217,22 +152,14 @@ class TaskControllerNode(Node):
         rate (the grasp controller keeps the last ones it got for the plan)."""
         if not targets:
             return
-        if targets != self._last_fingers or \
-                t - self._last_fingers_t >= 1.0 / self._p['status_rate_hz']:
+        if self._fingers_rate.due(targets, t, self._p['status_rate_hz']):
             self._fingers_pub.publish(joint_state_msg(targets, t))
-            self._last_fingers, self._last_fingers_t = dict(targets), t
+            self._fingers_rate.sent(dict(targets), t)
 
     def _final_status(self, t: float) -> TaskStatus:
         return TaskStatus(phase=self._task.phase, reason=self._task.reason,
                           request_id=self._plan.request_id, stamp=t,
                           travel=float(self._task.travel))
-
-    def _publish_status(self, status: TaskStatus, t: float) -> None:
-        if status.phase != self._last_phase or \
-                t - self._last_status_t >= 1.0 / self._p['status_rate_hz']:
-            self._status_pub.publish(string_msg(status))
-            self._last_phase, self._last_status_t = status.phase, t
-
 
 
 def main(args=None):

@@ -1,0 +1,217 @@
+"""What the two controller nodes (grasp_controller, task_controller) have in common.
+
+Both step a core controller by a timer at `rate_hz` once a plan is latched on
+`physint/plan`; keep the newest ee pose and wrench with their receipt times; publish a
+twist (frame `ee`, stamped with the wrench sample the step used, `now` when stale), the
+approved posture on `arm/posture_reference` and a TaskStatus JSON (phase changes at once,
+otherwise at `status_rate_hz`); and build core.pipeline.PipelineParams from their
+declared parameters.
+
+ControllerNode holds that part. A node built on it:
+
+1. calls `super().__init__(...)` (declares rate_hz, wrench_timeout_s, pose_timeout_s,
+   status_rate_hz, hand, hands_dir, robot_base), declares its own parameters with
+   `self.declare(..., rule=...)` and its core groups with `self.declare_core_group(...)`,
+   then calls `self._check_parameters()` (start-up values, then every change);
+2. sets up its own state, then calls `self._start_control()` (the common topics and the
+   timer);
+3. implements `_load_plan` (build the core objects, raise ValueError on a bad plan),
+   `_adopt_plan` (switch to them) and `_step` (one control step: messages to the core's
+   inputs, its outputs to messages).
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from geometry_msgs.msg import PoseStamped, TwistStamped
+import numpy as np
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from physint_msgs_py.convert import se3_from_pose_msg, twist_stamped_msg
+from physint_msgs_py.records import PhysicalInteractionTask, TaskStatus
+from physint_ros.core import pipeline
+from physint_ros.nodes.common import (check_startup_parameters, declare, declare_core_params,
+                                      decode_or_log, Latest, now_s, positive, posture_msg,
+                                      QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATUS,
+                                      robot_pose, stamp_s, string_msg, topic,
+                                      validate_parameters, Validator)
+
+ZERO6 = np.zeros(6)
+
+
+class Throttle:
+    """Republishing at a rate: a new key goes out at once, the same key at most every
+    1 / rate_hz s (on the node clock)."""
+
+    def __init__(self, key: Any = None):
+        self.key, self.t = key, -1e9
+
+    def due(self, key: Any, t: float, rate_hz: float) -> bool:
+        return key != self.key or t - self.t >= 1.0 / rate_hz
+
+    def sent(self, key: Any, t: float) -> None:
+        self.key, self.t = key, t
+
+
+class ControllerNode(Node):
+    """A controller node: common parameters, plan latch, ee pose and wrench holders,
+    twist / posture / status publishing and the control timer (module docstring)."""
+
+    #: PipelineParams fields outside the core groups that this node holds as parameters
+    #: of the same name
+    PIPELINE_FIELDS: tuple[str, ...] = ()
+
+    def __init__(self, name: str, *, twist_topic: str, status_topic: str,
+                 hand_description: str, robot_base_description: str):
+        super().__init__(name)
+        self._twist_topic, self._status_topic = twist_topic, status_topic
+        self._rules: dict[str, Validator] = {}
+        self._core_groups: dict[str, tuple[str, ...]] = {}
+        self.declare('rate_hz', 500.0, 'control rate (Hz)', rule=positive,
+                     minimum=1.0, maximum=5000.0)
+        self.declare('wrench_timeout_s', 0.05, 'a wrench older than this is stale (s)',
+                     rule=positive, minimum=0.0)
+        self.declare('pose_timeout_s', 0.05, 'an ee pose older than this is stale (s)',
+                     rule=positive, minimum=0.0)
+        self.declare('status_rate_hz', 10.0, f'{status_topic} republish rate (Hz); phase '
+                     'changes are sent at once', rule=positive, minimum=0.1)
+        self.declare('hand', 'barrett', hand_description, read_only=True)
+        self.declare('hands_dir', '', 'folder of hand configs (empty: config/hands); the '
+                     'same as the planner\'s', read_only=True)
+        self.declare('robot_base', [0.0, 0.0, 0.5, 0.0, 0.0, 0.0], robot_base_description,
+                     rule=robot_pose)
+        self._hands_dir = self.get_parameter('hands_dir').value or None   # read-only
+
+        # state of the common streams (converted values, receipt times on the node clock)
+        self._ee = Latest()
+        self._wrench = Latest()
+        self._plan: PhysicalInteractionTask | None = None
+        self._status_rate = Throttle('')
+
+    # --- parameters ------------------------------------------------------------------------
+    def declare(self, name: str, default: Any, description: str, *,
+                rule: Validator | None = None, **descriptor: Any) -> Any:
+        """common.declare, and `rule` checked at start-up and on every change."""
+        if rule is not None:
+            self._rules[name] = rule
+        return declare(self, name, default, description, **descriptor)
+
+    def declare_core_group(self, group: str) -> dict:
+        """Declare `<group>.<key>` for the core class of a core.pipeline.CORE_GROUPS entry
+        (its declarable DEFAULTS, less what the node or the hand sets)."""
+        defaults, exclude = pipeline.CORE_GROUPS[group]
+        values = declare_core_params(self, group, defaults, exclude=exclude)
+        self._core_groups[group] = tuple(values)
+        return values
+
+    def _check_parameters(self) -> None:
+        """After the declarations: check the start-up values (a params file bypasses the
+        on-set callback; ValueError naming the parameter), validate every later change and
+        keep the checked values in `self._p` (read by the control step)."""
+        check_startup_parameters(self, self._rules)
+        self.add_on_set_parameters_callback(
+            lambda params: validate_parameters(self._rules, params))
+        self.add_post_set_parameters_callback(self._after_set)
+        self._p = {name: self.get_parameter(name).value for name in self._rules}
+
+    def _after_set(self, params) -> None:
+        for param in params:
+            if param.name in self._p:
+                self._p[param.name] = param.value
+            if param.name == 'rate_hz':
+                self._timer.timer_period_ns = int(1e9 / param.value)
+                self._timer.reset()
+
+    def pipeline_params(self) -> pipeline.PipelineParams:
+        """The pipeline's parameters as this node runs them (core.pipeline: the lockstep
+        loop builds the same objects from the same files): PIPELINE_FIELDS and the
+        declared core groups; the other fields keep PipelineParams' defaults."""
+        return pipeline.PipelineParams(
+            **{name: self.get_parameter(name).value for name in self.PIPELINE_FIELDS},
+            **{group: {k: self.get_parameter(f'{group}.{k}').value for k in keys}
+               for group, keys in self._core_groups.items()})
+
+    # --- topics and timer ------------------------------------------------------------------
+    def _start_control(self) -> None:
+        """The common publishers (twist, posture reference, status), the plan and ee pose
+        subscriptions and the control timer at `rate_hz`."""
+        self._twist_pub = self.create_publisher(TwistStamped, topic(self._twist_topic),
+                                                QOS_COMMAND)
+        self._posture_pub = self.create_publisher(JointState, topic('arm/posture_reference'),
+                                                  QOS_COMMAND)
+        self._status_pub = self.create_publisher(String, topic(self._status_topic),
+                                                 QOS_STATUS)
+        self.create_subscription(String, topic('plan'), self._on_plan, QOS_LATCHED)
+        self.create_subscription(PoseStamped, topic('ee_pose'), self._on_ee_pose, QOS_SENSOR)
+        self._timer = self.create_timer(1.0 / self._p['rate_hz'], self._on_timer)
+
+    # --- subscriptions -----------------------------------------------------------------------
+    def _on_plan(self, msg: String) -> None:
+        """A new plan (a repeat of the current one is ignored): the node's core objects for
+        it, or a `failed` status when it cannot be executed."""
+        plan = decode_or_log(self, PhysicalInteractionTask, msg, 'plan')
+        if plan is None or (self._plan is not None and plan.to_json() == self._plan.to_json()):
+            return
+        try:
+            core = self._load_plan(plan)
+        except (ValueError, FileNotFoundError) as err:
+            self.get_logger().error(f'cannot execute plan {plan.request_id!r}: {err}')
+            self._publish_bad_plan(TaskStatus(phase='failed', reason=f'bad plan: {err}',
+                                              request_id=plan.request_id, stamp=now_s(self)))
+            return
+        self._adopt_plan(plan, core)
+
+    def _load_plan(self, plan: PhysicalInteractionTask) -> Any:
+        """The core objects for `plan`; ValueError / FileNotFoundError when it is bad."""
+        raise NotImplementedError
+
+    def _adopt_plan(self, plan: PhysicalInteractionTask, core: Any) -> None:
+        """Switch to `plan` and the core objects `_load_plan` built for it."""
+        raise NotImplementedError
+
+    def _publish_bad_plan(self, status: TaskStatus) -> None:
+        self._publish_status(status, status.stamp)
+
+    def _on_ee_pose(self, msg: PoseStamped) -> None:
+        try:
+            self._ee.set(se3_from_pose_msg(msg.pose), now_s(self), stamp_s(msg))
+        except ValueError as err:
+            self.get_logger().error(f'ignoring ee_pose: {err}', throttle_duration_sec=1.0)
+
+    def _status_of_plan(self, msg: String, what: str) -> TaskStatus | None:
+        """The other controller's TaskStatus when it is about the current plan."""
+        status = decode_or_log(self, TaskStatus, msg, what)
+        if status is not None and self._plan is not None and \
+                status.request_id == self._plan.request_id:
+            return status
+        return None
+
+    # --- the control step --------------------------------------------------------------------
+    def _on_timer(self) -> None:
+        if self._plan is None:
+            return
+        self._step(now_s(self))
+
+    def _step(self, t: float) -> None:
+        """One control step at node time `t` (a plan is latched)."""
+        raise NotImplementedError
+
+    def _hold_still(self, t: float) -> None:
+        """A zero twist (a stale input the core cannot run without)."""
+        self._twist_pub.publish(twist_stamped_msg(ZERO6, 'ee', t))
+
+    def _publish_motion(self, out, wrench, t: float) -> None:
+        """The core output's twist, stamped with the wrench sample the step used (`t` when
+        the wrench was stale, i.e. `wrench` is None), and its posture reference if any."""
+        stamp = self._wrench.stamp if wrench is not None else t
+        self._twist_pub.publish(twist_stamped_msg(out.twist_ee, 'ee', stamp))
+        if out.posture is not None:     # the approved configuration (null space only)
+            self._posture_pub.publish(posture_msg(out.posture, t))
+
+    def _publish_status(self, status: TaskStatus, t: float) -> None:
+        """A new phase at once, the same phase (new reasons) at `status_rate_hz`."""
+        if self._status_rate.due(status.phase, t, self._p['status_rate_hz']):
+            self._status_pub.publish(string_msg(status))
+            self._status_rate.sent(status.phase, t)
