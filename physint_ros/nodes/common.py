@@ -54,17 +54,6 @@ QOS_STATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.VOLATILE)
 
-QOS = {'latched': QOS_LATCHED, 'sensor': QOS_SENSOR, 'command': QOS_COMMAND,
-       'status': QOS_STATUS, 'state': QOS_STATE}
-
-
-def qos(name: str) -> QoSProfile:
-    """The named QoS profile (latched, sensor, command, status, state)."""
-    try:
-        return QOS[name]
-    except KeyError:
-        raise ValueError(f'unknown QoS profile {name!r} (known: {", ".join(QOS)})') from None
-
 
 # --- JSON records in std_msgs/String ---------------------------------------------------------
 R = TypeVar('R', bound=Record)

@@ -43,7 +43,7 @@ from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from physint_msgs_py.convert import time_from_msg, time_msg, twist_from_msg
+from physint_msgs_py.convert import time_msg, twist_from_msg
 from physint_ros.core.kinematics import ARM_JOINTS, PANDA_READY
 from physint_ros.core.object_model import ObjectModelError
 from physint_ros.core.se3 import quat_xyzw, se3_from_xyz_rpy
@@ -436,11 +436,6 @@ class MujocoEmulatorNode(Node):
         if self._thread.is_alive() and threading.current_thread() is not self._thread:
             self._thread.join(timeout=2.0)
         super().destroy_node()
-
-
-def stamp_seconds(msg) -> float:
-    """Seconds of a message's header stamp (for tests and tools)."""
-    return time_from_msg(msg.header.stamp)
 
 
 def main(args=None):
