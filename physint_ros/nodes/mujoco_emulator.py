@@ -94,11 +94,11 @@ class _Messages:
         return msg
 
     @staticmethod
-    def pose(msg: PoseStamped, stamp, M) -> PoseStamped:
+    def pose(msg: PoseStamped, stamp, world_M_frame) -> PoseStamped:
         msg.header.stamp = stamp
-        x, y, z, w = quat_xyzw(M.rotation)
+        x, y, z, w = quat_xyzw(world_M_frame.rotation)
         p, q = msg.pose.position, msg.pose.orientation
-        p.x, p.y, p.z = (float(v) for v in M.translation)
+        p.x, p.y, p.z = (float(v) for v in world_M_frame.translation)
         q.x, q.y, q.z, q.w = float(x), float(y), float(z), float(w)
         return msg
 
