@@ -284,3 +284,17 @@ def test_a_bad_configuration_exits_with_status_2(tmp_path):
         nodes.stop()
     assert child.returncode == 2
     assert "no scenarios file 'no_such_scenario'" in child.log_path.read_text()
+
+
+def test_a_start_up_value_outside_its_declared_range_exits_with_status_2(tmp_path):
+    """rclpy raises its own exception for a value beyond a declared range: still a one-line
+    error naming the parameter and exit status 2, not a traceback."""
+    nodes = Nodes(DOMAIN, tmp_path)
+    child = nodes.start('task_controller', 'rate_hz:=0.5')
+    try:
+        child.popen.wait(timeout=START_S)
+    finally:
+        nodes.stop()
+    log = child.log_path.read_text()
+    assert child.returncode == 2, log
+    assert 'rate_hz' in log and 'Traceback' not in log

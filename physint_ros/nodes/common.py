@@ -14,6 +14,7 @@ from typing import Any, Callable, Generic, Iterable, Sequence, TypeVar
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
+from rclpy.exceptions import InvalidParameterValueException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, qos_profile_sensor_data, QoSProfile,
@@ -114,8 +115,8 @@ def arm_joints(value: Any) -> str | None:
     return None
 
 
-def robot_base_se3(node) -> 'pin.SE3':
-    """world_M_base from the node's `robot_base` parameter."""
+def robot_base_se3(node):
+    """world_M_base (a pinocchio SE3) from the node's `robot_base` parameter."""
     from physint_ros.core.se3 import se3_from_xyz_rpy
     base = [float(v) for v in node.get_parameter('robot_base').value]
     return se3_from_xyz_rpy(base[:3], base[3:])
@@ -235,7 +236,9 @@ def run_node(node_class: Callable[[], Node], args: list[str] | None = None,
     try:
         try:
             node = node_class()
-        except ValueError as err:   # configuration error: one line, exit status 2
+        except (ValueError, InvalidParameterValueException) as err:
+            # a configuration error (also a start-up value outside a declared range, which
+            # rclpy raises as its own exception): one line, exit status 2
             print(f'error: {err}', file=sys.stderr)
             return 2
         spin(node, make_executor(executor), stop=lambda: bool(stopping))

@@ -307,7 +307,7 @@ class MujocoEmulatorNode(Node):
         bad = [n for n, v in zip(names, positions) if not math.isfinite(v)]
         if unknown or bad:
             self.get_logger().warning(
-                f'hand/command dropped: ' + (f'unknown joints {unknown} (known: '
+                'hand/command dropped: ' + (f'unknown joints {unknown} (known: '
                                              f'{", ".join(HAND_JOINTS)})' if unknown else
                                              f'non-finite targets for {bad}'),
                 throttle_duration_sec=1.0)

@@ -23,9 +23,9 @@ from physint_msgs_py.records import ObjectModels
 from physint_ros.core.object_model import ObjectModel, ObjectModelError
 from physint_ros.core.episode import believed_models, draw_believed_poses
 from physint_ros.core.scenario import load_object_models, load_scenario, ScenarioError
-from physint_ros.nodes.common import (check_startup_parameters, declare, non_negative,
-                                      now_s, positive, QOS_LATCHED, QOS_STATE, run_node,
-                                      topic, validate_parameters)
+from physint_ros.nodes.common import (check_startup_parameters, declare, now_s, positive,
+                                      QOS_LATCHED, QOS_STATE, run_node, topic,
+                                      validate_parameters)
 
 NODE_NAME = 'object_model_server'
 

@@ -25,7 +25,7 @@ import argparse
 import json
 import sys
 import time
-from typing import Any, Mapping, Sequence
+from typing import Any, Mapping, Sequence, TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
@@ -43,6 +43,9 @@ from physint_ros.core.pipeline import PipelineParams
 from physint_ros.sim.emulator import Commands, Emulator, TwistCommand
 from physint_ros.sim.emulator_params import emulator_config, load_emulator_params, stream_every
 from physint_ros.sim.scene import build_scene
+
+if TYPE_CHECKING:
+    from physint_ros.core.feasibility import FeasibilityChecker
 
 
 
