@@ -124,14 +124,22 @@ class ArmKinematics:
                  reference: str = 'local') -> np.ndarray:
         """6 x nq Jacobian mapping dq (rad/s) to the frame's twist [v; w] about its origin,
         expressed in the frame ('local') or in the base axes ('base')."""
+        return self.jacobian_and_pose(q, frame, reference)[0]
+
+    def jacobian_and_pose(self, q: Sequence[float], frame: str = 'ee',
+                          reference: str = 'local') -> tuple[np.ndarray, pin.SE3]:
+        """(`jacobian(q, frame, reference)`, `fk(q, frame)`) from one kinematics pass: the
+        pose is the one the Jacobian pass leaves in the frame placements (the same bits as
+        `fk`'s, checked in test_kinematics.py), for a caller needing both per step."""
         q = self.check_q(q)
         if reference not in REFERENCES:
             raise ValueError(f'jacobian: reference must be one of {REFERENCES}, got {reference!r}')
         fid = self.frame_id(frame)
         pin.computeJointJacobians(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
-        return np.array(pin.getFrameJacobian(self.model, self.data, fid,
-                                             _PIN_REFERENCE[reference]))
+        return (np.array(pin.getFrameJacobian(self.model, self.data, fid,
+                                              _PIN_REFERENCE[reference])),
+                pin.SE3(self.data.oMf[fid]))
 
     def within_limits(self, q: Sequence[float], tol: float = 1e-9) -> bool:
         q = self.check_q(q)
@@ -228,7 +236,13 @@ class DifferentialIK:
         v = _vector(twist, 6, 'twist')
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f'DifferentialIK.step: dt must be > 0, got {dt!r}')
-        J = self.kin.jacobian(q, self.frame, reference)
+        return self.step_with_jacobian(q, v, dt, self.kin.jacobian(q, self.frame, reference))
+
+    def step_with_jacobian(self, q: np.ndarray, v: np.ndarray, dt: float,
+                           J: np.ndarray) -> IKResult:
+        """`step` with the Jacobian of `self.frame` at q already computed (in the reference
+        of the twist v), for a caller that needs the kinematics at q anyway; q, v and dt
+        are taken as valid (float arrays of nq and 6, dt > 0)."""
         lo, hi = self.bounds(q, dt)
         dq_posture = self.posture_gain * (self.posture - q)
         peak = float(np.max(np.abs(dq_posture))) if dq_posture.size else 0.0
@@ -242,7 +256,7 @@ class DifferentialIK:
         # 1. the task, with saturation in the null space: a joint that would leave its
         #    bounds is fixed at the bound and the task re-solved with the others
         for _ in range(n):
-            Jf = J[:, free]
+            Jf = J if free.all() else J[:, free]    # (LAPACK copies it either way)
             dq = dq_fixed.copy()
             dq[free] = self.pinv(Jf) @ (v - J @ dq_fixed)
             excess = np.maximum(lo - dq, dq - hi)
@@ -259,16 +273,22 @@ class DifferentialIK:
         # 2. the posture term only in the exact null space of the free joints' task, scaled
         #    so that it saturates nothing (a secondary task must not disturb the first)
         if free.any() and np.any(dq_posture):
-            _, sv, Vt = np.linalg.svd(J[:, free])
+            all_free = free.all()
+            _, sv, Vt = np.linalg.svd(J if all_free else J[:, free])
             rank = int(np.sum(sv > 1e-6 * max(1.0, float(sv[0]) if sv.size else 1.0)))
             basis = Vt[rank:]                       # rows span the null space
-            null = basis.T @ (basis @ dq_posture[free])
-            step = np.zeros(n)
-            step[free] = null
+            null = basis.T @ (basis @ (dq_posture if all_free else dq_posture[free]))
+            if all_free:
+                step = null
+            else:
+                step = np.zeros(n)
+                step[free] = null
+            # the largest scale in [0, 1] that keeps every moving joint inside its bounds
+            moving = np.abs(step) > 1e-12
             scale = 1.0
-            for k in np.nonzero(np.abs(step) > 1e-12)[0]:
-                room = (hi[k] - dq[k]) if step[k] > 0 else (lo[k] - dq[k])
-                scale = min(scale, max(0.0, room / step[k]))
+            if moving.any():
+                room = np.where(step > 0, hi - dq, lo - dq)[moving]
+                scale = min(scale, float(np.maximum(0.0, room / step[moving]).min()))
             dq = dq + scale * step
         # 3. never a motion against the command: when the saturated joints leave the others
         #    unable to produce the twist, a least-squares answer can point backward (or
@@ -283,6 +303,11 @@ class DifferentialIK:
 
 
 def _vector(values: Sequence[float], n: int, what: str) -> np.ndarray:
+    if type(values) is np.ndarray and values.dtype == np.float64 and values.shape == (n,):
+        # the per-step case (a float vector already): only the finiteness check
+        if not np.isfinite(values).all():
+            raise ValueError(f'{what}: non-finite value in {values.tolist()}')
+        return values
     out = np.asarray(values, dtype=float).reshape(-1) if np.ndim(values) else None
     if out is None or out.shape != (n,):
         raise ValueError(f'{what}: expected {n} values, got {values!r}')

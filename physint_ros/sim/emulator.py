@@ -60,8 +60,11 @@ class TwistCommand:
     t: float
 
     def __post_init__(self):
-        twist = np.asarray(self.twist, dtype=float).reshape(-1) \
-            if np.ndim(self.twist) else np.zeros(0)
+        twist = self.twist
+        if not (type(twist) is np.ndarray and twist.dtype == np.float64
+                and twist.shape == (6,)):      # (a controller's output is one already)
+            twist = np.asarray(twist, dtype=float).reshape(-1) \
+                if np.ndim(twist) else np.zeros(0)
         if twist.shape != (6,):
             raise CommandError(f'twist: expected 6 values [v; w], got {np.size(self.twist)}')
         if not np.all(np.isfinite(twist)):
@@ -124,7 +127,7 @@ class Sensors:
     arm_dq_command: np.ndarray | None = None     # its velocity over the step (rad/s)
 
     def hand_dict(self) -> dict[str, float]:
-        return {n: float(v) for n, v in zip(HAND_JOINTS, self.hand_q)}
+        return dict(zip(HAND_JOINTS, self.hand_q.tolist()))
 
 
 @dataclass
@@ -244,7 +247,30 @@ class Emulator:
         self._hand_qpos = np.array([scene.hand_qpos[n] for n in HAND_JOINTS])
         self._hand_dof = np.array([scene.hand_dof[n] for n in HAND_JOINTS])
         self._hand_act0 = np.array([scene.hand_act[n][0] for n in HAND_JOINTS])
+        self._index_caches()
         self._sensors = self._read()
+
+    def _index_caches(self) -> None:
+        """Addresses and constants the per-step code uses, looked up once (the model and the
+        configuration do not change after construction)."""
+        sc, cfg = self.scene, self.config
+        self._control_period = self.n_substeps * sc.timestep
+        # every hand actuator and the HAND_JOINTS entry whose reference drives it
+        self._hand_act_all = np.array([a for n in HAND_JOINTS for a in sc.hand_act[n]])
+        self._hand_act_src = np.array([i for i, n in enumerate(HAND_JOINTS)
+                                       for _ in sc.hand_act[n]])
+        self._hand_target_vec = np.array([self._hand_targets[n] for n in HAND_JOINTS])
+        self._fingers_moving = True
+        self._ft_contiguous = sc.ft_torque_adr == sc.ft_force_adr + 3
+        self._ft_noise_scale = np.array(3 * [cfg.ft_force_noise] + 3 * [cfg.ft_torque_noise])
+        # (fingers, rows, cols) addresses of every taxel's depth in sensordata
+        self._taxel_adr = np.stack([sc.pads[f].sensor_adr + sc.pads[f].index for f in FINGERS])
+        self._k_pad = sc.hand.pad.stiffness_kpa_per_mm * 1e3     # kPa per m
+        self._object_names = [j.name for j in sc.object_joints]
+        self._object_qpos = np.array([j.qpos_adr for j in sc.object_joints], dtype=int)
+        self._object_dof = np.array([j.dof_adr for j in sc.object_joints], dtype=int)
+        self._is_arm_body = np.zeros(self.model.nbody, dtype=bool)
+        self._is_arm_body[list(self._arm_bodies)] = True
 
     @classmethod
     def from_objects(cls, objects: Sequence[str | Path | ObjectModel] = (),
@@ -267,7 +293,7 @@ class Emulator:
 
     @property
     def control_period(self) -> float:
-        return self.n_substeps * self.scene.timestep
+        return self._control_period
 
     @property
     def stopped(self) -> bool:
@@ -347,20 +373,30 @@ class Emulator:
             self._posture_ref = (ref, float(self.t if commands.posture_t is None
                                             else commands.posture_t))
         self._twists.update(commands.twists)
-        self._hand_targets.update(targets)
+        current = self._hand_targets
+        if any(current[n] != v for n, v in targets.items()):
+            current.update(targets)
+            self._hand_target_vec = np.array([current[n] for n in HAND_JOINTS])
+            self._fingers_moving = True
 
     def _twist_base(self) -> np.ndarray:
-        """Sum of the live channels, in base axes about the flange origin."""
+        """Sum of the live channels, in base axes about the flange origin. The flange
+        rotation of an `ee` twist comes from the IK's own kinematics pass at q_des (the
+        Jacobian is kept in `_J_des` for the IK step: one pass, not two)."""
         total = np.zeros(6)
         active = []
         R_base_ee = None
+        self._J_des = None
+        t = self.t
         for channel, cmd in self._twists.items():
-            if self.t - cmd.t > self.watchdog[channel]:
+            if t - cmd.t > self.watchdog[channel]:
                 continue
             active.append(channel)
             if cmd.frame == 'ee':
                 if R_base_ee is None:
-                    R_base_ee = self.kinematics.fk(self._q_des, 'ee').rotation
+                    self._J_des, M = self.kinematics.jacobian_and_pose(
+                        self._q_des, self.ik.frame, 'base')
+                    R_base_ee = M.rotation
                 total[:3] += R_base_ee @ cmd.twist[:3]
                 total[3:] += R_base_ee @ cmd.twist[3:]
             else:
@@ -385,7 +421,10 @@ class Emulator:
             self._limited = ''
         else:
             self._use_posture_reference()
-            result = self.ik.step(self._q_des, twist, dt, reference='base')
+            if self._J_des is not None:     # q_des, twist and dt are valid by construction
+                result = self.ik.step_with_jacobian(self._q_des, twist, dt, self._J_des)
+            else:
+                result = self.ik.step(self._q_des, twist, dt, reference='base')
             dq = result.dq
             self._limited = self._limit_blocking(twist, result)
         q_start = self._q_des
@@ -394,9 +433,7 @@ class Emulator:
         q_end = np.clip(q_end, q_meas - lead, q_meas + lead)
         dq = (q_end - q_start) / dt
         self._move_fingers(dt)
-        for i, name in enumerate(HAND_JOINTS):
-            for act in sc.hand_act[name]:
-                data.ctrl[act] = self._hand_ref[i]
+        data.ctrl[self._hand_act_all] = self._hand_ref[self._hand_act_src]
         data.ctrl[sc.arm_vel_act] = dq
         for hook in self.before_step:
             hook(self.model, data)
@@ -413,8 +450,11 @@ class Emulator:
 
     def _move_fingers(self, dt: float) -> None:
         """Finger servo references toward the targets: speed and acceleration limited, and
-        slowing down in time to stop on the target (a trapezoidal profile)."""
-        target = np.array([self._hand_targets[n] for n in HAND_JOINTS])
+        slowing down in time to stop on the target (a trapezoidal profile). References at
+        rest on unchanged targets stay where they are (the profile would keep them there)."""
+        if not self._fingers_moving:
+            return
+        target = self._hand_target_vec
         speed, accel = self.config.finger_speed, self.config.finger_accel
         if speed <= 0 or accel <= 0:
             self._hand_ref, self._hand_vel = target, np.zeros_like(target)
@@ -427,12 +467,13 @@ class Emulator:
         ref[arrived] = target[arrived]
         v[arrived] = 0.0
         self._hand_ref, self._hand_vel = ref, v
+        self._fingers_moving = not (np.array_equal(ref, target) and not v.any())
 
     def _check_safety(self, s: Sensors) -> None:
         if self._stopped:
             return
-        f = float(np.linalg.norm(s.wrench_external[:3]))
-        m = float(np.linalg.norm(s.wrench_external[3:]))
+        f = _norm(s.wrench_external[:3])
+        m = _norm(s.wrench_external[3:])
         reason = ''
         if f > self.config.safety_force_cap:
             reason = (f'safety stop: external force {f:.1f} N exceeds the cap '
@@ -477,7 +518,7 @@ class Emulator:
         """The arm joint at its position limit (within the IK margin) that keeps the flange
         from following less than half of a non-trivial commanded twist, else ''."""
         v = np.asarray(twist, dtype=float)
-        size = float(np.linalg.norm(v[:3]) + 0.1 * np.linalg.norm(v[3:]))
+        size = _norm(v[:3]) + 0.1 * _norm(v[3:])
         if size < 1e-3:
             return ''
         got = result.twist_achieved
@@ -495,7 +536,11 @@ class Emulator:
         (link1-link7) from the world: what the wrist sensor cannot see."""
         model, data = self.model, self.data
         best = ('', '', 0.0)
-        for k in range(data.ncon):
+        if data.ncon == 0:
+            return best
+        # only the contacts between exactly one arm link and something else can count
+        arm = self._is_arm_body[model.geom_bodyid[data.contact.geom]]
+        for k in np.nonzero(arm[:, 0] != arm[:, 1])[0].tolist():
             c = data.contact[k]
             b1, b2 = int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])
             link = self._arm_bodies.get(b1) or self._arm_bodies.get(b2)
@@ -523,38 +568,37 @@ class Emulator:
 
     def _read(self) -> Sensors:
         sc, m, d, cfg = self.scene, self.model, self.data, self.config
-        q = d.qpos[sc.arm_qpos].copy()
-        dq = d.qvel[sc.arm_dof].copy()
+        q = d.qpos[sc.arm_qpos]                  # (index arrays: these are copies)
+        dq = d.qvel[sc.arm_dof]
         effort = d.actuator_force[sc.arm_pos_act] + d.actuator_force[sc.arm_vel_act]
         hand_q = d.qpos[self._hand_qpos]
         hand_dq = d.qvel[self._hand_dof]
         hand_eff = d.actuator_force[self._hand_act0]
-        world_M_ee = pin.SE3(d.site_xmat[sc.ee_site].reshape(3, 3).copy(),
-                             d.site_xpos[sc.ee_site].copy())
+        world_M_ee = pin.SE3(d.site_xmat[sc.ee_site].reshape(3, 3), d.site_xpos[sc.ee_site])
         vel = np.zeros(6)
         mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, sc.ee_site, vel, 1)
         ee_twist = np.concatenate([vel[3:], vel[:3]])       # MuJoCo is [w; v]
         # MuJoCo's force/torque sensors give what link8 exerts on the palm; the convention
         # is the wrench the hand exerts on the sensor: the opposite.
-        clean = -np.concatenate([d.sensordata[sc.ft_force_adr:sc.ft_force_adr + 3],
-                                 d.sensordata[sc.ft_torque_adr:sc.ft_torque_adr + 3]])
-        noise = np.concatenate([self.rng.normal(0.0, cfg.ft_force_noise, 3),
-                                self.rng.normal(0.0, cfg.ft_torque_noise, 3)])
+        if self._ft_contiguous:
+            clean = -d.sensordata[sc.ft_force_adr:sc.ft_force_adr + 6]
+        else:
+            clean = -np.concatenate([d.sensordata[sc.ft_force_adr:sc.ft_force_adr + 3],
+                                     d.sensordata[sc.ft_torque_adr:sc.ft_torque_adr + 3]])
+        # one draw of 6 (force std x3, torque std x3): the same numbers, in the same order,
+        # as a draw of 3 at the force std and then 3 at the torque std
+        noise = self.rng.normal(0.0, self._ft_noise_scale)
         wrench = clean + self._bias + noise
         R_world_ft = d.site_xmat[sc.ft_site].reshape(3, 3)
         external = wrench - self.hand_gravity_wrench(R_world_ft)
-        tactile = {}
-        k_pad = sc.hand.pad.stiffness_kpa_per_mm * 1e3     # kPa per m
-        for finger in FINGERS:
-            pad = sc.pads[finger]
-            depth = d.sensordata[pad.sensor_adr:pad.sensor_adr + pad.nvert]
-            image = k_pad * depth[pad.index]
-            if cfg.tactile_noise > 0:
-                image = np.maximum(image + self.rng.normal(0.0, cfg.tactile_noise,
-                                                           image.shape), 0.0)
-            tactile[finger] = image.astype(np.float32)
-        joints = {j.name: float(d.qpos[j.qpos_adr]) for j in sc.object_joints}
-        velocities = {j.name: float(d.qvel[j.dof_adr]) for j in sc.object_joints}
+        images = self._k_pad * d.sensordata[self._taxel_adr]     # (fingers, rows, cols)
+        if cfg.tactile_noise > 0:       # one draw, in the order of per-finger draws
+            images = np.maximum(images + self.rng.normal(0.0, cfg.tactile_noise,
+                                                         images.shape), 0.0)
+        images = images.astype(np.float32)
+        tactile = dict(zip(FINGERS, images))
+        joints = dict(zip(self._object_names, d.qpos[self._object_qpos].tolist()))
+        velocities = dict(zip(self._object_names, d.qvel[self._object_dof].tolist()))
         return Sensors(t=float(d.time), arm_q=q, arm_dq=dq, arm_effort=effort,
                        hand_q=hand_q, hand_dq=hand_dq, hand_effort=hand_eff,
                        world_M_ee=world_M_ee, ee_twist=ee_twist, wrench=wrench,
@@ -563,6 +607,12 @@ class Emulator:
                        active_channels=self._active, stopped=self._stopped,
                        stop_reason=self._stop_reason, arm_q_command=self._q_des.copy(),
                        arm_dq_command=self._dq_des.copy())
+
+
+def _norm(v: np.ndarray) -> float:
+    """np.linalg.norm of a contiguous float vector, without its dispatch: the same
+    sqrt(v.dot(v)), so the same bits."""
+    return math.sqrt(v.dot(v))
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
