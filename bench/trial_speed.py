@@ -55,7 +55,7 @@ DEFAULT = ('door_handle_turn', 'drawer_pull', 'button_push', 'pick_place')
 COMPONENTS = (
     ('emu_physics', [(mujoco, 'mj_step')]),
     ('emu_ik', [(Emulator, '_twist_base'), (DifferentialIK, 'step'),
-                (Emulator, '_limit_blocking')]),
+                (DifferentialIK, 'step_with_jacobian'), (Emulator, '_limit_blocking')]),
     ('emu_sensors', [(Emulator, '_read'), (Emulator, '_check_safety')]),
     ('ft', [(FTConditioner, 'step')]),
     ('estimator', [(GraspLinkEstimator, 'step')]),
@@ -73,19 +73,24 @@ class _Probe:
 
     def __init__(self):
         self.acc: dict[str, float] = defaultdict(float)
+        self.depth: dict[str, int] = defaultdict(int)
         self.periods = 0
         self.instances: list = []
 
     def _wrap(self, owner, attr: str, key: str):
         orig = getattr(owner, attr)
-        acc, clock = self.acc, time.perf_counter
+        acc, clock, depth = self.acc, time.perf_counter, self.depth
 
         def timed(*args, **kw):
+            if depth[key]:          # nested in a call of the same component: counted there
+                return orig(*args, **kw)
+            depth[key] += 1
             t0 = clock()
             try:
                 return orig(*args, **kw)
             finally:
                 acc[key] += clock() - t0
+                depth[key] -= 1
         return orig, timed
 
     @contextlib.contextmanager
@@ -94,6 +99,8 @@ class _Probe:
         try:
             for key, targets in COMPONENTS:
                 for owner, attr in targets:
+                    if not hasattr(owner, attr):      # (an older tree without it)
+                        continue
                     orig, timed = self._wrap(owner, attr, key)
                     saved.append((owner, attr, orig))
                     setattr(owner, attr, timed)

@@ -179,3 +179,36 @@ def test_saturation_never_moves_the_flange_against_the_command():
         backward += float(achieved @ v) < 0.0
         moved_on_zero += np.linalg.norm(ik.step(q, np.zeros(6), 0.002).twist_achieved) > 1e-6
     assert backward == 0 and moved_on_zero == 0
+
+
+def test_jacobian_and_pose_give_the_same_bits_as_jacobian_and_fk(kin):
+    # the emulator takes the flange rotation of its twist sum from the Jacobian pass
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        q = rng.uniform(kin.lower, kin.upper)
+        J, M = kin.jacobian_and_pose(q, 'ee', 'base')
+        F = kin.fk(q, 'ee')
+        assert np.array_equal(J, kin.jacobian(q, 'ee', 'base'))
+        assert np.array_equal(M.rotation, F.rotation)
+        assert np.array_equal(M.translation, F.translation)
+
+
+def test_full_svd_pinv_is_the_thin_svd_pinv_bit_for_bit(kin):
+    # DifferentialIK shares one full SVD between the pinv and the null space
+    ik = DifferentialIK(kin)
+    rng = np.random.default_rng(4)
+    for _ in range(200):
+        J = kin.jacobian(rng.uniform(kin.lower, kin.upper), 'ee', 'base')
+        U, s, Vt = np.linalg.svd(J)
+        assert np.array_equal(ik.pinv(J), ik._damped_pinv(U, s, Vt[:J.shape[0]]))
+
+
+def test_step_with_jacobian_is_step(kin):
+    ik = DifferentialIK(kin, posture_gain=0.5)
+    rng = np.random.default_rng(5)
+    for _ in range(100):
+        q = rng.uniform(kin.lower + 0.05, kin.upper - 0.05)
+        v = rng.normal(0.0, 0.1, 6)
+        a = ik.step(q, v, 0.002, reference='base')
+        b = ik.step_with_jacobian(q, v, 0.002, kin.jacobian(q, 'ee', 'base'))
+        assert np.array_equal(a.dq, b.dq) and np.array_equal(a.twist_achieved, b.twist_achieved)

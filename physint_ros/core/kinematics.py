@@ -221,7 +221,9 @@ class DifferentialIK:
 
     def pinv(self, J: np.ndarray) -> np.ndarray:
         """Damped pseudo-inverse of J with singularity-adaptive damping."""
-        U, s, Vt = np.linalg.svd(J, full_matrices=False)
+        return self._damped_pinv(*np.linalg.svd(J, full_matrices=False))
+
+    def _damped_pinv(self, U: np.ndarray, s: np.ndarray, Vt: np.ndarray) -> np.ndarray:
         lam2 = self.damping ** 2
         s_min = s[-1] if s.size else 0.0
         if s_min < self.singular_threshold and self.singular_threshold > 0:
@@ -245,23 +247,36 @@ class DifferentialIK:
         are taken as valid (float arrays of nq and 6, dt > 0)."""
         lo, hi = self.bounds(q, dt)
         dq_posture = self.posture_gain * (self.posture - q)
-        peak = float(np.max(np.abs(dq_posture))) if dq_posture.size else 0.0
+        peak = float(np.abs(dq_posture).max()) if dq_posture.size else 0.0
         if peak > self.posture_speed_max > 0:
             dq_posture *= self.posture_speed_max / peak
         n = self.kin.nq
+        m = J.shape[0]
         free = np.ones(n, dtype=bool)
         dq_fixed = np.zeros(n)
         dq = np.zeros(n)
         tol = 1e-9
+        # One full SVD of J serves both the task's pseudo-inverse and the posture's null
+        # space while every joint is free (the usual step): LAPACK's full and thin SVDs of
+        # a wide J give the same U, s and leading rows of V^T, bit for bit
+        # (test_kinematics.py), so this is the thin-SVD pinv, with one SVD fewer.
+        svd_all = None
         # 1. the task, with saturation in the null space: a joint that would leave its
         #    bounds is fixed at the bound and the task re-solved with the others
         for _ in range(n):
-            Jf = J if free.all() else J[:, free]    # (LAPACK copies it either way)
-            dq = dq_fixed.copy()
-            dq[free] = self.pinv(Jf) @ (v - J @ dq_fixed)
+            if free.all():                      # (only the first pass: dq_fixed = 0)
+                if m <= n:
+                    svd_all = np.linalg.svd(J)
+                    pinv = self._damped_pinv(svd_all[0], svd_all[1], svd_all[2][:m])
+                else:
+                    pinv = self.pinv(J)
+                dq = pinv @ (v - J @ dq_fixed)
+            else:
+                dq = dq_fixed.copy()
+                dq[free] = self.pinv(J[:, free]) @ (v - J @ dq_fixed)
             excess = np.maximum(lo - dq, dq - hi)
             excess[~free] = 0.0
-            if np.all(excess <= tol):
+            if (excess <= tol).all():
                 break
             j = int(np.argmax(excess))
             dq_fixed[j] = np.clip(dq[j], lo[j], hi[j])
@@ -269,12 +284,15 @@ class DifferentialIK:
             if not free.any():
                 dq = dq_fixed.copy()
                 break
-        dq = np.clip(dq, lo, hi)
+        dq = np.minimum(np.maximum(dq, lo), hi)          # = np.clip, without its dispatch
         # 2. the posture term only in the exact null space of the free joints' task, scaled
         #    so that it saturates nothing (a secondary task must not disturb the first)
-        if free.any() and np.any(dq_posture):
+        if free.any() and dq_posture.any():
             all_free = free.all()
-            _, sv, Vt = np.linalg.svd(J if all_free else J[:, free])
+            if all_free and svd_all is not None:
+                _, sv, Vt = svd_all
+            else:
+                _, sv, Vt = np.linalg.svd(J if all_free else J[:, free])
             rank = int(np.sum(sv > 1e-6 * max(1.0, float(sv[0]) if sv.size else 1.0)))
             basis = Vt[rank:]                       # rows span the null space
             null = basis.T @ (basis @ (dq_posture if all_free else dq_posture[free]))
@@ -295,11 +313,12 @@ class DifferentialIK:
         #    move the flange on a zero command); then the arm holds still instead
         achieved = J @ dq
         if float(achieved @ v) < -tol * max(1.0, float(v @ v)) or \
-                (not np.any(v) and np.any(np.abs(achieved) > tol)):
+                (not v.any() and (np.abs(achieved) > tol).any()):
             dq = np.zeros(n)
+            achieved = J @ dq
         saturated = (dq <= lo + tol) & (lo < 0) | (dq >= hi - tol) & (hi > 0) | \
             ((lo == 0) & (hi == 0))
-        return IKResult(dq=dq, q_next=q + dq * dt, twist_achieved=J @ dq, saturated=saturated)
+        return IKResult(dq=dq, q_next=q + dq * dt, twist_achieved=achieved, saturated=saturated)
 
 
 def _vector(values: Sequence[float], n: int, what: str) -> np.ndarray:

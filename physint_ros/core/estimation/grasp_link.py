@@ -30,8 +30,9 @@ confidence that the estimate is right to a few degrees.
 """
 from __future__ import annotations
 
-from collections import deque
+from bisect import bisect_left
 from dataclasses import dataclass, field
+import math
 from typing import Callable, Mapping
 
 import numpy as np
@@ -41,6 +42,7 @@ from physint_msgs_py.records import Frame, GraspLinkEstimate, PhysicalInteractio
     SENSOR_SETS
 
 PAD_ROWS, PAD_COLS = 8, 5
+_QUADRANTS = ('upper_left', 'upper_right', 'lower_left', 'lower_right')
 CONTACT_STATES = ('none', 'force', 'partial', 'aligned', 'tilted_x', 'tilted_y', 'tilted_xy')
 
 
@@ -108,7 +110,10 @@ def read_pad(pressure_kpa: np.ndarray, threshold_kpa: float = 5.0, pitch: float 
     p = np.asarray(pressure_kpa, dtype=float)
     if p.shape != (PAD_ROWS, PAD_COLS):
         raise ValueError(f'tactile pad must have shape ({PAD_ROWS}, {PAD_COLS}), got {p.shape}')
-    touch = np.isfinite(p) & (p > threshold_kpa)
+    above = p > threshold_kpa
+    if not above.any():             # no taxel over the threshold (the usual case): no contact
+        return PadReading('none', dict.fromkeys(_QUADRANTS, False), np.zeros(2), 0)
+    touch = np.isfinite(p) & above
     quadrants = {'upper_left': bool(touch[:4, :2].any()), 'upper_right': bool(touch[:4, 3:].any()),
                  'lower_left': bool(touch[4:, :2].any()), 'lower_right': bool(touch[4:, 3:].any())}
     n = int(touch.sum())
@@ -164,7 +169,7 @@ def rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Rotation vector (rad) of the shortest rotation taking direction a onto b."""
     a = np.asarray(a, dtype=float) / np.linalg.norm(a)
     b = np.asarray(b, dtype=float) / np.linalg.norm(b)
-    axis = np.cross(a, b)
+    axis = _cross(a, b)
     s = float(np.linalg.norm(axis))
     c = float(a @ b)
     if s < 1e-12:
@@ -240,7 +245,12 @@ class GraspLinkEstimator:
         self._world_R_hand_lock: np.ndarray | None = None
         self._delta = np.zeros(3)
         self._t: float | None = None
-        self._path: deque = deque()         # (world position of H, cumulative length)
+        # the path of H: world positions and their cumulative lengths from `_path_start`
+        # on (the entries before it are dropped; lists + a start index keep the window
+        # searchable without rebuilding an array every step)
+        self._path_pts: list[np.ndarray] = []
+        self._path_lens: list[float] = []
+        self._path_start = 0
         self._path_len = 0.0
         self._tangent_w: np.ndarray | None = None
         self._last_phase = ''
@@ -257,19 +267,31 @@ class GraspLinkEstimator:
         return pin.SE3(np.array(hMg_model.rotation), np.array(self.hMg_star.translation))
 
     # -- cues --------------------------------------------------------------------------
+    def _h_dual_s(self) -> np.ndarray:
+        """(EMH⁻¹·EMS).dualAction: the wrench map from the sensor to H, computed once per
+        pair of frames (they are fixed for a plan)."""
+        key = (self.ee_M_hand, self.ee_M_sensor)
+        cached = getattr(self, '_h_dual_s_cache', None)
+        if cached is None or cached[0][0] is not key[0] or cached[0][1] is not key[1]:
+            cached = self._h_dual_s_cache = (key, self.ee_M_hand.actInv(
+                self.ee_M_sensor).dualAction)
+        return cached[1]
+
     def _tactile_cue(self, tactile: Mapping[str, np.ndarray],
                      hand_joints: Mapping[str, float] | None):
         prm = self.params
-        frames = self.pad_frames(hand_joints) if self.pad_frames is not None else {}
+        frames = None           # the pad poses, asked for once a pad is in contact
+        nominal = np.radians(prm['tactile_nominal_tilt_deg'])
+        max_tilt = np.radians(prm['tactile_max_tilt_deg'])
         num, den = np.zeros(3), np.zeros(3)
         labels = []
         for finger, pad in tactile.items():
             reading = read_pad(pad, prm['tactile_threshold_kpa'], prm['pad_pitch_m'],
-                               prm['pad_stiffness_kpa_per_mm'],
-                               np.radians(prm['tactile_nominal_tilt_deg']),
-                               np.radians(prm['tactile_max_tilt_deg']))
+                               prm['pad_stiffness_kpa_per_mm'], nominal, max_tilt)
             if reading.contact == 'none':
                 continue
+            if frames is None:
+                frames = self.pad_frames(hand_joints) if self.pad_frames is not None else {}
             labels.append(reading.contact)
             hR_pad = np.array(frames[finger].rotation) if finger in frames else np.eye(3)
             delta_h = hR_pad @ np.array([reading.tilt[0], reading.tilt[1], 0.0])
@@ -290,9 +312,8 @@ class GraspLinkEstimator:
 
     def _ft_cue(self, wrench_s: np.ndarray):
         prm = self.params
-        hMs = self.ee_M_hand.actInv(self.ee_M_sensor)
-        w_h = hMs.dualAction @ np.asarray(wrench_s, dtype=float)   # env on hand, at H
-        force = float(np.linalg.norm(w_h[:3]))
+        w_h = self._h_dual_s() @ np.asarray(wrench_s, dtype=float)   # env on hand, at H
+        force = math.sqrt(w_h[:3].dot(w_h[:3]))        # = np.linalg.norm, the same bits
         if force < prm['contact_force_N']:
             return None, force
         m = w_h[3:]
@@ -310,24 +331,30 @@ class GraspLinkEstimator:
         if self._dir_t is None or not prm['use_trajectory']:
             return None
         p = np.array(world_M_hand.translation)
-        if self._path:
-            step = float(np.linalg.norm(p - self._path[-1][0]))
+        pts, lens = self._path_pts, self._path_lens
+        if len(pts) > self._path_start:
+            step = math.sqrt((d := p - pts[-1]).dot(d))      # = np.linalg.norm(p - last)
             if step > 1e-6:
                 self._path_len += step
-                self._path.append((p, self._path_len))
+                pts.append(p)
+                lens.append(self._path_len)
         else:
-            self._path.append((p, 0.0))
+            pts.append(p)
+            lens.append(0.0)
         L = prm['traj_window_m']
-        while len(self._path) > 2 and self._path_len - self._path[1][1] >= 2.0 * L:
-            self._path.popleft()
-        if self._path_len - self._path[0][1] >= 2.0 * L * 0.999:
+        start = self._path_start
+        while len(pts) - start > 2 and self._path_len - lens[start + 1] >= 2.0 * L:
+            start += 1
+        if start > 256 and 2 * start > len(pts):        # drop the consumed entries
+            del pts[:start], lens[:start]
+            start = 0
+        self._path_start = start
+        if self._path_len - lens[start] >= 2.0 * L * 0.999:
             # two chords over the last 2L of path: tangent extrapolated to now
-            pts = [q for q, _ in self._path]
-            lens = np.array([s for _, s in self._path])
-            i_mid = int(np.searchsorted(lens, self._path_len - L))
-            i_mid = min(max(i_mid, 1), len(pts) - 2)
-            c1 = pts[i_mid] - pts[0]
-            c2 = pts[-1] - pts[i_mid]
+            i_mid = bisect_left(lens, self._path_len - L, start) - start
+            i_mid = min(max(i_mid, 1), len(pts) - start - 2)
+            c1 = pts[start + i_mid] - pts[start]
+            c2 = pts[-1] - pts[start + i_mid]
             if np.linalg.norm(c1) > 1e-6 and np.linalg.norm(c2) > 1e-6:
                 c1 /= np.linalg.norm(c1)
                 c2 /= np.linalg.norm(c2)
@@ -419,3 +446,11 @@ class GraspLinkEstimator:
         per_cue = {name: np.array(cue[0][0]) for name, cue in zip(sources, cues)}
         return GraspLinkState(hMg, float(min(quality, 1.0)), sources, contact,
                               self._delta.copy(), True, per_cue)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross of two 3-vectors (the same products and differences, so the same bits),
+    without its axis handling (about 15 µs a call)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
