@@ -6,6 +6,7 @@ transformation `iWj` of 001 eq. 7 and `iMj.dualAction` its dual for wrenches.
 """
 from __future__ import annotations
 
+import math
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -104,3 +105,33 @@ def frame_from_dict(data: Mapping, where: str = 'frame') -> pin.SE3:
             raise ValueError(f'{where}.rpy: expected 3 finite angles, got {data["rpy"]!r}')
         return se3_from_xyz_rpy(xyz, rpy)
     raise ValueError(f'{where}: expected "R" or "rpy" next to "xyz", got keys {sorted(data)}')
+
+
+# --- per-step vector helpers: the same floating-point operations as the numpy functions
+# they stand for (so the same bits), without their argument handling, which costs more
+# than the arithmetic on 3- and 6-vectors in a 500 Hz loop.
+def vec_norm(v: np.ndarray) -> float:
+    """np.linalg.norm of a 1-D float vector: sqrt(v.dot(v)), as numpy computes it."""
+    if v.flags.c_contiguous:
+        return math.sqrt(v.dot(v))
+    return float(np.linalg.norm(v))
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross of two 3-vectors (its products and differences, in its order)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
+def cached_matrix(owner: object, name: str, M: pin.SE3, which: str) -> np.ndarray:
+    """`M.action`, `M.dualAction` or `M.inverse().action` (`which`: 'action', 'dualAction',
+    'inverse_action'), built once and kept on `owner` under `name` for as long as the same
+    SE3 object is passed (a plan's fixed frames): pinocchio rebuilds the 6x6 matrix each
+    time it is asked for it."""
+    cached = owner.__dict__.get(name)
+    if cached is None or cached[0] is not M:
+        matrix = M.inverse().action if which == 'inverse_action' else getattr(M, which)
+        cached = (M, np.array(matrix))
+        owner.__dict__[name] = cached
+    return cached[1]

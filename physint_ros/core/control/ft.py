@@ -12,8 +12,14 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from physint_ros.core.se3 import cross3
+
 
 def _as_vec(value: Any, n: int, where: str) -> np.ndarray:
+    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n,):
+        if not np.isfinite(value).all():         # (the per-step case: a float vector)
+            raise ValueError(f'{where}: expected {n} finite numbers, got {value!r}')
+        return value
     arr = np.asarray(value, dtype=float).reshape(-1)
     if arr.shape != (n,) or not np.all(np.isfinite(arr)):
         raise ValueError(f'{where}: expected {n} finite numbers, got {value!r}')
@@ -72,7 +78,7 @@ class FTConditioner:
         if R.shape != (3, 3):
             raise ValueError(f'world_R_sensor must be 3x3, got shape {R.shape}')
         f_s = self.mass * (R.T @ self.gravity_world)
-        return np.concatenate([f_s, np.cross(self.com_sensor, f_s)])
+        return np.concatenate([f_s, cross3(self.com_sensor, f_s)])
 
     def tare(self, samples: int = 50) -> None:
         """Bias = mean residual (raw − gravity) of the next `samples` readings; the output

@@ -38,6 +38,7 @@ from physint_ros.core.control.limits import TwistLimiter, TwistLimits
 from physint_ros.core.control.path_follow import dense_path, PathFollower
 from physint_ros.core.estimation.grasp_link import GraspLinkState
 from physint_ros.core.kinematics import ArmKinematics
+from physint_ros.core.se3 import cached_matrix, vec_norm
 
 HOOK_LIKE = ('hook_power', 'hook_precision', 'one_finger_frontal', 'one_finger_precision')
 
@@ -67,7 +68,7 @@ class GraspOutputs:
 
 
 def _deadband(vec: np.ndarray, width: float) -> np.ndarray:
-    norm = float(np.linalg.norm(vec))
+    norm = vec_norm(vec)
     if norm <= width or norm < 1e-12:
         return np.zeros_like(vec)
     return vec * ((norm - width) / norm)
@@ -227,6 +228,13 @@ class GraspController:
                                      v_ff=prm['path_speed'])
 
     # -- helpers -----------------------------------------------------------------------
+    def _hMg_star_inv(self) -> pin.SE3:
+        """HMG*⁻¹, computed once per HMG* object."""
+        cached = self.__dict__.get('_hMg_star_inv_cache')
+        if cached is None or cached[0] is not self.hMg_star:
+            cached = self._hMg_star_inv_cache = (self.hMg_star, self.hMg_star.inverse())
+        return cached[1]
+
     def model_hMg(self, world_M_ee: pin.SE3, world_M_object: pin.SE3) -> pin.SE3:
         """HMG from the believed object pose: (wMe·EMH)⁻¹ · wMo · OMG."""
         return (world_M_ee * self.ee_M_hand).actInv(world_M_object * self.o_M_g)
@@ -236,6 +244,17 @@ class GraspController:
         if Sc is not None:
             v_h = Sc * v_h
         return v_h
+
+    def _limits(self, v_max: float, w_max: float, a_max: float,
+                alpha_max: float) -> TwistLimits:
+        """TwistLimits(v_max, w_max, a_max, alpha_max), made (and checked) once per set of
+        values instead of every step."""
+        cache = self.__dict__.setdefault('_limits_cache', {})
+        key = (v_max, w_max, a_max, alpha_max)
+        lim = cache.get(key)
+        if lim is None:
+            lim = cache[key] = TwistLimits(v_max, w_max, a_max, alpha_max)
+        return lim
 
     def _set_phase(self, phase: str, t: float, reason: str = '') -> None:
         if phase != self.phase:
@@ -256,14 +275,14 @@ class GraspController:
             if limits is not None:
                 self.limiter.limits = limits
             v_h_cmd = self.limiter.step(v_h, t)
-        twist_ee = self.ee_M_hand.action @ v_h_cmd
+        twist_ee = cached_matrix(self, '_ee_W_h', self.ee_M_hand, 'action') @ v_h_cmd
         return GraspOutputs(twist_ee, dict(self._targets), self.phase, self.reason, self.stage,
                             hMg_model, v_h_cmd)
 
     def _within(self, hMh_star: pin.SE3, tol_m: float, tol_deg: float) -> bool:
         h = pose_vector(hMh_star)
-        return (np.linalg.norm(h[:3]) <= tol_m
-                and np.degrees(np.linalg.norm(h[3:])) <= tol_deg)
+        return (vec_norm(h[:3]) <= tol_m
+                and np.degrees(vec_norm(h[3:])) <= tol_deg)
 
     def _start_closing(self, joints_now: Mapping[str, float]) -> None:
         groups: dict[str, list[str]] = {}
@@ -349,8 +368,9 @@ class GraspController:
         if inputs.wrench_hand is None:
             self.reason = 'wrench stale: holding still'
             return self._out(None, t, hMg_model)
-        force = float(np.linalg.norm(np.asarray(inputs.wrench_hand)[:3]))
-        w_env_h = self.h_M_s.dualAction @ np.asarray(inputs.wrench_hand, dtype=float)
+        wrench = np.asarray(inputs.wrench_hand, dtype=float)
+        force = vec_norm(wrench[:3])
+        w_env_h = cached_matrix(self, '_h_Wd_s', self.h_M_s, 'dualAction') @ wrench
 
         if self.phase == 'reaching':
             return self._reach(inputs, t, hMg_model, world_M_hand, force, w_env_h)
@@ -377,20 +397,20 @@ class GraspController:
                                     else 'grasped')
                     self._set_stage('holding', t)
             hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
-            lim = TwistLimits(prm['v_hold'], prm['w_hold'], prm['a_max'], prm['alpha_max'])
+            lim = self._limits(prm['v_hold'], prm['w_hold'], prm['a_max'], prm['alpha_max'])
             return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model, lim)
 
         # interacting: eq. 4 on the constrained DOFs, from the estimated grasp link; the free
         # DOFs are free within +-free_limit (beyond it they are pulled back to its edge, so
         # a steady torque about a free axis cannot roll the hand off the part)
         hMg = inputs.grasp_link.hMg if inputs.grasp_link is not None else hMg_model
-        hMh_star = hMg * self.hMg_star.inverse()
+        hMh_star = hMg * self._hMg_star_inv()
         h = pose_vector(hMh_star)
         bound = np.concatenate([np.full(3, prm['free_limit_m']),
                                 np.full(3, np.radians(prm['free_limit_deg']))])
-        excess = h - np.clip(h, -bound, bound)
+        excess = h - np.minimum(np.maximum(h, -bound), bound)      # (= np.clip)
         v_h = prm['hold_gain'] * (self.Sc * h + (1.0 - self.Sc) * excess)
-        lim = TwistLimits(prm['v_hold'], prm['w_hold'], prm['a_max'], prm['alpha_max'])
+        lim = self._limits(prm['v_hold'], prm['w_hold'], prm['a_max'], prm['alpha_max'])
         return self._out(v_h, t, hMg_model, lim)
 
     def _reach(self, inputs: GraspInputs, t: float, hMg_model: pin.SE3,
@@ -416,7 +436,7 @@ class GraspController:
         if self.stage == 'path':
             v_e, arrived = self.path.reference(inputs.world_M_ee)
             if not arrived:
-                v_h = self.ee_M_hand.inverse().action @ v_e
+                v_h = cached_matrix(self, '_h_W_ee', self.ee_M_hand, 'inverse_action') @ v_e
                 out = self._out(v_h, t, hMg_model, self.reach_limits)
                 out.posture = self.path.posture
                 return out
@@ -424,7 +444,7 @@ class GraspController:
         f_env = _deadband(w_env_h[:3], prm['reach_deadband_N'])
         blocked = self._lateral_blocked(world_M_hand, f_env, t)
         if self.stage == 'pregrasp':
-            world_M_goal = inputs.world_M_object * self.o_M_p * self.hMg_star.inverse()
+            world_M_goal = inputs.world_M_object * self.o_M_p * self._hMg_star_inv()
             hMh_star = world_M_hand.actInv(world_M_goal)
             if self._arrived(hMh_star, prm['pregrasp_tol_m'], prm['pregrasp_tol_deg'], blocked,
                              t) and t - self._t_phase >= prm['preshape_time_s']:
@@ -442,7 +462,7 @@ class GraspController:
         push = -float(w_env_h[2])
         touching = push > prm['contact_force_N'] and (
             self.stage == 'guarded'
-            or push > prm['contact_cone'] * float(np.linalg.norm(w_env_h[:2])))
+            or push > prm['contact_cone'] * vec_norm(w_env_h[:2]))
         if not touching:
             self._touch_since = None
         elif self._touch_since is None:
@@ -453,7 +473,7 @@ class GraspController:
             return self._out(None, t, hMg_model)   # guarded move: stop at once
         lateral = np.array([1.0, 1.0, 0.0]) * prm['reach_compliance'] * f_env
         if self.stage == 'approach':
-            hMh_grasp = hMg_model * self.hMg_star.inverse()
+            hMh_grasp = hMg_model * self._hMg_star_inv()
             if self._arrived(hMh_grasp, prm['grasp_tol_m'], prm['grasp_tol_deg'], blocked, t):
                 if self.overtravel > 0.0:
                     self._set_stage('guarded', t)
@@ -464,8 +484,8 @@ class GraspController:
                     self._enter_grasping(inputs, t, 'at the grasp pose')
                     return self._out(np.zeros(6), t, hMg_model)
             else:
-                lim = TwistLimits(prm['v_approach'], prm['w_max'], prm['a_max'],
-                                  prm['alpha_max'])
+                lim = self._limits(prm['v_approach'], prm['w_max'], prm['a_max'],
+                                   prm['alpha_max'])
                 v_h = self._servo(hMh_grasp, prm['gain'])
                 if blocked:
                     v_h[:2] = 0.0
@@ -477,7 +497,7 @@ class GraspController:
             self._world_M_hand_goal = world_M_hand
             self._enter_grasping(inputs, t, 'guarded overtravel done without contact')
             return self._out(np.zeros(6), t, hMg_model)
-        lim = TwistLimits(prm['v_guarded'], prm['w_max'], prm['a_max'], prm['alpha_max'])
+        lim = self._limits(prm['v_guarded'], prm['w_max'], prm['a_max'], prm['alpha_max'])
         v_h = self._servo(hMh_star, prm['gain']) + np.concatenate([lateral, np.zeros(3)])
         return self._out(v_h, t, hMg_model, lim)
 
@@ -485,7 +505,7 @@ class GraspController:
         """True when a lateral contact force (X/Y of H, past the deadband) has held the
         hand for `blocked_time_s` with less than 1 mm of motion."""
         prm = self.params
-        if np.linalg.norm(f_env[:2]) <= 0.0:
+        if vec_norm(f_env[:2]) <= 0.0:
             self._progress.clear()
             return False
         p = np.array(world_M_hand.translation)
@@ -495,7 +515,7 @@ class GraspController:
             self._blocked_window_full = True
         if not getattr(self, '_blocked_window_full', False) or len(self._progress) < 2:
             return False
-        return float(np.linalg.norm(p - self._progress[0][1])) < 1e-3
+        return vec_norm(p - self._progress[0][1]) < 1e-3
 
     def _arrived(self, hMh_star: pin.SE3, tol_m: float, tol_deg: float, blocked: bool,
                  t: float | None = None) -> bool:
@@ -506,12 +526,12 @@ class GraspController:
         if self._within(hMh_star, tol_m, tol_deg):
             return True
         h = pose_vector(hMh_star)
-        if blocked and abs(h[2]) <= tol_m and np.degrees(np.linalg.norm(h[3:])) <= tol_deg:
+        if blocked and abs(h[2]) <= tol_m and np.degrees(vec_norm(h[3:])) <= tol_deg:
             return True
         if t is None:
             return False
         prm = self.params
-        err = float(np.linalg.norm(h[:3])) + float(np.linalg.norm(h[3:])) * 0.1
+        err = vec_norm(h[:3]) + vec_norm(h[3:]) * 0.1
         hist = self._err_hist
         hist.append((t, err))
         while hist and t - hist[0][0] > prm['stall_window_s']:

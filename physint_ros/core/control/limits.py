@@ -10,9 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from physint_ros.core.se3 import vec_norm
+
 
 def _clip_norm(vec: np.ndarray, max_norm: float) -> np.ndarray:
-    norm = float(np.linalg.norm(vec))
+    norm = vec_norm(vec)
     if norm > max_norm > 0.0:
         return vec * (max_norm / norm)
     if max_norm <= 0.0:
@@ -22,7 +24,8 @@ def _clip_norm(vec: np.ndarray, max_norm: float) -> np.ndarray:
 
 def clip_twist(twist: np.ndarray, v_max: float, w_max: float) -> np.ndarray:
     """Scale the linear part to at most `v_max` (m/s) and the angular to `w_max` (rad/s)."""
-    twist = np.asarray(twist, dtype=float)
+    if type(twist) is not np.ndarray or twist.dtype != np.float64:
+        twist = np.asarray(twist, dtype=float)
     if twist.shape != (6,):
         raise ValueError(f'clip_twist: twist must have shape (6,), got {twist.shape}')
     return np.concatenate([_clip_norm(twist[:3], v_max), _clip_norm(twist[3:], w_max)])
@@ -90,11 +93,11 @@ class TwistLimiter:
         self._t = float(t)
         delta = wanted - self._last
         a = lim.a_max
-        if lim.a_brake is not None and np.linalg.norm(wanted[:3]) < np.linalg.norm(self._last[:3]):
+        if lim.a_brake is not None and vec_norm(wanted[:3]) < vec_norm(self._last[:3]):
             a = max(a, lim.a_brake)
         alpha = lim.alpha_max
         if lim.alpha_brake is not None \
-                and np.linalg.norm(wanted[3:]) < np.linalg.norm(self._last[3:]):
+                and vec_norm(wanted[3:]) < vec_norm(self._last[3:]):
             alpha = max(alpha, lim.alpha_brake)
         delta = np.concatenate([_clip_norm(delta[:3], a * dt), _clip_norm(delta[3:], alpha * dt)])
         self._last = self._last + delta

@@ -32,6 +32,7 @@ import pinocchio as pin
 from physint_msgs_py.records import PhysicalInteractionTask, TaskStatus
 from physint_ros.core.control.limits import TwistLimiter, TwistLimits
 from physint_ros.core.estimation.grasp_link import GraspLinkState
+from physint_ros.core.se3 import cached_matrix, vec_norm
 
 
 @dataclass
@@ -68,7 +69,7 @@ def _approved_postures(plan: PhysicalInteractionTask) -> list[tuple[float, np.nd
 
 def _deadband(vec: np.ndarray, width: float) -> np.ndarray:
     """Shrink a vector's norm by `width` (zero inside the band), keeping its direction."""
-    norm = float(np.linalg.norm(vec))
+    norm = vec_norm(vec)
     if norm <= width or norm < 1e-12:
         return np.zeros_like(vec)
     return vec * ((norm - width) / norm)
@@ -192,14 +193,24 @@ class TaskController:
         self.last_wrench_t = np.zeros(6)     # f (hand on object) in T, last step
 
     # -- frames ------------------------------------------------------------------------
+    def _ee_W_h(self) -> np.ndarray:
+        """EMH.action (the twist map from H to the flange), built once."""
+        return cached_matrix(self, '_ee_W_h_cache', self.ee_M_hand, 'action')
+
     def ee_M_task(self, hMg: pin.SE3) -> pin.SE3:
         """EMT = EMH · HMG · GMT (001 §4.3.3), through the given grasp link."""
         return self.ee_M_hand * hMg * self.gMt
 
     def hand_on_object_in_task(self, wrench_s: np.ndarray, hMg: pin.SE3) -> np.ndarray:
-        """f: the wrench the hand exerts on the object, at T's origin, in T's axes."""
-        t_M_s = self.ee_M_task(hMg).actInv(self.ee_M_sensor)
-        return -(t_M_s.dualAction @ np.asarray(wrench_s, dtype=float))
+        """f: the wrench the hand exerts on the object, at T's origin, in T's axes. The
+        wrench map of the last grasp link object is kept: a step asks for it twice (the
+        controller, the scoring) with the same estimate."""
+        key = (hMg, self.ee_M_sensor, self.ee_M_hand, self.gMt)
+        cached = self.__dict__.get('_t_Wd_s')
+        if cached is None or any(a is not b for a, b in zip(cached[0], key)):
+            t_M_s = self.ee_M_task(hMg).actInv(self.ee_M_sensor)
+            cached = self._t_Wd_s = (key, t_M_s.dualAction)
+        return -(cached[1] @ np.asarray(wrench_s, dtype=float))
 
     def task_twist(self, f_t: np.ndarray) -> np.ndarray:
         """v_T* of eq. 6 with the cap slow-down and the lateral compliance (in T)."""
@@ -215,7 +226,7 @@ class TaskController:
                 f_task = float(f_t[:3] @ d)
                 target = min(target, prm['cap_gain'] * (prm['cap_margin'] * self.force_cap
                                                         - f_task))
-            v_t[:3] += (float(np.clip(target, 0.0, speed)) - speed) * d
+            v_t[:3] += (min(max(target, 0.0), speed) - speed) * d     # (= np.clip)
         if self.kind == 'angular':
             speed = float(self.v_ref[3:] @ d)
             target = speed * (prm['end_speed'] if near_end else 1.0)
@@ -223,7 +234,7 @@ class TaskController:
                 m_task = float(f_t[3:] @ d)
                 target = min(target, prm['rot_gain'] * (prm['cap_margin'] * self.torque_cap
                                                         - m_task))
-            v_t[3:] += (float(np.clip(target, 0.0, speed)) - speed) * d
+            v_t[3:] += (min(max(target, 0.0), speed) - speed) * d
         # lateral compliance on the velocity-controlled axes, the task axis excluded
         f_lin = vel[:3] * f_t[:3]
         m = vel[3:] * f_t[3:]
@@ -286,12 +297,12 @@ class TaskController:
         d_w = np.array(world_M_task.rotation) @ self.dir_t
         if self.kind == 'angular':
             w = pin.log3(np.array(world_M_task.rotation) @ np.array(last.rotation).T)
-            if float(np.linalg.norm(w)) >= self.TRAVEL_STEP_RAD - 1e-9:
+            if vec_norm(w) >= self.TRAVEL_STEP_RAD - 1e-9:
                 self.travel += float(w @ d_w)
                 self._last_world_M_task = world_M_task
         else:
             step = np.array(world_M_task.translation - last.translation)
-            size = float(np.linalg.norm(step))
+            size = vec_norm(step)
             if size >= self.TRAVEL_STEP_M - 1e-9:
                 self.travel += float(np.copysign(size, float(step @ d_w)))
                 self._last_world_M_task = world_M_task
@@ -307,19 +318,19 @@ class TaskController:
             return self._status(self.limiter.stop(t), t, 0.0)
         if not prm['relieve_after_done'] or self.kind != 'linear' or not self.force_cap:
             rest = self.limiter.step(np.zeros(6), t)   # brake to rest, not a jolt
-            return self._status(self.ee_M_hand.action @ rest, t, 0.0)
+            return self._status(self._ee_W_h() @ rest, t, 0.0)
         hMg = inputs.grasp_link.hMg
         f_t = self.hand_on_object_in_task(inputs.wrench_hand, hMg)
         f_task = float(f_t[:3] @ self.dir_t)
         excess = f_task - self.force_cap
         if excess <= 0.0:
             rest = self.limiter.step(np.zeros(6), t)
-            return self._status(self.ee_M_hand.action @ rest, t, f_task)
+            return self._status(self._ee_W_h() @ rest, t, f_task)
         v_t = np.zeros(6)
         v_t[:3] = -min(prm['cap_gain'] * excess, float(np.linalg.norm(self.v_ref[:3]))) \
             * self.dir_t
         v_h = self.limiter.step((hMg * self.gMt).action @ v_t, t)
-        return self._status(self.ee_M_hand.action @ v_h, t, f_task)
+        return self._status(self._ee_W_h() @ v_h, t, f_task)
 
     def _force_held(self, f_task: float, t: float) -> bool:
         """Done test of a force-reference task (001 eq. 6 with Sf on the task axis): the
@@ -381,8 +392,8 @@ class TaskController:
         f_task = float(f_t[:3] @ self.dir_t) if self.kind != 'angular' else 0.0
         m_task = float(f_t[3:] @ self.dir_t) if self.kind == 'angular' else 0.0
         self.peak_force_along_task = max(self.peak_force_along_task, f_task)
-        f_norm = float(np.linalg.norm(f_t[:3]))
-        m_norm = float(np.linalg.norm(f_t[3:]))
+        f_norm = vec_norm(f_t[:3])
+        m_norm = vec_norm(f_t[3:])
         if f_norm > self.safety_force:
             return self._finish('failed', f'safety stop: |f| = {f_norm:.1f} N > '
                                           f'{self.safety_force:.1f} N', t, f_task)
@@ -416,5 +427,5 @@ class TaskController:
         v_t = self.task_twist(f_t)
         h_M_t = hMg * self.gMt
         v_h = self.limiter.step(h_M_t.action @ v_t, t)
-        return self._status(self.ee_M_hand.action @ v_h, t,
+        return self._status(self._ee_W_h() @ v_h, t,
                             m_task if self.kind == 'angular' else f_task)

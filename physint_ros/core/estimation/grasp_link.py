@@ -40,6 +40,7 @@ import pinocchio as pin
 
 from physint_msgs_py.records import Frame, GraspLinkEstimate, PhysicalInteractionTask, \
     SENSOR_SETS
+from physint_ros.core.se3 import cross3
 
 PAD_ROWS, PAD_COLS = 8, 5
 _QUADRANTS = ('upper_left', 'upper_right', 'lower_left', 'lower_right')
@@ -169,7 +170,7 @@ def rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Rotation vector (rad) of the shortest rotation taking direction a onto b."""
     a = np.asarray(a, dtype=float) / np.linalg.norm(a)
     b = np.asarray(b, dtype=float) / np.linalg.norm(b)
-    axis = _cross(a, b)
+    axis = cross3(a, b)
     s = float(np.linalg.norm(axis))
     c = float(a @ b)
     if s < 1e-12:
@@ -447,10 +448,3 @@ class GraspLinkEstimator:
         return GraspLinkState(hMg, float(min(quality, 1.0)), sources, contact,
                               self._delta.copy(), True, per_cue)
 
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """np.cross of two 3-vectors (the same products and differences, so the same bits),
-    without its axis handling (about 15 µs a call)."""
-    a0, a1, a2 = a.tolist()
-    b0, b1, b2 = b.tolist()
-    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
