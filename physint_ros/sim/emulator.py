@@ -126,6 +126,15 @@ class Sensors:
     arm_q_command: np.ndarray | None = None      # servo reference at the end of the step
     arm_dq_command: np.ndarray | None = None     # its velocity over the step (rad/s)
 
+    @classmethod
+    def _make(cls, **fields) -> 'Sensors':
+        """The emulator's per-step constructor: every field given, set in one go (the
+        frozen dataclass __init__ sets 21 fields one object.__setattr__ at a time and
+        checks nothing more)."""
+        s = object.__new__(cls)
+        s.__dict__.update(fields)
+        return s
+
     def hand_dict(self) -> dict[str, float]:
         return dict(zip(HAND_JOINTS, self.hand_q.tolist()))
 
@@ -430,7 +439,7 @@ class Emulator:
         q_start = self._q_des
         q_end = q_start + dq * dt
         lead = self.config.max_following_error
-        q_end = np.clip(q_end, q_meas - lead, q_meas + lead)
+        q_end = np.minimum(np.maximum(q_end, q_meas - lead), q_meas + lead)   # (= np.clip)
         dq = (q_end - q_start) / dt
         self._move_fingers(dt)
         data.ctrl[self._hand_act_all] = self._hand_ref[self._hand_act_src]
@@ -564,7 +573,9 @@ class Emulator:
         the hand configuration's mass and centre of mass (fingers straight)."""
         hand = self.scene.hand
         f = R_world_ft[2] * (-hand.mass * GRAVITY)          # R^T (0, 0, -m g)
-        return np.concatenate([f, _cross(hand.center_of_mass, f)])
+        f0, f1, f2 = f.tolist()
+        c0, c1, c2 = np.asarray(hand.center_of_mass, dtype=float).tolist()
+        return np.array([f0, f1, f2, c1 * f2 - c2 * f1, c2 * f0 - c0 * f2, c0 * f1 - c1 * f0])
 
     def _read(self) -> Sensors:
         sc, m, d, cfg = self.scene, self.model, self.data, self.config
@@ -585,9 +596,9 @@ class Emulator:
         else:
             clean = -np.concatenate([d.sensordata[sc.ft_force_adr:sc.ft_force_adr + 3],
                                      d.sensordata[sc.ft_torque_adr:sc.ft_torque_adr + 3]])
-        # one draw of 6 (force std x3, torque std x3): the same numbers, in the same order,
-        # as a draw of 3 at the force std and then 3 at the torque std
-        noise = self.rng.normal(0.0, self._ft_noise_scale)
+        # normal(0, s, 3) for the force, then for the torque, is 0 + s * z of the next
+        # standard normals z: drawn as one 6-vector (the same numbers, a third of the cost)
+        noise = 0.0 + self.rng.standard_normal(6) * self._ft_noise_scale
         wrench = clean + self._bias + noise
         R_world_ft = d.site_xmat[sc.ft_site].reshape(3, 3)
         external = wrench - self.hand_gravity_wrench(R_world_ft)
@@ -599,25 +610,20 @@ class Emulator:
         tactile = dict(zip(FINGERS, images))
         joints = dict(zip(self._object_names, d.qpos[self._object_qpos].tolist()))
         velocities = dict(zip(self._object_names, d.qvel[self._object_dof].tolist()))
-        return Sensors(t=float(d.time), arm_q=q, arm_dq=dq, arm_effort=effort,
-                       hand_q=hand_q, hand_dq=hand_dq, hand_effort=hand_eff,
-                       world_M_ee=world_M_ee, ee_twist=ee_twist, wrench=wrench,
-                       wrench_clean=clean, wrench_external=external, tactile=tactile,
-                       object_joints=joints, object_velocities=velocities,
-                       active_channels=self._active, stopped=self._stopped,
-                       stop_reason=self._stop_reason, arm_q_command=self._q_des.copy(),
-                       arm_dq_command=self._dq_des.copy())
+        return Sensors._make(t=float(d.time), arm_q=q, arm_dq=dq, arm_effort=effort,
+                             hand_q=hand_q, hand_dq=hand_dq, hand_effort=hand_eff,
+                             world_M_ee=world_M_ee, ee_twist=ee_twist, wrench=wrench,
+                             wrench_clean=clean, wrench_external=external, tactile=tactile,
+                             object_joints=joints, object_velocities=velocities,
+                             active_channels=self._active, stopped=self._stopped,
+                             stop_reason=self._stop_reason, arm_q_command=self._q_des.copy(),
+                             arm_dq_command=self._dq_des.copy())
 
 
 def _norm(v: np.ndarray) -> float:
     """np.linalg.norm of a contiguous float vector, without its dispatch: the same
     sqrt(v.dot(v)), so the same bits."""
     return math.sqrt(v.dot(v))
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                     a[0] * b[1] - a[1] * b[0]])
 
 
 def _replace(s: Sensors, **changes) -> Sensors:
