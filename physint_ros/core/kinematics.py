@@ -158,6 +158,29 @@ class IKResult:
     saturated: np.ndarray
 
 
+class _StepResult(IKResult):
+    """The IKResult of `DifferentialIK.step`: `q_next` and `saturated` are worked out when
+    first read (from the step's own dq, q, dt and bounds, so the same values), since the
+    emulator's 500 Hz loop reads neither."""
+
+    def __init__(self, dq: np.ndarray, twist_achieved: np.ndarray, q: np.ndarray, dt: float,
+                 lo: np.ndarray, hi: np.ndarray, tol: float):
+        self.dq, self.twist_achieved = dq, twist_achieved
+        self._lazy = (dq, q, dt, lo, hi, tol)
+
+    def __getattr__(self, name: str):
+        if name not in ('q_next', 'saturated') or '_lazy' not in self.__dict__:
+            raise AttributeError(name)
+        dq, q, dt, lo, hi, tol = self._lazy
+        if name == 'q_next':
+            value = q + dq * dt
+        else:
+            value = (dq <= lo + tol) & (lo < 0) | (dq >= hi - tol) & (hi > 0) | \
+                ((lo == 0) & (hi == 0))
+        self.__dict__[name] = value
+        return value
+
+
 class DifferentialIK:
     """Damped-least-squares differential IK with joint position and velocity limits and a
     null-space posture term.
@@ -213,11 +236,24 @@ class DifferentialIK:
 
     def bounds(self, q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Per-joint dq bounds (rad/s) for one step of dt seconds; lo <= 0 <= hi."""
-        lo = (self.kin.lower + self.margin - q) / dt
-        hi = (self.kin.upper - self.margin - q) / dt
-        lo = np.minimum(np.maximum(lo, -self.velocity_max), 0.0)
+        lower_m, upper_m, neg_vmax = self._bound_terms()
+        lo = (lower_m - q) / dt
+        hi = (upper_m - q) / dt
+        lo = np.minimum(np.maximum(lo, neg_vmax), 0.0)
         hi = np.maximum(np.minimum(hi, self.velocity_max), 0.0)
         return lo, hi
+
+    def _bound_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(lower + margin, upper - margin, -velocity_max), kept while the limits, the
+        margin and the velocity caps are the same objects and value."""
+        key = (self.kin.lower, self.kin.upper, self.margin, self.velocity_max)
+        cached = self.__dict__.get('_bound_cache')
+        if cached is None or cached[0][0] is not key[0] or cached[0][1] is not key[1] \
+                or cached[0][2] != key[2] or cached[0][3] is not key[3]:
+            cached = self._bound_cache = (key, (self.kin.lower + self.margin,
+                                                self.kin.upper - self.margin,
+                                                -self.velocity_max))
+        return cached[1]
 
     def pinv(self, J: np.ndarray) -> np.ndarray:
         """Damped pseudo-inverse of J with singularity-adaptive damping."""
@@ -316,9 +352,7 @@ class DifferentialIK:
                 (not v.any() and (np.abs(achieved) > tol).any()):
             dq = np.zeros(n)
             achieved = J @ dq
-        saturated = (dq <= lo + tol) & (lo < 0) | (dq >= hi - tol) & (hi > 0) | \
-            ((lo == 0) & (hi == 0))
-        return IKResult(dq=dq, q_next=q + dq * dt, twist_achieved=achieved, saturated=saturated)
+        return _StepResult(dq, achieved, q, dt, lo, hi, tol)
 
 
 def _vector(values: Sequence[float], n: int, what: str) -> np.ndarray:

@@ -376,7 +376,7 @@ class Emulator:
             targets[name] = value
         if commands.posture is not None:
             ref = np.asarray(commands.posture, dtype=float)
-            if ref.shape != (7,) or not np.all(np.isfinite(ref)):
+            if ref.shape != (7,) or not np.isfinite(ref).all():
                 raise CommandError(f'posture: expected 7 finite arm joint angles, got '
                                    f'{list(commands.posture)!r}')
             self._posture_ref = (ref, float(self.t if commands.posture_t is None
