@@ -280,7 +280,10 @@ class GraspController:
                             hMg_model, v_h_cmd)
 
     def _within(self, hMh_star: pin.SE3, tol_m: float, tol_deg: float) -> bool:
-        h = pose_vector(hMh_star)
+        return self._within_h(pose_vector(hMh_star), tol_m, tol_deg)
+
+    @staticmethod
+    def _within_h(h: np.ndarray, tol_m: float, tol_deg: float) -> bool:
         return (vec_norm(h[:3]) <= tol_m
                 and np.degrees(vec_norm(h[3:])) <= tol_deg)
 
@@ -523,9 +526,9 @@ class GraspController:
         the approach axis and in rotation; or stalled (no progress for `stall_window_s`)
         within `stall_tol_factor` x the tolerance (an arm that cannot close the last
         millimetres, e.g. near a singular configuration)."""
-        if self._within(hMh_star, tol_m, tol_deg):
-            return True
         h = pose_vector(hMh_star)
+        if self._within_h(h, tol_m, tol_deg):
+            return True
         if blocked and abs(h[2]) <= tol_m and np.degrees(vec_norm(h[3:])) <= tol_deg:
             return True
         if t is None:
@@ -540,7 +543,7 @@ class GraspController:
         k = prm['stall_tol_factor']
         return (getattr(self, '_err_window_full', False)
                 and hist[0][1] - err < 5e-4
-                and self._within(hMh_star, k * tol_m, k * tol_deg))
+                and self._within_h(h, k * tol_m, k * tol_deg))
 
     def _enter_grasping(self, inputs: GraspInputs, t: float, why: str) -> None:
         self._set_phase('grasping', t, why)

@@ -18,6 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from physint_ros.core.kinematics import ArmKinematics
+from physint_ros.core.se3 import vec_norm
 
 
 def pose_error(iMj: pin.SE3) -> np.ndarray:
@@ -83,12 +84,15 @@ class PathFollower:
 
     def distance(self, world_M_ee: pin.SE3, k: int) -> float:
         """Pose distance to waypoint k: metres + char_length x radians."""
-        h = pose_error(world_M_ee.actInv(self.waypoints[k]))
-        return float(np.linalg.norm(h[:3]) + self.char_length * np.linalg.norm(h[3:]))
+        return self._distance_of(pose_error(world_M_ee.actInv(self.waypoints[k])))
+
+    def _distance_of(self, h: np.ndarray) -> float:
+        """`distance` from the pose error h to the waypoint."""
+        return float(vec_norm(h[:3]) + self.char_length * vec_norm(h[3:]))
 
     def _within(self, h: np.ndarray, tol: tuple[float, float]) -> bool:
-        return bool(np.linalg.norm(h[:3]) <= tol[0]
-                    and np.degrees(np.linalg.norm(h[3:])) <= tol[1])
+        return bool(vec_norm(h[:3]) <= tol[0]
+                    and np.degrees(vec_norm(h[3:])) <= tol[1])
 
     def feed_forward(self, world_M_ee: pin.SE3, speed: float) -> np.ndarray:
         """Twist along the segment k -> k+1 at `speed` (m/s, rotations by char_length),
@@ -96,21 +100,33 @@ class PathFollower:
         if self.last:
             return np.zeros(6)
         a, b = self.waypoints[self.k], self.waypoints[self.k + 1]
-        seg = pose_error(a.actInv(b))                       # in the frame of waypoint k
-        size = max(np.linalg.norm(seg[:3]), np.linalg.norm(seg[3:]) * self.char_length)
+        cached = self.__dict__.get('_segment')          # the segment's own terms, per k
+        if cached is None or cached[0] is not a or cached[1] is not b:
+            seg = pose_error(a.actInv(b))                   # in the frame of waypoint k
+            size = max(vec_norm(seg[:3]), vec_norm(seg[3:]) * self.char_length)
+            cached = self._segment = (a, b, seg, size, a.rotation)
+        seg, size = cached[2], cached[3]
         if size < 1e-9:
             return np.zeros(6)
-        e_R_a = world_M_ee.rotation.T @ a.rotation         # waypoint axes -> ee axes
+        e_R_a = world_M_ee.rotation.T @ cached[4]          # waypoint axes -> ee axes
         return np.concatenate([e_R_a @ seg[:3], e_R_a @ seg[3:]]) * (speed / size)
 
     def advance(self, world_M_ee: pin.SE3) -> np.ndarray:
-        """Switch waypoints as far as the rule allows; the pose error to the current one."""
+        """Switch waypoints as far as the rule allows; the pose error to the current one.
+        Switch on tolerance, or when the next waypoint is no farther than the current one
+        (each pose error computed once: the one of the next waypoint becomes the current
+        one's when it switches)."""
         h = pose_error(world_M_ee.actInv(self.waypoints[self.k]))
-        while not self.last and (self._within(h, self.switch_tol) or
-                                 self.distance(world_M_ee, self.k + 1) <=
-                                 self.distance(world_M_ee, self.k)):
+        while not self.last:
+            if self._within(h, self.switch_tol):
+                self.k += 1
+                h = pose_error(world_M_ee.actInv(self.waypoints[self.k]))
+                continue
+            h_next = pose_error(world_M_ee.actInv(self.waypoints[self.k + 1]))
+            if self._distance_of(h_next) > self._distance_of(h):
+                break
             self.k += 1
-            h = pose_error(world_M_ee.actInv(self.waypoints[self.k]))
+            h = h_next
         return h
 
     def reference(self, world_M_ee: pin.SE3, speed: float | None = None
@@ -119,5 +135,5 @@ class PathFollower:
         h = self.advance(world_M_ee)
         arrived = self.last and self._within(h, self.final_tol)
         ff = self.feed_forward(world_M_ee, self.v_ff if speed is None else speed)
-        ff = ff * max(0.0, 1.0 - self.distance(world_M_ee, self.k) / self.ff_fade)
+        ff = ff * max(0.0, 1.0 - self._distance_of(h) / self.ff_fade)     # distance(k)
         return self.gain * h + ff, arrived
