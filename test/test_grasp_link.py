@@ -227,3 +227,15 @@ def test_closed_loop_tactile_alignment_on_a_flat_surface():
     residual = np.degrees(np.linalg.norm(
         pin.log3((world_M_ee * e_M_h).actInv(world_M_g).rotation)))
     assert residual < 1.0
+
+
+def test_span_test_is_the_unique_count_test():
+    # read_pad's plane fit asks whether the touched taxels span an axis
+    from physint_ros.core.estimation.grasp_link import _spans, taxel_xy
+    pitch = 0.0045
+    x, y = taxel_xy(pitch)
+    rng = np.random.default_rng(0)
+    for _ in range(500):
+        touch = rng.random((8, 5)) < rng.uniform(0.02, 0.5)
+        for v in (x[touch], y[touch]):
+            assert _spans(v, pitch) == (np.unique(np.round(v / pitch, 3)).size >= 2)

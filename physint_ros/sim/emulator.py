@@ -264,6 +264,7 @@ class Emulator:
         configuration do not change after construction)."""
         sc, cfg = self.scene, self.config
         self._control_period = self.n_substeps * sc.timestep
+        self._site_ids: dict[str, int] = {}          # site name -> id, as looked up
         # every hand actuator and the HAND_JOINTS entry whose reference drives it
         self._hand_act_all = np.array([a for n in HAND_JOINTS for a in sc.hand_act[n]])
         self._hand_act_src = np.array([i for i, n in enumerate(HAND_JOINTS)
@@ -350,11 +351,13 @@ class Emulator:
         return pin.SE3(self.data.xmat[bid].reshape(3, 3).copy(), self.data.xpos[bid].copy())
 
     def site_pose(self, name: str) -> pin.SE3:
-        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, name)
-        if sid < 0:
-            raise KeyError(f'no site {name!r}')
-        return pin.SE3(self.data.site_xmat[sid].reshape(3, 3).copy(),
-                       self.data.site_xpos[sid].copy())
+        sid = self._site_ids.get(name)
+        if sid is None:
+            sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, name)
+            if sid < 0:
+                raise KeyError(f'no site {name!r}')
+            self._site_ids[name] = sid
+        return pin.SE3(self.data.site_xmat[sid].reshape(3, 3), self.data.site_xpos[sid])
 
     # --- commands -------------------------------------------------------------------------
     def _merge(self, commands: Commands | None) -> None:

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 from bisect import bisect_left
 from dataclasses import dataclass, field
+from functools import lru_cache
 import math
 from typing import Callable, Mapping
 
@@ -96,6 +97,19 @@ def taxel_xy(pitch: float) -> tuple[np.ndarray, np.ndarray]:
     return x, y
 
 
+@lru_cache(maxsize=8)
+def _taxel_xy_cached(pitch: float) -> tuple[np.ndarray, np.ndarray]:
+    """taxel_xy(pitch), made once per pitch (read_pad only indexes the arrays)."""
+    return taxel_xy(pitch)
+
+
+def _spans(values: np.ndarray, pitch: float) -> bool:
+    """At least two distinct taxel coordinates (in pitches, to 1e-3): what
+    `np.unique(np.round(values / pitch, 3)).size >= 2` tells, without the sort."""
+    r = np.round(values / pitch, 3)
+    return r.size >= 2 and bool((r != r[0]).any())
+
+
 def read_pad(pressure_kpa: np.ndarray, threshold_kpa: float = 5.0, pitch: float = 0.0045,
              stiffness_kpa_per_mm: float = 40.0, nominal_tilt: float = np.radians(2.0),
              max_tilt: float = np.radians(10.0)) -> PadReading:
@@ -135,11 +149,11 @@ def read_pad(pressure_kpa: np.ndarray, threshold_kpa: float = 5.0, pitch: float 
     tilt_x = n_left != n_right      # rotation about pad X
     if not (tilt_x or tilt_y):
         return PadReading('partial', quadrants, tilt, n)
-    x, y = taxel_xy(pitch)
+    x, y = _taxel_xy_cached(pitch)
     depth = p[touch] / stiffness_kpa_per_mm * 1e-3          # m of penetration
     xs, ys = x[touch], y[touch]
-    span_x = np.unique(np.round(xs / pitch, 3)).size >= 2
-    span_y = np.unique(np.round(ys / pitch, 3)).size >= 2
+    span_x = _spans(xs, pitch)
+    span_y = _spans(ys, pitch)
     slope = np.zeros(2)
     cols = [np.ones_like(xs)]
     if span_x:
