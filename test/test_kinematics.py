@@ -212,3 +212,24 @@ def test_step_with_jacobian_is_step(kin):
         a = ik.step(q, v, 0.002, reference='base')
         b = ik.step_with_jacobian(q, v, 0.002, kin.jacobian(q, 'ee', 'base'))
         assert np.array_equal(a.dq, b.dq) and np.array_equal(a.twist_achieved, b.twist_achieved)
+
+
+def test_unsaturated_fast_path_is_the_general_step_bit_for_bit(kin):
+    # DifferentialIK._step_unsaturated (floats per joint) against _step_general (numpy)
+    ik = DifferentialIK(kin, posture_gain=0.5, posture_speed_max=0.5)
+    rng = np.random.default_rng(6)
+    fast = 0
+    for i in range(600):
+        q = rng.uniform(kin.lower, kin.upper)
+        v = rng.normal(0.0, [0.05] * 3 + [0.3] * 3) * (i % 7 != 0)     # some zero twists
+        dt = float(rng.choice([0.002, 0.01]))
+        J = kin.jacobian(q, 'ee', 'base')
+        a = ik._step_unsaturated(q, v, dt, J)
+        b = ik._step_general(q, v, dt, J)
+        if a is None:
+            continue
+        fast += 1
+        for name in ('dq', 'twist_achieved', 'q_next', 'saturated'):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
+            assert np.array_equal(np.signbit(getattr(a, name)), np.signbit(getattr(b, name)))
+    assert fast > 100

@@ -172,6 +172,7 @@ class _StepResult(IKResult):
         if name not in ('q_next', 'saturated') or '_lazy' not in self.__dict__:
             raise AttributeError(name)
         dq, q, dt, lo, hi, tol = self._lazy
+        lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
         if name == 'q_next':
             value = q + dq * dt
         else:
@@ -281,6 +282,66 @@ class DifferentialIK:
         """`step` with the Jacobian of `self.frame` at q already computed (in the reference
         of the twist v), for a caller that needs the kinematics at q anyway; q, v and dt
         are taken as valid (float arrays of nq and 6, dt > 0)."""
+        if J.shape[0] <= J.shape[1]:
+            result = self._step_unsaturated(q, v, dt, J)
+            if result is not None:
+                return result
+        return self._step_general(q, v, dt, J)
+
+    def _step_unsaturated(self, q: np.ndarray, v: np.ndarray, dt: float,
+                          J: np.ndarray) -> IKResult | None:
+        """The usual step, when the task solution with every joint free is inside the
+        bounds (None otherwise: `_step_general` does the saturation). The same operations
+        as `_step_general` in the same order, the element-wise ones on Python floats per
+        joint (one pass instead of some thirty small numpy calls; IEEE arithmetic and
+        min / max give the same bits on finite values), the products and the SVD in
+        numpy as there (test_kinematics.py compares the two on random steps)."""
+        lower_m, upper_m, neg_vmax = self._bound_terms()
+        vmax = self.velocity_max
+        gain, s_max = self.posture_gain, self.posture_speed_max
+        tol = 1e-9
+        lo, hi, dq_posture = [], [], []
+        for lm, um, nv, vm, qi, pi in zip(lower_m.tolist(), upper_m.tolist(),
+                                          neg_vmax.tolist(), vmax.tolist(), q.tolist(),
+                                          self.posture.tolist()):
+            lo.append(min(max((lm - qi) / dt, nv), 0.0))
+            hi.append(max(min((um - qi) / dt, vm), 0.0))
+            dq_posture.append(gain * (pi - qi))
+        peak = max(abs(x) for x in dq_posture) if dq_posture else 0.0
+        if peak > s_max > 0:
+            c = s_max / peak
+            dq_posture = [x * c for x in dq_posture]
+        m = J.shape[0]
+        n = len(lo)
+        U, sv, Vt = np.linalg.svd(J)
+        dq = (self._damped_pinv(U, sv, Vt[:m]) @ (v - J @ np.zeros(n))).tolist()
+        for d, l, h in zip(dq, lo, hi):
+            if max(l - d, d - h) > tol:
+                return None                 # a bound is hit: saturation needed
+        dq = [min(max(d, l), h) for d, l, h in zip(dq, lo, hi)]
+        if any(dq_posture):
+            svl = sv.tolist()
+            threshold = 1e-6 * max(1.0, svl[0] if svl else 1.0)
+            rank = sum(1 for x in svl if x > threshold)
+            basis = Vt[rank:]                       # rows span the null space
+            step = (basis.T @ (basis @ np.array(dq_posture))).tolist()
+            scale = 1.0
+            ratios = [max(0.0, ((h - d) if st > 0 else (l - d)) / st)
+                      for st, d, l, h in zip(step, dq, lo, hi) if abs(st) > 1e-12]
+            if ratios:
+                scale = min(scale, min(ratios))
+            dq = [d + scale * st for d, st in zip(dq, step)]
+        dq = np.array(dq)
+        achieved = J @ dq
+        if float(achieved @ v) < -tol * max(1.0, float(v @ v)) or \
+                (not v.any() and (np.abs(achieved) > tol).any()):
+            dq = np.zeros(n)
+            achieved = J @ dq
+        return _StepResult(dq, achieved, q, dt, lo, hi, tol)
+
+    def _step_general(self, q: np.ndarray, v: np.ndarray, dt: float,
+                      J: np.ndarray) -> IKResult:
+        """`step_with_jacobian` in numpy, with saturation in the null space."""
         lo, hi = self.bounds(q, dt)
         dq_posture = self.posture_gain * (self.posture - q)
         peak = float(np.abs(dq_posture).max()) if dq_posture.size else 0.0
