@@ -233,3 +233,12 @@ def test_unsaturated_fast_path_is_the_general_step_bit_for_bit(kin):
             assert np.array_equal(getattr(a, name), getattr(b, name)), name
             assert np.array_equal(np.signbit(getattr(a, name)), np.signbit(getattr(b, name)))
     assert fast > 100
+
+
+def test_direct_svd_is_numpys_svd(kin):
+    from physint_ros.core.kinematics import _svd_full
+    rng = np.random.default_rng(7)
+    for _ in range(100):
+        J = kin.jacobian(rng.uniform(kin.lower, kin.upper), 'ee', 'base')
+        for a, b in zip(_svd_full(J), np.linalg.svd(J)):
+            assert np.array_equal(a, b)

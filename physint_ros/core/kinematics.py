@@ -32,6 +32,23 @@ PANDA_VELOCITY_LIMITS = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
 PANDA_READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 REFERENCES = ('local', 'base')
 _PIN_REFERENCE = {'local': pin.LOCAL, 'base': pin.LOCAL_WORLD_ALIGNED}
+try:        # numpy's LAPACK SVD gufunc, the one np.linalg.svd calls (full matrices)
+    from numpy.linalg import _umath_linalg
+    _SVD_FULL = _umath_linalg.svd_f
+except (ImportError, AttributeError):       # pragma: no cover - other numpy layouts
+    _SVD_FULL = None
+
+
+def _svd_full(J: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """np.linalg.svd(J) of a float64 matrix, the same gufunc called directly: the
+    wrapper's checks and error-state context cost about as much as a 6x7 SVD. When the
+    SVD did not converge (the gufunc returns NaN) the wrapper is called, which raises."""
+    if _SVD_FULL is not None and J.dtype == np.float64 and J.ndim == 2:
+        u, s, vh = _SVD_FULL(J, signature='d->ddd')
+        if s.size == 0 or s[0] == s[0]:
+            return u, s, vh
+    U, s, Vt = np.linalg.svd(J)
+    return U, s, Vt
 
 
 class ArmKinematics:
@@ -313,7 +330,7 @@ class DifferentialIK:
             dq_posture = [x * c for x in dq_posture]
         m = J.shape[0]
         n = len(lo)
-        U, sv, Vt = np.linalg.svd(J)
+        U, sv, Vt = _svd_full(J)
         dq = (self._damped_pinv(U, sv, Vt[:m]) @ (v - J @ np.zeros(n))).tolist()
         for d, l, h in zip(dq, lo, hi):
             if max(l - d, d - h) > tol:
