@@ -265,6 +265,12 @@ class Emulator:
         sc, cfg = self.scene, self.config
         self._control_period = self.n_substeps * sc.timestep
         self._site_ids: dict[str, int] = {}          # site name -> id, as looked up
+        # the arm's addresses as slices when they are runs (views, not fancy-index copies)
+        self._arm_qpos = _as_slice(sc.arm_qpos)
+        self._arm_dof = _as_slice(sc.arm_dof)
+        self._arm_pos_ctrl = _as_slice(sc.arm_pos_act)
+        self._arm_vel_ctrl = _as_slice(sc.arm_vel_act)
+        self._ee_twist_order = np.array([3, 4, 5, 0, 1, 2])     # MuJoCo [w; v] -> [v; w]
         # every hand actuator and the HAND_JOINTS entry whose reference drives it
         self._hand_act_all = np.array([a for n in HAND_JOINTS for a in sc.hand_act[n]])
         self._hand_act_src = np.array([i for i, n in enumerate(HAND_JOINTS)
@@ -422,7 +428,7 @@ class Emulator:
         command."""
         self._merge(commands)
         sc, data, dt = self.scene, self.data, self.control_period
-        q_meas = data.qpos[sc.arm_qpos]
+        q_meas = data.qpos[self._arm_qpos]
         if self._stopped:
             twist = np.zeros(6)
             self._active = ()
@@ -440,17 +446,23 @@ class Emulator:
             dq = result.dq
             self._limited = self._limit_blocking(twist, result)
         q_start = self._q_des
-        q_end = q_start + dq * dt
+        # per joint: q_end = clip(q_start + dq dt, q_meas -/+ lead), dq = (q_end - q_start)/dt
+        # (the element-wise numpy expressions, on floats)
         lead = self.config.max_following_error
-        q_end = np.minimum(np.maximum(q_end, q_meas - lead), q_meas + lead)   # (= np.clip)
-        dq = (q_end - q_start) / dt
+        q_end_l, dq_l = [], []
+        for a, d, m in zip(q_start.tolist(), dq.tolist(), q_meas.tolist()):
+            e = min(max(a + d * dt, m - lead), m + lead)
+            q_end_l.append(e)
+            dq_l.append((e - a) / dt)
+        q_end, dq = np.array(q_end_l), np.array(dq_l)
         self._move_fingers(dt)
-        data.ctrl[self._hand_act_all] = self._hand_ref[self._hand_act_src]
-        data.ctrl[sc.arm_vel_act] = dq
+        ctrl = data.ctrl
+        ctrl[self._hand_act_all] = self._hand_ref[self._hand_act_src]
+        ctrl[self._arm_vel_ctrl] = dq
         for hook in self.before_step:
             hook(self.model, data)
         for k in range(self.n_substeps):
-            data.ctrl[sc.arm_pos_act] = q_start + dq * ((k + 1) * self._dt)
+            ctrl[self._arm_pos_ctrl] = q_start + dq * ((k + 1) * self._dt)
             mujoco.mj_step(self.model, data)
         for hook in self.after_step:
             hook(self.model, data)
@@ -582,16 +594,17 @@ class Emulator:
 
     def _read(self) -> Sensors:
         sc, m, d, cfg = self.scene, self.model, self.data, self.config
-        q = d.qpos[sc.arm_qpos]                  # (index arrays: these are copies)
-        dq = d.qvel[sc.arm_dof]
-        effort = d.actuator_force[sc.arm_pos_act] + d.actuator_force[sc.arm_vel_act]
+        q = d.qpos[self._arm_qpos].copy()
+        dq = d.qvel[self._arm_dof].copy()
+        force = d.actuator_force
+        effort = force[self._arm_pos_ctrl] + force[self._arm_vel_ctrl]
         hand_q = d.qpos[self._hand_qpos]
         hand_dq = d.qvel[self._hand_dof]
         hand_eff = d.actuator_force[self._hand_act0]
         world_M_ee = pin.SE3(d.site_xmat[sc.ee_site].reshape(3, 3), d.site_xpos[sc.ee_site])
         vel = np.zeros(6)
         mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, sc.ee_site, vel, 1)
-        ee_twist = np.concatenate([vel[3:], vel[:3]])       # MuJoCo is [w; v]
+        ee_twist = vel[self._ee_twist_order]               # MuJoCo is [w; v]
         # MuJoCo's force/torque sensors give what link8 exerts on the palm; the convention
         # is the wrench the hand exerts on the sensor: the opposite.
         if self._ft_contiguous:
@@ -627,6 +640,15 @@ def _norm(v: np.ndarray) -> float:
     """np.linalg.norm of a contiguous float vector, without its dispatch: the same
     sqrt(v.dot(v)), so the same bits."""
     return math.sqrt(v.dot(v))
+
+
+def _as_slice(index: np.ndarray) -> slice | np.ndarray:
+    """slice(a, b) for the index array a, a + 1, ..., b - 1 (the same elements), else the
+    array."""
+    idx = np.asarray(index)
+    if idx.ndim == 1 and idx.size and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+        return slice(int(idx[0]), int(idx[0]) + idx.size)
+    return idx
 
 
 def _replace(s: Sensors, **changes) -> Sensors:
