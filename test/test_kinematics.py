@@ -188,7 +188,11 @@ def test_jacobian_and_pose_give_the_same_bits_as_jacobian_and_fk(kin):
         q = rng.uniform(kin.lower, kin.upper)
         J, M = kin.jacobian_and_pose(q, 'ee', 'base')
         F = kin.fk(q, 'ee')
-        assert np.array_equal(J, kin.jacobian(q, 'ee', 'base'))
+        fid = kin.frame_id('ee')        # the original sequence: all frames, then J
+        pin.computeJointJacobians(kin.model, kin.data, q)
+        pin.updateFramePlacements(kin.model, kin.data)
+        J_ref = np.array(pin.getFrameJacobian(kin.model, kin.data, fid, pin.LOCAL_WORLD_ALIGNED))
+        assert np.array_equal(J, J_ref)
         assert np.array_equal(M.rotation, F.rotation)
         assert np.array_equal(M.translation, F.translation)
 

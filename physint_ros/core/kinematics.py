@@ -153,10 +153,10 @@ class ArmKinematics:
             raise ValueError(f'jacobian: reference must be one of {REFERENCES}, got {reference!r}')
         fid = self.frame_id(frame)
         pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        return (np.array(pin.getFrameJacobian(self.model, self.data, fid,
-                                              _PIN_REFERENCE[reference])),
-                pin.SE3(self.data.oMf[fid]))
+        pin.updateFramePlacement(self.model, self.data, fid)    # (the one frame J needs)
+        # getFrameJacobian returns a new array: no copy needed
+        return (pin.getFrameJacobian(self.model, self.data, fid, _PIN_REFERENCE[reference]),
+                self.data.oMf[fid].copy())
 
     def within_limits(self, q: Sequence[float], tol: float = 1e-9) -> bool:
         q = self.check_q(q)

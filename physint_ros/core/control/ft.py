@@ -12,8 +12,6 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from physint_ros.core.se3 import cross3
-
 
 def _as_vec(value: Any, n: int, where: str) -> np.ndarray:
     if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (n,):
@@ -78,7 +76,9 @@ class FTConditioner:
         if R.shape != (3, 3):
             raise ValueError(f'world_R_sensor must be 3x3, got shape {R.shape}')
         f_s = self.mass * (R.T @ self.gravity_world)
-        return np.concatenate([f_s, cross3(self.com_sensor, f_s)])
+        f0, f1, f2 = f_s.tolist()             # [f; c x f], c x f as np.cross computes it
+        c0, c1, c2 = self.com_sensor.tolist()
+        return np.array([f0, f1, f2, c1 * f2 - c2 * f1, c2 * f0 - c0 * f2, c0 * f1 - c1 * f0])
 
     def tare(self, samples: int = 50) -> None:
         """Bias = mean residual (raw − gravity) of the next `samples` readings; the output

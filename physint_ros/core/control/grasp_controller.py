@@ -236,8 +236,16 @@ class GraspController:
         return cached[1]
 
     def model_hMg(self, world_M_ee: pin.SE3, world_M_object: pin.SE3) -> pin.SE3:
-        """HMG from the believed object pose: (wMe·EMH)⁻¹ · wMo · OMG."""
-        return (world_M_ee * self.ee_M_hand).actInv(world_M_object * self.o_M_g)
+        """HMG from the believed object pose: (wMe·EMH)⁻¹ · wMo · OMG. The last result is
+        kept for the same pose objects (a lockstep step asks twice: for the estimator's
+        prior and in `step`); a copy is returned each time."""
+        c = self.__dict__.get('_model_hMg_cache')
+        if c is None or c[0] is not world_M_ee or c[1] is not world_M_object \
+                or c[2] is not self.ee_M_hand or c[3] is not self.o_M_g:
+            c = self._model_hMg_cache = (world_M_ee, world_M_object, self.ee_M_hand,
+                                         self.o_M_g, (world_M_ee * self.ee_M_hand).actInv(
+                                             world_M_object * self.o_M_g))
+        return c[4].copy()
 
     def _servo(self, hMh_star: pin.SE3, gain: float, Sc: np.ndarray | None = None) -> np.ndarray:
         v_h = gain * pose_vector(hMh_star)

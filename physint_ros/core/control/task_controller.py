@@ -205,12 +205,13 @@ class TaskController:
         """f: the wrench the hand exerts on the object, at T's origin, in T's axes. The
         wrench map of the last grasp link object is kept: a step asks for it twice (the
         controller, the scoring) with the same estimate."""
-        key = (hMg, self.ee_M_sensor, self.ee_M_hand, self.gMt)
-        cached = self.__dict__.get('_t_Wd_s')
-        if cached is None or any(a is not b for a, b in zip(cached[0], key)):
+        c = self.__dict__.get('_t_Wd_s')
+        if c is None or c[0] is not hMg or c[1] is not self.ee_M_sensor \
+                or c[2] is not self.ee_M_hand or c[3] is not self.gMt:
             t_M_s = self.ee_M_task(hMg).actInv(self.ee_M_sensor)
-            cached = self._t_Wd_s = (key, t_M_s.dualAction)
-        return -(cached[1] @ np.asarray(wrench_s, dtype=float))
+            c = self._t_Wd_s = (hMg, self.ee_M_sensor, self.ee_M_hand, self.gMt,
+                                t_M_s.dualAction)
+        return -(c[4] @ np.asarray(wrench_s, dtype=float))
 
     def task_twist(self, f_t: np.ndarray) -> np.ndarray:
         """v_T* of eq. 6 with the cap slow-down and the lateral compliance (in T)."""

@@ -296,9 +296,9 @@ class GraspLinkEstimator:
                      hand_joints: Mapping[str, float] | None):
         prm = self.params
         frames = None           # the pad poses, asked for once a pad is in contact
-        nominal = np.radians(prm['tactile_nominal_tilt_deg'])
-        max_tilt = np.radians(prm['tactile_max_tilt_deg'])
-        num, den = np.zeros(3), np.zeros(3)
+        nominal = math.radians(prm['tactile_nominal_tilt_deg'])   # (= np.radians)
+        max_tilt = math.radians(prm['tactile_max_tilt_deg'])
+        num = den = None
         labels = []
         for finger, pad in tactile.items():
             reading = read_pad(pad, prm['tactile_threshold_kpa'], prm['pad_pitch_m'],
@@ -307,6 +307,7 @@ class GraspLinkEstimator:
                 continue
             if frames is None:
                 frames = self.pad_frames(hand_joints) if self.pad_frames is not None else {}
+                num, den = np.zeros(3), np.zeros(3)
             labels.append(reading.contact)
             hR_pad = np.array(frames[finger].rotation) if finger in frames else np.eye(3)
             delta_h = hR_pad @ np.array([reading.tilt[0], reading.tilt[1], 0.0])
