@@ -239,3 +239,13 @@ def test_span_test_is_the_unique_count_test():
         touch = rng.random((8, 5)) < rng.uniform(0.02, 0.5)
         for v in (x[touch], y[touch]):
             assert _spans(v, pitch) == (np.unique(np.round(v / pitch, 3)).size >= 2)
+
+
+def test_direct_least_squares_is_numpys():
+    from physint_ros.core.estimation.grasp_link import _lstsq
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        m = int(rng.integers(2, 40))
+        A = np.column_stack([np.ones(m)] + [rng.normal(size=m) for _ in range(int(rng.integers(1, 3)))])
+        b = rng.normal(size=m) * 1e-3
+        assert np.array_equal(_lstsq(A, b), np.linalg.lstsq(A, b, rcond=None)[0])

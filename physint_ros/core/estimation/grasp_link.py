@@ -97,6 +97,26 @@ def taxel_xy(pitch: float) -> tuple[np.ndarray, np.ndarray]:
     return x, y
 
 
+try:        # numpy's LAPACK least-squares gufunc, the one np.linalg.lstsq calls
+    from numpy.linalg import _umath_linalg
+    _LSTSQ = _umath_linalg.lstsq
+except (ImportError, AttributeError):       # pragma: no cover - other numpy layouts
+    _LSTSQ = None
+_EPS = float(np.finfo(float).eps)
+
+
+def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.linalg.lstsq(A, b, rcond=None)[0] of a float64 (m, n) A and (m,) b, the same
+    gufunc with the same rcond called directly (the wrapper costs more than the fit of a
+    few taxels); the wrapper when the fit did not converge (NaN), which raises."""
+    if _LSTSQ is not None and A.dtype == np.float64 and b.dtype == np.float64:
+        m, n = A.shape
+        x = _LSTSQ(A, b[:, None], _EPS * max(n, m), signature='ddd->ddid')[0][:, 0]
+        if x.size == 0 or x[0] == x[0]:
+            return x.copy()
+    return np.linalg.lstsq(A, b, rcond=None)[0]
+
+
 @lru_cache(maxsize=8)
 def _taxel_xy_cached(pitch: float) -> tuple[np.ndarray, np.ndarray]:
     """taxel_xy(pitch), made once per pitch (read_pad only indexes the arrays)."""
@@ -161,7 +181,7 @@ def read_pad(pressure_kpa: np.ndarray, threshold_kpa: float = 5.0, pitch: float 
     if span_y:
         cols.append(ys)
     if len(cols) > 1:
-        sol, *_ = np.linalg.lstsq(np.column_stack(cols), depth, rcond=None)
+        sol = _lstsq(np.column_stack(cols), depth)
         k = 1
         if span_x:
             slope[0] = sol[k]
