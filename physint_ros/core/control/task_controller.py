@@ -24,6 +24,7 @@ force-reference task the reference held past most of the travel), failed
 """
 from __future__ import annotations
 
+from bisect import bisect_right
 from dataclasses import dataclass
 
 import numpy as np
@@ -268,13 +269,20 @@ class TaskController:
         motions)."""
         if self.phase != 'interacting' or not self.postures or not self.travel_goal:
             return None
-        fractions = [f for f, _ in self.postures]
-        f = float(np.clip(self.travel / self.travel_goal, fractions[0], fractions[-1]))
-        k = int(np.searchsorted(fractions, f, side='right')) - 1
+        c = self.__dict__.get('_posture_cache')
+        if c is None or c[0] is not self.postures:    # the fractions and segment steps
+            c = self._posture_cache = (self.postures, [f for f, _ in self.postures], {})
+        fractions, steps = c[1], c[2]
+        # = np.clip and np.searchsorted(side='right') on these floats
+        f = min(max(self.travel / self.travel_goal, fractions[0]), fractions[-1])
+        k = bisect_right(fractions, f) - 1
         if k >= len(self.postures) - 1:
             return self.postures[-1][1].copy()
         (f0, q0), (f1, q1) = self.postures[k], self.postures[k + 1]
-        return q0 + (q1 - q0) * ((f - f0) / (f1 - f0))
+        step = steps.get(k)
+        if step is None:
+            step = steps[k] = q1 - q0
+        return q0 + step * ((f - f0) / (f1 - f0))
 
     def _finish(self, phase: str, reason: str, t: float, f_task: float) -> TaskOutputs:
         self.phase, self.reason = phase, reason
