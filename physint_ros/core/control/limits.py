@@ -31,6 +31,16 @@ def clip_twist(twist: np.ndarray, v_max: float, w_max: float) -> np.ndarray:
     return np.concatenate([_clip_norm(twist[:3], v_max), _clip_norm(twist[3:], w_max)])
 
 
+def _clip_halves(vec: np.ndarray, max_lin: float, max_ang: float) -> np.ndarray:
+    """`clip_twist` of a (6,) float array for the limiter's own use: the array itself when
+    neither half is scaled (its values are what the concatenation would copy)."""
+    lin, ang = vec[:3], vec[3:]
+    c_lin, c_ang = _clip_norm(lin, max_lin), _clip_norm(ang, max_ang)
+    if c_lin is lin and c_ang is ang:
+        return vec
+    return np.concatenate([c_lin, c_ang])
+
+
 @dataclass
 class TwistLimits:
     """Speed (m/s, rad/s) and acceleration (m/s², rad/s²) bounds of one twist channel.
@@ -85,7 +95,10 @@ class TwistLimiter:
 
     def step(self, twist: np.ndarray, t: float) -> np.ndarray:
         lim = self.limits
-        wanted = clip_twist(twist, lim.v_max, lim.w_max)
+        if type(twist) is np.ndarray and twist.dtype == np.float64 and twist.shape == (6,):
+            wanted = _clip_halves(twist, lim.v_max, lim.w_max)
+        else:
+            wanted = clip_twist(twist, lim.v_max, lim.w_max)
         dt = 0.0 if self._t is None else max(0.0, float(t) - self._t)
         if self._t is None:
             # First command after a reset: one nominal millisecond of acceleration.
@@ -99,6 +112,6 @@ class TwistLimiter:
         if lim.alpha_brake is not None \
                 and vec_norm(wanted[3:]) < vec_norm(self._last[3:]):
             alpha = max(alpha, lim.alpha_brake)
-        delta = np.concatenate([_clip_norm(delta[:3], a * dt), _clip_norm(delta[3:], alpha * dt)])
+        delta = _clip_halves(delta, a * dt, alpha * dt)
         self._last = self._last + delta
         return self._last.copy()
