@@ -5,7 +5,8 @@
 Per scenario (default door_handle_turn drawer_pull button_push pick_place), two runs of
 `physint_ros.sim.lockstep.run_named_scenario(name)` in this process:
 
-1. clean: nothing patched; simulated s, wall s (whole call: planning, feasibility check,
+1. clean (only Lockstep.step wrapped, for the loop clock): simulated s, wall s (whole
+   call: planning, feasibility check,
    scene build, loop, scoring) and loop wall s (the control periods only), and the
    real-time factors sim / wall, and the same in process CPU time (steadier than wall
    time when other processes share the cores);
@@ -19,9 +20,11 @@ Per scenario (default door_handle_turn drawer_pull button_push pick_place), two 
    input records, commands, the lift judge). The wrappers add ~0.3 µs per call, so the
    instrumented total is slightly above the clean loop.
 
-The floor is measured in the same process on the same compiled model: `mj_step` alone,
+Baselines in the same process: the floor, `mj_step` alone on the same compiled model,
 2 per control period, from the scene's initial state (arm holding its servo references,
-no contact) — the least a control period can cost. Ratios: loop µs per period / floor.
+no contact), the least a control period can cost; and the physics of the run itself
+(mj_step in the instrumented run: contacts cost more than the floor). Ratios: loop µs
+per period over each.
 
 The last line is one JSON object: per scenario the figures above.
 """
@@ -46,7 +49,6 @@ from physint_ros.core.control.task_controller import TaskController  # noqa: E40
 from physint_ros.core.control.transport import TransportController  # noqa: E402
 from physint_ros.core.estimation.grasp_link import GraspLinkEstimator  # noqa: E402
 from physint_ros.core.kinematics import DifferentialIK  # noqa: E402
-from physint_ros.sim import emulator as emulator_mod  # noqa: E402
 from physint_ros.sim import lockstep as lockstep_mod  # noqa: E402
 from physint_ros.sim.emulator import Emulator  # noqa: E402
 
@@ -119,8 +121,8 @@ class _Probe:
         emu_parts = a['emu_physics'] + a['emu_ik'] + a['emu_sensors']
         out = {k: a[k] for k, _ in COMPONENTS}
         out['emu_other'] = a['_emu_total'] - emu_parts
-        inner = a['_emu_total'] + sum(a[k] for k in ('ft', 'estimator', 'grasp', 'task',
-                                                         'score'))
+        parts = ('ft', 'estimator', 'grasp', 'task', 'score')
+        inner = a['_emu_total'] + sum(a[k] for k in parts)
         out['glue'] = a['_loop_total'] - inner
         out['total'] = a['_loop_total']
         return {k: 1e6 * v / max(periods, 1) for k, v in out.items()}
@@ -194,6 +196,8 @@ def run(name: str, breakdown: bool, floor_steps: int) -> dict:
             lockstep_mod.run_named_scenario(name)
         row['breakdown_us'] = probe.breakdown(lc2.periods)
         row['mj_step_in_run_us'] = row['breakdown_us']['emu_physics'] / n_sub
+        row['loop_over_run_physics'] = (row['loop_us_per_period']
+                                        / row['breakdown_us']['emu_physics'])
     return row
 
 
@@ -211,9 +215,10 @@ def _print(row: dict) -> None:
     bd = row.get('breakdown_us')
     if bd:
         total = bd['total']
-        print(f"  breakdown (instrumented, µs/period; total {total:.0f}; mj_step in run "
-              f"{row['mj_step_in_run_us']:.1f} µs = {row['mj_step_in_run_us'] / row['floor_mj_step_us']:.2f} x floor step):",
-              flush=True)
+        in_run = row['mj_step_in_run_us']
+        print(f"  breakdown (instrumented, µs/period; total {total:.0f}; mj_step in the run "
+              f"{in_run:.1f} µs = {in_run / row['floor_mj_step_us']:.2f} x the floor step; "
+              f"loop = {row['loop_over_run_physics']:.2f} x the run's physics):", flush=True)
         for k in ORDER:
             print(f"    {k:12s} {bd[k]:7.1f}  {100 * bd[k] / total:5.1f} %", flush=True)
 

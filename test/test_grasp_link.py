@@ -246,6 +246,7 @@ def test_direct_least_squares_is_numpys():
     rng = np.random.default_rng(1)
     for _ in range(300):
         m = int(rng.integers(2, 40))
-        A = np.column_stack([np.ones(m)] + [rng.normal(size=m) for _ in range(int(rng.integers(1, 3)))])
+        cols = [rng.normal(size=m) for _ in range(int(rng.integers(1, 3)))]
+        A = np.column_stack([np.ones(m)] + cols)
         b = rng.normal(size=m) * 1e-3
         assert np.array_equal(_lstsq(A, b), np.linalg.lstsq(A, b, rcond=None)[0])

@@ -427,7 +427,7 @@ class Emulator:
         """Advance one control period; raises CommandError (state unchanged) on a bad
         command."""
         self._merge(commands)
-        sc, data, dt = self.scene, self.data, self.control_period
+        data, dt = self.data, self.control_period
         q_meas = data.qpos[self._arm_qpos]
         if self._stopped:
             twist = np.zeros(6)

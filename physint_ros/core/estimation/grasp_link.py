@@ -482,4 +482,3 @@ class GraspLinkEstimator:
         per_cue = {name: np.array(cue[0][0]) for name, cue in zip(sources, cues)}
         return GraspLinkState(hMg, float(min(quality, 1.0)), sources, contact,
                               self._delta.copy(), True, per_cue)
-
