@@ -485,7 +485,8 @@ class Emulator:
             return
         err = target - self._hand_ref
         v_stop = np.sign(err) * np.minimum(speed, np.sqrt(2.0 * accel * np.abs(err)))
-        v = self._hand_vel + np.clip(v_stop - self._hand_vel, -accel * dt, accel * dt)
+        v = self._hand_vel + np.minimum(np.maximum(v_stop - self._hand_vel, -accel * dt),
+                                        accel * dt)                       # (= np.clip)
         ref = self._hand_ref + v * dt
         arrived = np.sign(target - ref) != np.sign(err)
         ref[arrived] = target[arrived]

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
+import math
 from typing import Any, Mapping
 
 import numpy as np
@@ -293,7 +294,7 @@ class GraspController:
     @staticmethod
     def _within_h(h: np.ndarray, tol_m: float, tol_deg: float) -> bool:
         return (vec_norm(h[:3]) <= tol_m
-                and np.degrees(vec_norm(h[3:])) <= tol_deg)
+                and math.degrees(vec_norm(h[3:])) <= tol_deg)      # (= np.degrees)
 
     def _start_closing(self, joints_now: Mapping[str, float]) -> None:
         groups: dict[str, list[str]] = {}
@@ -336,7 +337,7 @@ class GraspController:
             for n in f.joints:
                 step = prm['close_speed'] * dt
                 err = f.goal[n] - f.command[n]
-                f.command[n] += float(np.clip(err, -step, step))
+                f.command[n] += float(min(max(err, -step), step))       # (= np.clip)
                 done &= abs(f.goal[n] - f.command[n]) < 1e-9
             if done:
                 f.state = 'closed'
@@ -418,7 +419,7 @@ class GraspController:
         hMh_star = hMg * self._hMg_star_inv()
         h = pose_vector(hMh_star)
         bound = np.concatenate([np.full(3, prm['free_limit_m']),
-                                np.full(3, np.radians(prm['free_limit_deg']))])
+                                np.full(3, math.radians(prm['free_limit_deg']))])
         excess = h - np.minimum(np.maximum(h, -bound), bound)      # (= np.clip)
         v_h = prm['hold_gain'] * (self.Sc * h + (1.0 - self.Sc) * excess)
         lim = self._limits(prm['v_hold'], prm['w_hold'], prm['a_max'], prm['alpha_max'])
@@ -537,7 +538,7 @@ class GraspController:
         h = pose_vector(hMh_star)
         if self._within_h(h, tol_m, tol_deg):
             return True
-        if blocked and abs(h[2]) <= tol_m and np.degrees(vec_norm(h[3:])) <= tol_deg:
+        if blocked and abs(h[2]) <= tol_m and math.degrees(vec_norm(h[3:])) <= tol_deg:
             return True
         if t is None:
             return False

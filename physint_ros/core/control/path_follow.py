@@ -12,6 +12,7 @@ waypoint is nearer than the current one (the hand has passed it).
 """
 from __future__ import annotations
 
+import math
 from typing import Sequence
 
 import numpy as np
@@ -92,7 +93,7 @@ class PathFollower:
 
     def _within(self, h: np.ndarray, tol: tuple[float, float]) -> bool:
         return bool(vec_norm(h[:3]) <= tol[0]
-                    and np.degrees(vec_norm(h[3:])) <= tol[1])
+                    and math.degrees(vec_norm(h[3:])) <= tol[1])    # (= np.degrees)
 
     def feed_forward(self, world_M_ee: pin.SE3, speed: float) -> np.ndarray:
         """Twist along the segment k -> k+1 at `speed` (m/s, rotations by char_length),

@@ -27,6 +27,7 @@ Frames: `world`, the arm base at `world_M_base`, the flange `ee`, the sensor fra
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 from typing import Any, Mapping
 
 import numpy as np
@@ -37,6 +38,7 @@ from physint_ros.core.control.limits import TwistLimiter, TwistLimits
 from physint_ros.core.control.path_follow import flange_waypoints
 from physint_ros.core.control.task_controller import TaskInputs, TaskOutputs
 from physint_ros.core.kinematics import ArmKinematics
+from physint_ros.core.se3 import vec_norm
 
 STAGES = ('wait', 'transport', 'lower', 'release', 'retreat', 'done', 'failed')
 
@@ -154,21 +156,28 @@ class TransportController:
             if reason:
                 self.reason = reason
 
-    def _track(self, world_M_ee: pin.SE3, target: pin.SE3, ff: np.ndarray, t: float
-               ) -> np.ndarray:
-        v = self.params['gain'] * _h(world_M_ee.actInv(target)) + ff
+    def _track(self, world_M_ee: pin.SE3, target: pin.SE3, ff: np.ndarray, t: float,
+               h: np.ndarray | None = None) -> np.ndarray:
+        """Eq. 4 toward `target` plus the feed-forward, limited; `h`: the pose error to the
+        target when the caller has it (the same value as recomputing it)."""
+        if h is None:
+            h = _h(world_M_ee.actInv(target))
+        v = self.params['gain'] * h + ff
         return self.limiter.step(v, t)
 
     def _feed_forward(self, world_M_ee: pin.SE3, k: int, speed: float) -> np.ndarray:
         if k + 1 >= len(self.waypoints):
             return np.zeros(6)
         a, b = self.waypoints[k], self.waypoints[k + 1]
-        seg = _h(a.actInv(b))                               # in the frame of waypoint k
-        size = max(np.linalg.norm(seg[:3]),
-                   np.linalg.norm(seg[3:]) * self.params['char_length_m'])
+        cached = self.__dict__.get('_segment')          # the segment's own terms, per k
+        if cached is None or cached[0] is not a or cached[1] is not b:
+            seg = _h(a.actInv(b))                           # in the frame of waypoint k
+            size = max(vec_norm(seg[:3]), vec_norm(seg[3:]) * self.params['char_length_m'])
+            cached = self._segment = (a, b, seg, size, a.rotation)
+        seg, size = cached[2], cached[3]
         if size < 1e-9:
             return np.zeros(6)
-        e_R_a = world_M_ee.rotation.T @ a.rotation         # waypoint axes -> ee axes
+        e_R_a = world_M_ee.rotation.T @ cached[4]          # waypoint axes -> ee axes
         seg = np.concatenate([e_R_a @ seg[:3], e_R_a @ seg[3:]])
         return seg * (speed / size)
 
@@ -242,31 +251,34 @@ class TransportController:
             last = self.k == len(self.waypoints) - 1
             target = self.waypoints[self.k]
             err = _h(world_M_ee.actInv(target))
-            e_m, e_deg = float(np.linalg.norm(err[:3])), float(np.degrees(np.linalg.norm(err[3:])))
+            e_m, e_deg = vec_norm(err[:3]), math.degrees(vec_norm(err[3:]))
             # switch on tolerance, or once the next waypoint is nearer than the current
-            # one (the hand has passed it: the feed-forward must not hold it back)
-            while not last and ((e_m <= prm['switch_tol_m'] and
-                                 e_deg <= prm['switch_tol_deg']) or
-                                self._distance(world_M_ee, self.k + 1) <=
-                                self._distance(world_M_ee, self.k)):
+            # one (the hand has passed it: the feed-forward must not hold it back); each
+            # pose error once: the next waypoint's becomes the current one's on a switch
+            while not last:
+                h_next = None
+                if not (e_m <= prm['switch_tol_m'] and e_deg <= prm['switch_tol_deg']):
+                    h_next = _h(world_M_ee.actInv(self.waypoints[self.k + 1]))
+                    if self._distance_of(h_next) > self._distance_of(err):
+                        break
                 self.k += 1
                 target = self.waypoints[self.k]
                 last = self.k == len(self.waypoints) - 1
-                err = _h(world_M_ee.actInv(target))
-                e_m = float(np.linalg.norm(err[:3]))
-                e_deg = float(np.degrees(np.linalg.norm(err[3:])))
+                err = h_next if h_next is not None else _h(world_M_ee.actInv(target))
+                e_m = vec_norm(err[:3])
+                e_deg = math.degrees(vec_norm(err[3:]))
             if last and e_m <= prm['final_tol_m'] and e_deg <= prm['final_tol_deg']:
                 if self._settled(t):
                     self._hold = target
                     self._set_stage('release', t, 'at the place pose: releasing')
-                    return self._out(self._track(world_M_ee, target, np.zeros(6), t), t,
-                                     dict(self.plan.hand_joint_targets))
+                    return self._out(self._track(world_M_ee, target, np.zeros(6), t, err),
+                                     t, dict(self.plan.hand_joint_targets))
             else:
                 self._arrived_t = None
             speed = prm['v_lower'] if self.stage == 'lower' else prm['v_ff']
             ff = np.zeros(6) if last else self._feed_forward(world_M_ee, self.k, speed)
-            ff = ff * max(0.0, 1.0 - self._distance(world_M_ee, self.k) / prm['ff_fade_m'])
-            return self._out(self._track(world_M_ee, target, ff, t), t, None, e_m)
+            ff = ff * max(0.0, 1.0 - self._distance_of(err) / prm['ff_fade_m'])
+            return self._out(self._track(world_M_ee, target, ff, t, err), t, None, e_m)
 
         if self.stage == 'release':
             fingers = dict(self.plan.hand_joint_targets)
@@ -293,9 +305,11 @@ class TransportController:
 
     def _distance(self, world_M_ee: pin.SE3, k: int) -> float:
         """Pose distance to waypoint k: metres + char_length_m x radians."""
-        h = _h(world_M_ee.actInv(self.waypoints[k]))
-        return float(np.linalg.norm(h[:3]) +
-                     self.params['char_length_m'] * np.linalg.norm(h[3:]))
+        return self._distance_of(_h(world_M_ee.actInv(self.waypoints[k])))
+
+    def _distance_of(self, h: np.ndarray) -> float:
+        """`_distance` from the pose error h to the waypoint."""
+        return float(vec_norm(h[:3]) + self.params['char_length_m'] * vec_norm(h[3:]))
 
     def _settled(self, t: float) -> bool:
         """At the final pose long enough (final_settle_s)."""

@@ -355,8 +355,8 @@ class GraspLinkEstimator:
         m = w_h[3:]
         db = prm['ft_torque_deadband_Nm']
         m = np.sign(m) * np.maximum(np.abs(m) - db, 0.0)
-        lim = np.radians(prm['ft_max_tilt_deg'])
-        delta = np.clip(m / prm['ft_rot_stiffness_Nm_per_rad'], -lim, lim)
+        lim = math.radians(prm['ft_max_tilt_deg'])                   # (= np.radians)
+        delta = np.minimum(np.maximum(m / prm['ft_rot_stiffness_Nm_per_rad'], -lim), lim)
         # only where the grasp carries the object: a torque about a free axis (Sc = 0) is
         # the contact's lever arm, not a misalignment of the grasp link
         mask = self.Sc[3:].copy()
@@ -403,7 +403,7 @@ class GraspLinkEstimator:
         if float(d_pred_h @ t_h) <= 0.0:
             return None
         delta = prm['traj_gain'] * rotation_between(d_pred_h, t_h)
-        if np.linalg.norm(delta) > np.radians(prm['traj_max_angle_deg']):
+        if np.linalg.norm(delta) > math.radians(prm['traj_max_angle_deg']):
             return None
         # Only about the axes the grasp leaves free: on the constrained ones the hand is
         # held on G (so its motion shows the hand, not the mechanism, when it slides) and
