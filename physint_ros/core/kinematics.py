@@ -144,11 +144,14 @@ class ArmKinematics:
         return self.jacobian_and_pose(q, frame, reference)[0]
 
     def jacobian_and_pose(self, q: Sequence[float], frame: str = 'ee',
-                          reference: str = 'local') -> tuple[np.ndarray, pin.SE3]:
+                          reference: str = 'local', *, validate: bool = True
+                          ) -> tuple[np.ndarray, pin.SE3]:
         """(`jacobian(q, frame, reference)`, `fk(q, frame)`) from one kinematics pass: the
         pose is the one the Jacobian pass leaves in the frame placements (the same bits as
-        `fk`'s, checked in test_kinematics.py), for a caller needing both per step."""
-        q = self.check_q(q)
+        `fk`'s, checked in test_kinematics.py), for a caller needing both per step.
+        `validate=False`: q is the caller's own finite float vector of nq (not checked)."""
+        if validate:
+            q = self.check_q(q)
         if reference not in REFERENCES:
             raise ValueError(f'jacobian: reference must be one of {REFERENCES}, got {reference!r}')
         fid = self.frame_id(frame)

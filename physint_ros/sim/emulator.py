@@ -67,13 +67,14 @@ class TwistCommand:
                 if np.ndim(twist) else np.zeros(0)
         if twist.shape != (6,):
             raise CommandError(f'twist: expected 6 values [v; w], got {np.size(self.twist)}')
-        if not np.all(np.isfinite(twist)):
+        if not np.isfinite(twist).all():
             raise CommandError(f'twist: non-finite value in {twist.tolist()}')
         if self.frame not in TWIST_FRAMES:
             raise CommandError(f"twist frame must be 'ee' or 'base', got {self.frame!r}")
         if not math.isfinite(self.t):
             raise CommandError(f'twist time must be finite, got {self.t!r}')
-        object.__setattr__(self, 'twist', twist)
+        if twist is not self.twist:
+            object.__setattr__(self, 'twist', twist)
 
 
 @dataclass
@@ -287,6 +288,7 @@ class Emulator:
         self._object_dof = np.array([j.dof_adr for j in sc.object_joints], dtype=int)
         self._is_arm_body = np.zeros(self.model.nbody, dtype=bool)
         self._is_arm_body[list(self._arm_bodies)] = True
+        self._geom_body = np.array(self.model.geom_bodyid)
 
     @classmethod
     def from_objects(cls, objects: Sequence[str | Path | ObjectModel] = (),
@@ -413,7 +415,7 @@ class Emulator:
             if cmd.frame == 'ee':
                 if R_base_ee is None:
                     self._J_des, M = self.kinematics.jacobian_and_pose(
-                        self._q_des, self.ik.frame, 'base')
+                        self._q_des, self.ik.frame, 'base', validate=False)   # (own q)
                     R_base_ee = M.rotation
                 total[:3] += R_base_ee @ cmd.twist[:3]
                 total[3:] += R_base_ee @ cmd.twist[3:]
@@ -564,7 +566,7 @@ class Emulator:
         if data.ncon == 0:
             return best
         # only the contacts between exactly one arm link and something else can count
-        arm = self._is_arm_body[model.geom_bodyid[data.contact.geom]]
+        arm = self._is_arm_body[self._geom_body[data.contact.geom]]
         for k in np.nonzero(arm[:, 0] != arm[:, 1])[0].tolist():
             c = data.contact[k]
             b1, b2 = int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])
