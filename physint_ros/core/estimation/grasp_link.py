@@ -320,8 +320,12 @@ class GraspLinkEstimator:
         max_tilt = math.radians(prm['tactile_max_tilt_deg'])
         num = den = None
         labels = []
+        threshold = prm['tactile_threshold_kpa']
         for finger, pad in tactile.items():
-            reading = read_pad(pad, prm['tactile_threshold_kpa'], prm['pad_pitch_m'],
+            p = np.asarray(pad, dtype=float)
+            if p.shape == (PAD_ROWS, PAD_COLS) and not (p > threshold).any():
+                continue                    # read_pad's 'none' (no taxel over the threshold)
+            reading = read_pad(p, threshold, prm['pad_pitch_m'],
                                prm['pad_stiffness_kpa_per_mm'], nominal, max_tilt)
             if reading.contact == 'none':
                 continue
