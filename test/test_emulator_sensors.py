@@ -201,3 +201,15 @@ def test_pressing_15N_on_a_wall_moves_the_hand_less_than_5mm():
     assert moved < 0.005, f'{moved * 1e3:.2f} mm'
     depth = max((-c.dist for c in emu.data.contact[:emu.data.ncon]), default=0.0)
     assert depth < 0.005
+
+
+def test_one_six_vector_draw_is_the_two_three_vector_noise_draws():
+    # Emulator._read draws the F/T noise as 0 + std * standard_normal(6): the numbers of
+    # normal(0, force_std, 3) then normal(0, torque_std, 3) from the same generator
+    scale = np.array(3 * [0.05] + 3 * [0.002])
+    a, b = np.random.default_rng(11), np.random.default_rng(11)
+    for _ in range(2000):
+        two = np.concatenate([a.normal(0.0, 0.05, 3), a.normal(0.0, 0.002, 3)])
+        one = 0.0 + b.standard_normal(6) * scale
+        assert np.array_equal(two, one) and np.array_equal(np.signbit(two), np.signbit(one))
+    assert a.normal() == b.normal()
