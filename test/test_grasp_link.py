@@ -227,3 +227,26 @@ def test_closed_loop_tactile_alignment_on_a_flat_surface():
     residual = np.degrees(np.linalg.norm(
         pin.log3((world_M_ee * e_M_h).actInv(world_M_g).rotation)))
     assert residual < 1.0
+
+
+def test_span_test_is_the_unique_count_test():
+    # read_pad's plane fit asks whether the touched taxels span an axis
+    from physint_ros.core.estimation.grasp_link import _spans, taxel_xy
+    pitch = 0.0045
+    x, y = taxel_xy(pitch)
+    rng = np.random.default_rng(0)
+    for _ in range(500):
+        touch = rng.random((8, 5)) < rng.uniform(0.02, 0.5)
+        for v in (x[touch], y[touch]):
+            assert _spans(v, pitch) == (np.unique(np.round(v / pitch, 3)).size >= 2)
+
+
+def test_direct_least_squares_is_numpys():
+    from physint_ros.core.estimation.grasp_link import _lstsq
+    rng = np.random.default_rng(1)
+    for _ in range(300):
+        m = int(rng.integers(2, 40))
+        cols = [rng.normal(size=m) for _ in range(int(rng.integers(1, 3)))]
+        A = np.column_stack([np.ones(m)] + cols)
+        b = rng.normal(size=m) * 1e-3
+        assert np.array_equal(_lstsq(A, b), np.linalg.lstsq(A, b, rcond=None)[0])

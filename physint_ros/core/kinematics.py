@@ -32,6 +32,23 @@ PANDA_VELOCITY_LIMITS = np.array([2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
 PANDA_READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
 REFERENCES = ('local', 'base')
 _PIN_REFERENCE = {'local': pin.LOCAL, 'base': pin.LOCAL_WORLD_ALIGNED}
+try:        # numpy's LAPACK SVD gufunc, the one np.linalg.svd calls (full matrices)
+    from numpy.linalg import _umath_linalg
+    _SVD_FULL = _umath_linalg.svd_f
+except (ImportError, AttributeError):       # pragma: no cover - other numpy layouts
+    _SVD_FULL = None
+
+
+def _svd_full(J: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """np.linalg.svd(J) of a float64 matrix, the same gufunc called directly: the
+    wrapper's checks and error-state context cost about as much as a 6x7 SVD. When the
+    SVD did not converge (the gufunc returns NaN) the wrapper is called, which raises."""
+    if _SVD_FULL is not None and J.dtype == np.float64 and J.ndim == 2:
+        u, s, vh = _SVD_FULL(J, signature='d->ddd')
+        if s.size == 0 or s[0] == s[0]:
+            return u, s, vh
+    U, s, Vt = np.linalg.svd(J)
+    return U, s, Vt
 
 
 class ArmKinematics:
@@ -124,14 +141,25 @@ class ArmKinematics:
                  reference: str = 'local') -> np.ndarray:
         """6 x nq Jacobian mapping dq (rad/s) to the frame's twist [v; w] about its origin,
         expressed in the frame ('local') or in the base axes ('base')."""
-        q = self.check_q(q)
+        return self.jacobian_and_pose(q, frame, reference)[0]
+
+    def jacobian_and_pose(self, q: Sequence[float], frame: str = 'ee',
+                          reference: str = 'local', *, validate: bool = True
+                          ) -> tuple[np.ndarray, pin.SE3]:
+        """(`jacobian(q, frame, reference)`, `fk(q, frame)`) from one kinematics pass: the
+        pose is the one the Jacobian pass leaves in the frame placements (the same bits as
+        `fk`'s, checked in test_kinematics.py), for a caller needing both per step.
+        `validate=False`: q is the caller's own finite float vector of nq (not checked)."""
+        if validate:
+            q = self.check_q(q)
         if reference not in REFERENCES:
             raise ValueError(f'jacobian: reference must be one of {REFERENCES}, got {reference!r}')
         fid = self.frame_id(frame)
         pin.computeJointJacobians(self.model, self.data, q)
-        pin.updateFramePlacements(self.model, self.data)
-        return np.array(pin.getFrameJacobian(self.model, self.data, fid,
-                                             _PIN_REFERENCE[reference]))
+        pin.updateFramePlacement(self.model, self.data, fid)    # (the one frame J needs)
+        # getFrameJacobian returns a new array: no copy needed
+        return (pin.getFrameJacobian(self.model, self.data, fid, _PIN_REFERENCE[reference]),
+                self.data.oMf[fid].copy())
 
     def within_limits(self, q: Sequence[float], tol: float = 1e-9) -> bool:
         q = self.check_q(q)
@@ -148,6 +176,30 @@ class IKResult:
     q_next: np.ndarray
     twist_achieved: np.ndarray
     saturated: np.ndarray
+
+
+class _StepResult(IKResult):
+    """The IKResult of `DifferentialIK.step`: `q_next` and `saturated` are worked out when
+    first read (from the step's own dq, q, dt and bounds, so the same values), since the
+    emulator's 500 Hz loop reads neither."""
+
+    def __init__(self, dq: np.ndarray, twist_achieved: np.ndarray, q: np.ndarray, dt: float,
+                 lo: np.ndarray, hi: np.ndarray, tol: float):
+        self.dq, self.twist_achieved = dq, twist_achieved
+        self._lazy = (dq, q, dt, lo, hi, tol)
+
+    def __getattr__(self, name: str):
+        if name not in ('q_next', 'saturated') or '_lazy' not in self.__dict__:
+            raise AttributeError(name)
+        dq, q, dt, lo, hi, tol = self._lazy
+        lo, hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+        if name == 'q_next':
+            value = q + dq * dt
+        else:
+            value = (dq <= lo + tol) & (lo < 0) | (dq >= hi - tol) & (hi > 0) | \
+                ((lo == 0) & (hi == 0))
+        self.__dict__[name] = value
+        return value
 
 
 class DifferentialIK:
@@ -205,15 +257,30 @@ class DifferentialIK:
 
     def bounds(self, q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Per-joint dq bounds (rad/s) for one step of dt seconds; lo <= 0 <= hi."""
-        lo = (self.kin.lower + self.margin - q) / dt
-        hi = (self.kin.upper - self.margin - q) / dt
-        lo = np.minimum(np.maximum(lo, -self.velocity_max), 0.0)
+        lower_m, upper_m, neg_vmax = self._bound_terms()
+        lo = (lower_m - q) / dt
+        hi = (upper_m - q) / dt
+        lo = np.minimum(np.maximum(lo, neg_vmax), 0.0)
         hi = np.maximum(np.minimum(hi, self.velocity_max), 0.0)
         return lo, hi
 
+    def _bound_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(lower + margin, upper - margin, -velocity_max), kept while the limits, the
+        margin and the velocity caps are the same objects and value."""
+        key = (self.kin.lower, self.kin.upper, self.margin, self.velocity_max)
+        cached = self.__dict__.get('_bound_cache')
+        if cached is None or cached[0][0] is not key[0] or cached[0][1] is not key[1] \
+                or cached[0][2] != key[2] or cached[0][3] is not key[3]:
+            cached = self._bound_cache = (key, (self.kin.lower + self.margin,
+                                                self.kin.upper - self.margin,
+                                                -self.velocity_max))
+        return cached[1]
+
     def pinv(self, J: np.ndarray) -> np.ndarray:
         """Damped pseudo-inverse of J with singularity-adaptive damping."""
-        U, s, Vt = np.linalg.svd(J, full_matrices=False)
+        return self._damped_pinv(*np.linalg.svd(J, full_matrices=False))
+
+    def _damped_pinv(self, U: np.ndarray, s: np.ndarray, Vt: np.ndarray) -> np.ndarray:
         lam2 = self.damping ** 2
         s_min = s[-1] if s.size else 0.0
         if s_min < self.singular_threshold and self.singular_threshold > 0:
@@ -228,26 +295,105 @@ class DifferentialIK:
         v = _vector(twist, 6, 'twist')
         if not (np.isfinite(dt) and dt > 0):
             raise ValueError(f'DifferentialIK.step: dt must be > 0, got {dt!r}')
-        J = self.kin.jacobian(q, self.frame, reference)
+        return self.step_with_jacobian(q, v, dt, self.kin.jacobian(q, self.frame, reference))
+
+    def step_with_jacobian(self, q: np.ndarray, v: np.ndarray, dt: float,
+                           J: np.ndarray) -> IKResult:
+        """`step` with the Jacobian of `self.frame` at q already computed (in the reference
+        of the twist v), for a caller that needs the kinematics at q anyway; q, v and dt
+        are taken as valid (float arrays of nq and 6, dt > 0)."""
+        if J.shape[0] <= J.shape[1]:
+            result = self._step_unsaturated(q, v, dt, J)
+            if result is not None:
+                return result
+        return self._step_general(q, v, dt, J)
+
+    def _step_unsaturated(self, q: np.ndarray, v: np.ndarray, dt: float,
+                          J: np.ndarray) -> IKResult | None:
+        """The usual step, when the task solution with every joint free is inside the
+        bounds (None otherwise: `_step_general` does the saturation). The same operations
+        as `_step_general` in the same order, the element-wise ones on Python floats per
+        joint (one pass instead of some thirty small numpy calls; IEEE arithmetic and
+        min / max give the same bits on finite values), the products and the SVD in
+        numpy as there (test_kinematics.py compares the two on random steps)."""
+        lower_m, upper_m, neg_vmax = self._bound_terms()
+        vmax = self.velocity_max
+        gain, s_max = self.posture_gain, self.posture_speed_max
+        tol = 1e-9
+        lo, hi, dq_posture = [], [], []
+        for lm, um, nv, vm, qi, pi in zip(lower_m.tolist(), upper_m.tolist(),
+                                          neg_vmax.tolist(), vmax.tolist(), q.tolist(),
+                                          self.posture.tolist()):
+            lo.append(min(max((lm - qi) / dt, nv), 0.0))
+            hi.append(max(min((um - qi) / dt, vm), 0.0))
+            dq_posture.append(gain * (pi - qi))
+        peak = max(abs(x) for x in dq_posture) if dq_posture else 0.0
+        if peak > s_max > 0:
+            c = s_max / peak
+            dq_posture = [x * c for x in dq_posture]
+        m = J.shape[0]
+        n = len(lo)
+        U, sv, Vt = _svd_full(J)
+        dq = (self._damped_pinv(U, sv, Vt[:m]) @ (v - J @ np.zeros(n))).tolist()
+        for d, l, h in zip(dq, lo, hi):
+            if max(l - d, d - h) > tol:
+                return None                 # a bound is hit: saturation needed
+        dq = [min(max(d, l), h) for d, l, h in zip(dq, lo, hi)]
+        if any(dq_posture):
+            svl = sv.tolist()
+            threshold = 1e-6 * max(1.0, svl[0] if svl else 1.0)
+            rank = sum(1 for x in svl if x > threshold)
+            basis = Vt[rank:]                       # rows span the null space
+            step = (basis.T @ (basis @ np.array(dq_posture))).tolist()
+            scale = 1.0
+            ratios = [max(0.0, ((h - d) if st > 0 else (l - d)) / st)
+                      for st, d, l, h in zip(step, dq, lo, hi) if abs(st) > 1e-12]
+            if ratios:
+                scale = min(scale, min(ratios))
+            dq = [d + scale * st for d, st in zip(dq, step)]
+        dq = np.array(dq)
+        achieved = J @ dq
+        if float(achieved @ v) < -tol * max(1.0, float(v @ v)) or \
+                (not v.any() and (np.abs(achieved) > tol).any()):
+            dq = np.zeros(n)
+            achieved = J @ dq
+        return _StepResult(dq, achieved, q, dt, lo, hi, tol)
+
+    def _step_general(self, q: np.ndarray, v: np.ndarray, dt: float,
+                      J: np.ndarray) -> IKResult:
+        """`step_with_jacobian` in numpy, with saturation in the null space."""
         lo, hi = self.bounds(q, dt)
         dq_posture = self.posture_gain * (self.posture - q)
-        peak = float(np.max(np.abs(dq_posture))) if dq_posture.size else 0.0
+        peak = float(np.abs(dq_posture).max()) if dq_posture.size else 0.0
         if peak > self.posture_speed_max > 0:
             dq_posture *= self.posture_speed_max / peak
         n = self.kin.nq
+        m = J.shape[0]
         free = np.ones(n, dtype=bool)
         dq_fixed = np.zeros(n)
         dq = np.zeros(n)
         tol = 1e-9
+        # One full SVD of J serves both the task's pseudo-inverse and the posture's null
+        # space while every joint is free (the usual step): LAPACK's full and thin SVDs of
+        # a wide J give the same U, s and leading rows of V^T, bit for bit
+        # (test_kinematics.py), so this is the thin-SVD pinv, with one SVD fewer.
+        svd_all = None
         # 1. the task, with saturation in the null space: a joint that would leave its
         #    bounds is fixed at the bound and the task re-solved with the others
         for _ in range(n):
-            Jf = J[:, free]
-            dq = dq_fixed.copy()
-            dq[free] = self.pinv(Jf) @ (v - J @ dq_fixed)
+            if free.all():                      # (only the first pass: dq_fixed = 0)
+                if m <= n:
+                    svd_all = np.linalg.svd(J)
+                    pinv = self._damped_pinv(svd_all[0], svd_all[1], svd_all[2][:m])
+                else:
+                    pinv = self.pinv(J)
+                dq = pinv @ (v - J @ dq_fixed)
+            else:
+                dq = dq_fixed.copy()
+                dq[free] = self.pinv(J[:, free]) @ (v - J @ dq_fixed)
             excess = np.maximum(lo - dq, dq - hi)
             excess[~free] = 0.0
-            if np.all(excess <= tol):
+            if (excess <= tol).all():
                 break
             j = int(np.argmax(excess))
             dq_fixed[j] = np.clip(dq[j], lo[j], hi[j])
@@ -255,34 +401,47 @@ class DifferentialIK:
             if not free.any():
                 dq = dq_fixed.copy()
                 break
-        dq = np.clip(dq, lo, hi)
+        dq = np.minimum(np.maximum(dq, lo), hi)          # = np.clip, without its dispatch
         # 2. the posture term only in the exact null space of the free joints' task, scaled
         #    so that it saturates nothing (a secondary task must not disturb the first)
-        if free.any() and np.any(dq_posture):
-            _, sv, Vt = np.linalg.svd(J[:, free])
+        if free.any() and dq_posture.any():
+            all_free = free.all()
+            if all_free and svd_all is not None:
+                _, sv, Vt = svd_all
+            else:
+                _, sv, Vt = np.linalg.svd(J if all_free else J[:, free])
             rank = int(np.sum(sv > 1e-6 * max(1.0, float(sv[0]) if sv.size else 1.0)))
             basis = Vt[rank:]                       # rows span the null space
-            null = basis.T @ (basis @ dq_posture[free])
-            step = np.zeros(n)
-            step[free] = null
+            null = basis.T @ (basis @ (dq_posture if all_free else dq_posture[free]))
+            if all_free:
+                step = null
+            else:
+                step = np.zeros(n)
+                step[free] = null
+            # the largest scale in [0, 1] that keeps every moving joint inside its bounds
+            moving = np.abs(step) > 1e-12
             scale = 1.0
-            for k in np.nonzero(np.abs(step) > 1e-12)[0]:
-                room = (hi[k] - dq[k]) if step[k] > 0 else (lo[k] - dq[k])
-                scale = min(scale, max(0.0, room / step[k]))
+            if moving.any():
+                room = np.where(step > 0, hi - dq, lo - dq)[moving]
+                scale = min(scale, float(np.maximum(0.0, room / step[moving]).min()))
             dq = dq + scale * step
         # 3. never a motion against the command: when the saturated joints leave the others
         #    unable to produce the twist, a least-squares answer can point backward (or
         #    move the flange on a zero command); then the arm holds still instead
         achieved = J @ dq
         if float(achieved @ v) < -tol * max(1.0, float(v @ v)) or \
-                (not np.any(v) and np.any(np.abs(achieved) > tol)):
+                (not v.any() and (np.abs(achieved) > tol).any()):
             dq = np.zeros(n)
-        saturated = (dq <= lo + tol) & (lo < 0) | (dq >= hi - tol) & (hi > 0) | \
-            ((lo == 0) & (hi == 0))
-        return IKResult(dq=dq, q_next=q + dq * dt, twist_achieved=J @ dq, saturated=saturated)
+            achieved = J @ dq
+        return _StepResult(dq, achieved, q, dt, lo, hi, tol)
 
 
 def _vector(values: Sequence[float], n: int, what: str) -> np.ndarray:
+    if type(values) is np.ndarray and values.dtype == np.float64 and values.shape == (n,):
+        # the per-step case (a float vector already): only the finiteness check
+        if not np.isfinite(values).all():
+            raise ValueError(f'{what}: non-finite value in {values.tolist()}')
+        return values
     out = np.asarray(values, dtype=float).reshape(-1) if np.ndim(values) else None
     if out is None or out.shape != (n,):
         raise ValueError(f'{what}: expected {n} values, got {values!r}')

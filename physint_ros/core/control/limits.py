@@ -10,9 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from physint_ros.core.se3 import vec_norm
+
 
 def _clip_norm(vec: np.ndarray, max_norm: float) -> np.ndarray:
-    norm = float(np.linalg.norm(vec))
+    norm = vec_norm(vec)
     if norm > max_norm > 0.0:
         return vec * (max_norm / norm)
     if max_norm <= 0.0:
@@ -22,10 +24,21 @@ def _clip_norm(vec: np.ndarray, max_norm: float) -> np.ndarray:
 
 def clip_twist(twist: np.ndarray, v_max: float, w_max: float) -> np.ndarray:
     """Scale the linear part to at most `v_max` (m/s) and the angular to `w_max` (rad/s)."""
-    twist = np.asarray(twist, dtype=float)
+    if type(twist) is not np.ndarray or twist.dtype != np.float64:
+        twist = np.asarray(twist, dtype=float)
     if twist.shape != (6,):
         raise ValueError(f'clip_twist: twist must have shape (6,), got {twist.shape}')
     return np.concatenate([_clip_norm(twist[:3], v_max), _clip_norm(twist[3:], w_max)])
+
+
+def _clip_halves(vec: np.ndarray, max_lin: float, max_ang: float) -> np.ndarray:
+    """`clip_twist` of a (6,) float array for the limiter's own use: the array itself when
+    neither half is scaled (its values are what the concatenation would copy)."""
+    lin, ang = vec[:3], vec[3:]
+    c_lin, c_ang = _clip_norm(lin, max_lin), _clip_norm(ang, max_ang)
+    if c_lin is lin and c_ang is ang:
+        return vec
+    return np.concatenate([c_lin, c_ang])
 
 
 @dataclass
@@ -82,7 +95,10 @@ class TwistLimiter:
 
     def step(self, twist: np.ndarray, t: float) -> np.ndarray:
         lim = self.limits
-        wanted = clip_twist(twist, lim.v_max, lim.w_max)
+        if type(twist) is np.ndarray and twist.dtype == np.float64 and twist.shape == (6,):
+            wanted = _clip_halves(twist, lim.v_max, lim.w_max)
+        else:
+            wanted = clip_twist(twist, lim.v_max, lim.w_max)
         dt = 0.0 if self._t is None else max(0.0, float(t) - self._t)
         if self._t is None:
             # First command after a reset: one nominal millisecond of acceleration.
@@ -90,12 +106,12 @@ class TwistLimiter:
         self._t = float(t)
         delta = wanted - self._last
         a = lim.a_max
-        if lim.a_brake is not None and np.linalg.norm(wanted[:3]) < np.linalg.norm(self._last[:3]):
+        if lim.a_brake is not None and vec_norm(wanted[:3]) < vec_norm(self._last[:3]):
             a = max(a, lim.a_brake)
         alpha = lim.alpha_max
         if lim.alpha_brake is not None \
-                and np.linalg.norm(wanted[3:]) < np.linalg.norm(self._last[3:]):
+                and vec_norm(wanted[3:]) < vec_norm(self._last[3:]):
             alpha = max(alpha, lim.alpha_brake)
-        delta = np.concatenate([_clip_norm(delta[:3], a * dt), _clip_norm(delta[3:], alpha * dt)])
+        delta = _clip_halves(delta, a * dt, alpha * dt)
         self._last = self._last + delta
         return self._last.copy()

@@ -30,8 +30,10 @@ confidence that the estimate is right to a few degrees.
 """
 from __future__ import annotations
 
-from collections import deque
+from bisect import bisect_left
 from dataclasses import dataclass, field
+from functools import lru_cache
+import math
 from typing import Callable, Mapping
 
 import numpy as np
@@ -39,8 +41,10 @@ import pinocchio as pin
 
 from physint_msgs_py.records import Frame, GraspLinkEstimate, PhysicalInteractionTask, \
     SENSOR_SETS
+from physint_ros.core.se3 import cross3
 
 PAD_ROWS, PAD_COLS = 8, 5
+_QUADRANTS = ('upper_left', 'upper_right', 'lower_left', 'lower_right')
 CONTACT_STATES = ('none', 'force', 'partial', 'aligned', 'tilted_x', 'tilted_y', 'tilted_xy')
 
 
@@ -93,6 +97,39 @@ def taxel_xy(pitch: float) -> tuple[np.ndarray, np.ndarray]:
     return x, y
 
 
+try:        # numpy's LAPACK least-squares gufunc, the one np.linalg.lstsq calls
+    from numpy.linalg import _umath_linalg
+    _LSTSQ = _umath_linalg.lstsq
+except (ImportError, AttributeError):       # pragma: no cover - other numpy layouts
+    _LSTSQ = None
+_EPS = float(np.finfo(float).eps)
+
+
+def _lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.linalg.lstsq(A, b, rcond=None)[0] of a float64 (m, n) A and (m,) b, the same
+    gufunc with the same rcond called directly (the wrapper costs more than the fit of a
+    few taxels); the wrapper when the fit did not converge (NaN), which raises."""
+    if _LSTSQ is not None and A.dtype == np.float64 and b.dtype == np.float64:
+        m, n = A.shape
+        x = _LSTSQ(A, b[:, None], _EPS * max(n, m), signature='ddd->ddid')[0][:, 0]
+        if x.size == 0 or x[0] == x[0]:
+            return x.copy()
+    return np.linalg.lstsq(A, b, rcond=None)[0]
+
+
+@lru_cache(maxsize=8)
+def _taxel_xy_cached(pitch: float) -> tuple[np.ndarray, np.ndarray]:
+    """taxel_xy(pitch), made once per pitch (read_pad only indexes the arrays)."""
+    return taxel_xy(pitch)
+
+
+def _spans(values: np.ndarray, pitch: float) -> bool:
+    """At least two distinct taxel coordinates (in pitches, to 1e-3): what
+    `np.unique(np.round(values / pitch, 3)).size >= 2` tells, without the sort."""
+    r = np.round(values / pitch, 3)
+    return r.size >= 2 and bool((r != r[0]).any())
+
+
 def read_pad(pressure_kpa: np.ndarray, threshold_kpa: float = 5.0, pitch: float = 0.0045,
              stiffness_kpa_per_mm: float = 40.0, nominal_tilt: float = np.radians(2.0),
              max_tilt: float = np.radians(10.0)) -> PadReading:
@@ -108,7 +145,10 @@ def read_pad(pressure_kpa: np.ndarray, threshold_kpa: float = 5.0, pitch: float 
     p = np.asarray(pressure_kpa, dtype=float)
     if p.shape != (PAD_ROWS, PAD_COLS):
         raise ValueError(f'tactile pad must have shape ({PAD_ROWS}, {PAD_COLS}), got {p.shape}')
-    touch = np.isfinite(p) & (p > threshold_kpa)
+    above = p > threshold_kpa
+    if not above.any():             # no taxel over the threshold (the usual case): no contact
+        return PadReading('none', dict.fromkeys(_QUADRANTS, False), np.zeros(2), 0)
+    touch = np.isfinite(p) & above
     quadrants = {'upper_left': bool(touch[:4, :2].any()), 'upper_right': bool(touch[:4, 3:].any()),
                  'lower_left': bool(touch[4:, :2].any()), 'lower_right': bool(touch[4:, 3:].any())}
     n = int(touch.sum())
@@ -129,11 +169,11 @@ def read_pad(pressure_kpa: np.ndarray, threshold_kpa: float = 5.0, pitch: float 
     tilt_x = n_left != n_right      # rotation about pad X
     if not (tilt_x or tilt_y):
         return PadReading('partial', quadrants, tilt, n)
-    x, y = taxel_xy(pitch)
+    x, y = _taxel_xy_cached(pitch)
     depth = p[touch] / stiffness_kpa_per_mm * 1e-3          # m of penetration
     xs, ys = x[touch], y[touch]
-    span_x = np.unique(np.round(xs / pitch, 3)).size >= 2
-    span_y = np.unique(np.round(ys / pitch, 3)).size >= 2
+    span_x = _spans(xs, pitch)
+    span_y = _spans(ys, pitch)
     slope = np.zeros(2)
     cols = [np.ones_like(xs)]
     if span_x:
@@ -141,7 +181,7 @@ def read_pad(pressure_kpa: np.ndarray, threshold_kpa: float = 5.0, pitch: float 
     if span_y:
         cols.append(ys)
     if len(cols) > 1:
-        sol, *_ = np.linalg.lstsq(np.column_stack(cols), depth, rcond=None)
+        sol = _lstsq(np.column_stack(cols), depth)
         k = 1
         if span_x:
             slope[0] = sol[k]
@@ -164,7 +204,7 @@ def rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Rotation vector (rad) of the shortest rotation taking direction a onto b."""
     a = np.asarray(a, dtype=float) / np.linalg.norm(a)
     b = np.asarray(b, dtype=float) / np.linalg.norm(b)
-    axis = np.cross(a, b)
+    axis = cross3(a, b)
     s = float(np.linalg.norm(axis))
     c = float(a @ b)
     if s < 1e-12:
@@ -240,7 +280,12 @@ class GraspLinkEstimator:
         self._world_R_hand_lock: np.ndarray | None = None
         self._delta = np.zeros(3)
         self._t: float | None = None
-        self._path: deque = deque()         # (world position of H, cumulative length)
+        # the path of H: world positions and their cumulative lengths from `_path_start`
+        # on (the entries before it are dropped; lists + a start index keep the window
+        # searchable without rebuilding an array every step)
+        self._path_pts: list[np.ndarray] = []
+        self._path_lens: list[float] = []
+        self._path_start = 0
         self._path_len = 0.0
         self._tangent_w: np.ndarray | None = None
         self._last_phase = ''
@@ -257,19 +302,36 @@ class GraspLinkEstimator:
         return pin.SE3(np.array(hMg_model.rotation), np.array(self.hMg_star.translation))
 
     # -- cues --------------------------------------------------------------------------
+    def _h_dual_s(self) -> np.ndarray:
+        """(EMH⁻¹·EMS).dualAction: the wrench map from the sensor to H, computed once per
+        pair of frames (they are fixed for a plan)."""
+        key = (self.ee_M_hand, self.ee_M_sensor)
+        cached = getattr(self, '_h_dual_s_cache', None)
+        if cached is None or cached[0][0] is not key[0] or cached[0][1] is not key[1]:
+            cached = self._h_dual_s_cache = (key, self.ee_M_hand.actInv(
+                self.ee_M_sensor).dualAction)
+        return cached[1]
+
     def _tactile_cue(self, tactile: Mapping[str, np.ndarray],
                      hand_joints: Mapping[str, float] | None):
         prm = self.params
-        frames = self.pad_frames(hand_joints) if self.pad_frames is not None else {}
-        num, den = np.zeros(3), np.zeros(3)
+        frames = None           # the pad poses, asked for once a pad is in contact
+        nominal = math.radians(prm['tactile_nominal_tilt_deg'])   # (= np.radians)
+        max_tilt = math.radians(prm['tactile_max_tilt_deg'])
+        num = den = None
         labels = []
+        threshold = prm['tactile_threshold_kpa']
         for finger, pad in tactile.items():
-            reading = read_pad(pad, prm['tactile_threshold_kpa'], prm['pad_pitch_m'],
-                               prm['pad_stiffness_kpa_per_mm'],
-                               np.radians(prm['tactile_nominal_tilt_deg']),
-                               np.radians(prm['tactile_max_tilt_deg']))
+            p = np.asarray(pad, dtype=float)
+            if p.shape == (PAD_ROWS, PAD_COLS) and not (p > threshold).any():
+                continue                    # read_pad's 'none' (no taxel over the threshold)
+            reading = read_pad(p, threshold, prm['pad_pitch_m'],
+                               prm['pad_stiffness_kpa_per_mm'], nominal, max_tilt)
             if reading.contact == 'none':
                 continue
+            if frames is None:
+                frames = self.pad_frames(hand_joints) if self.pad_frames is not None else {}
+                num, den = np.zeros(3), np.zeros(3)
             labels.append(reading.contact)
             hR_pad = np.array(frames[finger].rotation) if finger in frames else np.eye(3)
             delta_h = hR_pad @ np.array([reading.tilt[0], reading.tilt[1], 0.0])
@@ -290,16 +352,15 @@ class GraspLinkEstimator:
 
     def _ft_cue(self, wrench_s: np.ndarray):
         prm = self.params
-        hMs = self.ee_M_hand.actInv(self.ee_M_sensor)
-        w_h = hMs.dualAction @ np.asarray(wrench_s, dtype=float)   # env on hand, at H
-        force = float(np.linalg.norm(w_h[:3]))
+        w_h = self._h_dual_s() @ np.asarray(wrench_s, dtype=float)   # env on hand, at H
+        force = math.sqrt(w_h[:3].dot(w_h[:3]))        # = np.linalg.norm, the same bits
         if force < prm['contact_force_N']:
             return None, force
         m = w_h[3:]
         db = prm['ft_torque_deadband_Nm']
         m = np.sign(m) * np.maximum(np.abs(m) - db, 0.0)
-        lim = np.radians(prm['ft_max_tilt_deg'])
-        delta = np.clip(m / prm['ft_rot_stiffness_Nm_per_rad'], -lim, lim)
+        lim = math.radians(prm['ft_max_tilt_deg'])                   # (= np.radians)
+        delta = np.minimum(np.maximum(m / prm['ft_rot_stiffness_Nm_per_rad'], -lim), lim)
         # only where the grasp carries the object: a torque about a free axis (Sc = 0) is
         # the contact's lever arm, not a misalignment of the grasp link
         mask = self.Sc[3:].copy()
@@ -310,24 +371,30 @@ class GraspLinkEstimator:
         if self._dir_t is None or not prm['use_trajectory']:
             return None
         p = np.array(world_M_hand.translation)
-        if self._path:
-            step = float(np.linalg.norm(p - self._path[-1][0]))
+        pts, lens = self._path_pts, self._path_lens
+        if len(pts) > self._path_start:
+            step = math.sqrt((d := p - pts[-1]).dot(d))      # = np.linalg.norm(p - last)
             if step > 1e-6:
                 self._path_len += step
-                self._path.append((p, self._path_len))
+                pts.append(p)
+                lens.append(self._path_len)
         else:
-            self._path.append((p, 0.0))
+            pts.append(p)
+            lens.append(0.0)
         L = prm['traj_window_m']
-        while len(self._path) > 2 and self._path_len - self._path[1][1] >= 2.0 * L:
-            self._path.popleft()
-        if self._path_len - self._path[0][1] >= 2.0 * L * 0.999:
+        start = self._path_start
+        while len(pts) - start > 2 and self._path_len - lens[start + 1] >= 2.0 * L:
+            start += 1
+        if start > 256 and 2 * start > len(pts):        # drop the consumed entries
+            del pts[:start], lens[:start]
+            start = 0
+        self._path_start = start
+        if self._path_len - lens[start] >= 2.0 * L * 0.999:
             # two chords over the last 2L of path: tangent extrapolated to now
-            pts = [q for q, _ in self._path]
-            lens = np.array([s for _, s in self._path])
-            i_mid = int(np.searchsorted(lens, self._path_len - L))
-            i_mid = min(max(i_mid, 1), len(pts) - 2)
-            c1 = pts[i_mid] - pts[0]
-            c2 = pts[-1] - pts[i_mid]
+            i_mid = bisect_left(lens, self._path_len - L, start) - start
+            i_mid = min(max(i_mid, 1), len(pts) - start - 2)
+            c1 = pts[start + i_mid] - pts[start]
+            c2 = pts[-1] - pts[start + i_mid]
             if np.linalg.norm(c1) > 1e-6 and np.linalg.norm(c2) > 1e-6:
                 c1 /= np.linalg.norm(c1)
                 c2 /= np.linalg.norm(c2)
@@ -340,7 +407,7 @@ class GraspLinkEstimator:
         if float(d_pred_h @ t_h) <= 0.0:
             return None
         delta = prm['traj_gain'] * rotation_between(d_pred_h, t_h)
-        if np.linalg.norm(delta) > np.radians(prm['traj_max_angle_deg']):
+        if np.linalg.norm(delta) > math.radians(prm['traj_max_angle_deg']):
             return None
         # Only about the axes the grasp leaves free: on the constrained ones the hand is
         # held on G (so its motion shows the hand, not the mechanism, when it slides) and
