@@ -41,7 +41,8 @@ def test_travel_is_the_largest_excursion_and_force_counts_from_the_interaction(d
     sc, plan = door
     ep = Episode(sc)
     joint = sc.success.joint
-    ep.begin(plan, pin.SE3.Identity(), 1.0, {joint: 0.05}, {})
+    ep.begin(1.0, {joint: 0.05}, {})
+    ep.use_plan(plan, pin.SE3.Identity())
     ep.phase(1.0, 'reaching')
     push = np.array([3.0, -4.0, 0.0, 0.0, 0.0, 0.0])          # |f| = 5 N
     ep.wrench(1.5, 10 * push, plan.HMG_star.to_se3())         # before the interaction

@@ -29,7 +29,8 @@ def test_pick_place_succeeds_end_to_end(tmp_path):
     summary = json.loads(lines[-1])
     assert summary['success'], (summary, result.stderr[-3000:])
     assert result.returncode == 0
-    assert summary['checks'] == {'task_done': True, 'pose_goal': True}
+    assert summary['checks'] == {'task_done': True, 'pose_goal': True,
+                                 'no_unexpected_contact': True}
     assert summary['placement_error_m'] <= 0.02
     assert summary['placement_error_deg'] <= 10.0
     assert 'placed' in summary['reason'] and 'retreated' in summary['reason']

@@ -64,7 +64,6 @@ class Monitor:
         self.request_t: float | None = None
         self.request_sim_t: float | None = None
         self.sim_t: float | None = None         # the newest emulator stamp (graph clock)
-        self.begun: dict | None = None          # ground truth at the request
         self.force_cap: float | None = None
         self.request_id = ''
         self.sim_span: tuple[float, float] | None = None   # emulator stamps while measuring
@@ -162,8 +161,8 @@ class Monitor:
     # --- the trial -------------------------------------------------------------------------
     def begin_trial(self) -> None:
         """The trial starts here: keep the ground truth it is judged from, start measuring."""
-        self.begun = {'t': self.sim_t, 'joints': dict(self.object_joints),
-                      'world_M_roots': dict(self.world_M_roots)}
+        self.episode.begin(self.sim_t or 0.0, self.object_joints, self.world_M_roots)
+        self.episode.phase(self.sim_t or 0.0, 'planning')
         self.request_t = self.now()
         self.request_sim_t = self.sim_t
         self.measuring = True
@@ -225,13 +224,7 @@ class Monitor:
         hand = load_hand(plan.hand if plan.hand != 'ideal' else 'barrett')
         self.force_cap = None if plan.joint_path else TaskController(plan).force_cap
         self.h_M_g = plan.HMG_star.to_se3()
-        b = self.begun or {}
-        first = self.episode.t0 is None
-        self.episode.begin(plan, hand.ft_sensor, b.get('t', self.sim_t or 0.0),
-                           b.get('joints', self.object_joints),
-                           b.get('world_M_roots', self.world_M_roots))
-        if first:
-            self.episode.phase(b.get('t', self.sim_t or 0.0), 'planning')
+        self.episode.use_plan(plan, hand.ft_sensor)
 
     def _decode_status(self, msg):
         from physint_msgs_py.records import TaskStatus

@@ -7,7 +7,7 @@ time, or the timeout) and scores it on ground truth. Its callers only feed it:
 
     episode = Episode(scenario, seed=3, rotation_deg=5, translation_m=0.02)
     believed = episode.believed_poses()          # {object name: world_M_object}
-    episode.begin(plan, hand.ft_sensor, t, joints, root_poses)
+    episode.begin(t, joints, root_poses); episode.use_plan(plan, hand.ft_sensor)
     ... episode.phase(t, phase); episode.wrench(t, w, hMg); episode.joints(t, q);
         episode.body(t, name, world_M_root); episode.hand(t, world_M_ee)
     episode.end(t, phase, reason); ... until episode.finished(t)
@@ -126,17 +126,11 @@ class Episode:
         return self._believed
 
     # --- recording ---------------------------------------------------------------------------
-    def begin(self, plan: PhysicalInteractionTask, ee_M_sensor: pin.SE3, t: float,
-              joints: Mapping[str, float], roots: Mapping[str, pin.SE3]) -> None:
-        """Start judging at time t from the ground truth then (the object joints and every
-        object's root pose, frame O), with the plan's task frames; a later call (the next
-        step of an object task) only switches the frames."""
-        from physint_ros.core.control.task_controller import TaskController
-        self.plan = plan
-        self._frames = None if plan.joint_path else TaskController(plan, ee_M_sensor)
-        self.h_M_s = plan.hand_frame.to_se3().actInv(ee_M_sensor)
-        if self.t0 is not None:
-            return                  # the next step of an object task: the same trial goes on
+    def begin(self, t: float, joints: Mapping[str, float],
+              roots: Mapping[str, pin.SE3]) -> None:
+        """Start the trial at time t (the request) from the ground truth then: the object
+        joints and every object's root pose (frame O). Travel and disturbance are judged
+        from here, also when no plan ever comes."""
         self.t0 = float(t)
         joint = self.success.joint
         self.q0 = None if joint is None else joints.get(joint)
@@ -149,6 +143,14 @@ class Episode:
                                  f'{lift.object!r} has no ground-truth pose (objects: '
                                  f'{sorted(roots)})')
             self.lift_judge = LiftJudge(lift, roots[lift.object])
+
+    def use_plan(self, plan: PhysicalInteractionTask, ee_M_sensor: pin.SE3) -> None:
+        """The plan being executed (its task frames give the force's free and constrained
+        axes); the next step of an object task switches to its plan, same trial."""
+        from physint_ros.core.control.task_controller import TaskController
+        self.plan = plan
+        self._frames = None if plan.joint_path else TaskController(plan, ee_M_sensor)
+        self.h_M_s = plan.hand_frame.to_se3().actInv(ee_M_sensor)
 
     def phase(self, t: float, phase: str) -> None:
         """The run's phase at t (time per phase; the force is judged from 'interacting')."""
@@ -164,7 +166,8 @@ class Episode:
     def wrench(self, t: float, wrench: np.ndarray, hMg: pin.SE3) -> None:
         """A compensated wrench sample (sensor frame, environment on hand) with the grasp
         link of that moment."""
-        if not self.interacting or self.end_t is not None and t > self.end_t + self.settle_s:
+        if not self.interacting or self.plan is None or \
+                self.end_t is not None and t > self.end_t + self.settle_s:
             return
         w = np.asarray(wrench, dtype=float)
         w_hand = -(self.h_M_s.dualAction @ w)          # hand on object, at H, hand axes

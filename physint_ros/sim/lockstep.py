@@ -135,8 +135,8 @@ class Lockstep:
         self._held: dict[str, Any] = {}
         self._link = None           # the grasp link as the task controller last got it
         self._engaged = False
-        episode.begin(plan, self.ee_M_sensor, self.sensors.t, self.sensors.object_joints,
-                      self._root_poses())
+        episode.begin(self.sensors.t, self.sensors.object_joints, self._root_poses())
+        episode.use_plan(plan, self.ee_M_sensor)
         episode.phase(self.sensors.t, 'reaching')
 
     def _root_poses(self) -> dict[str, pin.SE3]:
