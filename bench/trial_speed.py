@@ -16,7 +16,7 @@ Per scenario (default door_handle_turn drawer_pull button_push pick_place), two 
    limit check), sensors (Emulator._read incl. tactile, the safety checks), emulator
    other (command merge, finger profile, servo references), F/T conditioner,
    grasp-link estimator (incl. its pad-frame callback), grasp controller, task controller,
-   recording/scoring (Lockstep._score) and lockstep glue (the rest of Lockstep.step:
+   recording/judging (core.episode.Episode fed by the loop) and lockstep glue (the rest of Lockstep.step:
    input records, commands, the lift judge). The wrappers add ~0.3 µs per call, so the
    instrumented total is slightly above the clean loop.
 
@@ -44,6 +44,7 @@ sys.path.insert(0, str(REPO))
 import mujoco  # noqa: E402
 
 from physint_ros.core.control.ft import FTConditioner  # noqa: E402
+from physint_ros.core.episode import Episode  # noqa: E402
 from physint_ros.core.control.grasp_controller import GraspController  # noqa: E402
 from physint_ros.core.control.task_controller import TaskController  # noqa: E402
 from physint_ros.core.control.transport import TransportController  # noqa: E402
@@ -63,7 +64,8 @@ COMPONENTS = (
     ('estimator', [(GraspLinkEstimator, 'step')]),
     ('grasp', [(GraspController, 'step')]),
     ('task', [(TaskController, 'step'), (TransportController, 'step')]),
-    ('score', [(lockstep_mod.Lockstep, '_score')]),
+    ('score', [(Episode, 'wrench'), (Episode, 'joints'), (Episode, 'body'),
+               (Episode, 'phase')]),
 )
 ORDER = ('emu_physics', 'emu_ik', 'emu_sensors', 'emu_other', 'ft', 'estimator', 'grasp',
          'task', 'score', 'glue')
