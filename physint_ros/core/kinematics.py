@@ -351,13 +351,7 @@ class DifferentialIK:
             if ratios:
                 scale = min(scale, min(ratios))
             dq = [d + scale * st for d, st in zip(dq, step)]
-        dq = np.array(dq)
-        achieved = J @ dq
-        if float(achieved @ v) < -tol * max(1.0, float(v @ v)) or \
-                (not v.any() and (np.abs(achieved) > tol).any()):
-            dq = np.zeros(n)
-            achieved = J @ dq
-        return _StepResult(dq, achieved, q, dt, lo, hi, tol)
+        return _StepResult(*_never_backward(J, np.array(dq), v, tol), q, dt, lo, hi, tol)
 
     def _step_general(self, q: np.ndarray, v: np.ndarray, dt: float,
                       J: np.ndarray) -> IKResult:
@@ -425,15 +419,21 @@ class DifferentialIK:
                 room = np.where(step > 0, hi - dq, lo - dq)[moving]
                 scale = min(scale, float(np.maximum(0.0, room / step[moving]).min()))
             dq = dq + scale * step
-        # 3. never a motion against the command: when the saturated joints leave the others
-        #    unable to produce the twist, a least-squares answer can point backward (or
-        #    move the flange on a zero command); then the arm holds still instead
+        # 3. never a motion against the command (_never_backward)
+        return _StepResult(*_never_backward(J, dq, v, tol), q, dt, lo, hi, tol)
+
+
+def _never_backward(J: np.ndarray, dq: np.ndarray, v: np.ndarray,
+                    tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """(dq, J dq), or zero motion when J dq points against the command `v` (or moves the
+    flange on a zero command): when saturated joints leave the others unable to produce
+    the twist, a least-squares answer can point backward; the arm then holds still."""
+    achieved = J @ dq
+    if float(achieved @ v) < -tol * max(1.0, float(v @ v)) or \
+            (not v.any() and (np.abs(achieved) > tol).any()):
+        dq = np.zeros(dq.shape[0])
         achieved = J @ dq
-        if float(achieved @ v) < -tol * max(1.0, float(v @ v)) or \
-                (not v.any() and (np.abs(achieved) > tol).any()):
-            dq = np.zeros(n)
-            achieved = J @ dq
-        return _StepResult(dq, achieved, q, dt, lo, hi, tol)
+    return dq, achieved
 
 
 def _vector(values: Sequence[float], n: int, what: str) -> np.ndarray:
