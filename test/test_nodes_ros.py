@@ -275,26 +275,20 @@ def test_parameter_changes_are_validated(controllers):
     assert accepted.successful, accepted.reason
 
 
-def test_a_bad_configuration_exits_with_status_2(tmp_path):
+@pytest.mark.parametrize('node, param, message', [
+    ('object_model_server', 'scenario:=no_such_scenario', "no scenarios file 'no_such_scenario'"),
+    # rclpy raises its own exception for a value beyond a declared range: still one line
+    ('task_controller', 'rate_hz:=0.5', 'rate_hz'),
+])
+def test_a_bad_configuration_exits_with_status_2(tmp_path, node, param, message):
+    """A configuration error is a one-line message naming it and exit status 2, not a
+    traceback."""
     nodes = Nodes(DOMAIN, tmp_path)
-    child = nodes.start('object_model_server', 'scenario:=no_such_scenario')
-    try:
-        child.popen.wait(timeout=START_S)
-    finally:
-        nodes.stop()
-    assert child.returncode == 2
-    assert "no scenarios file 'no_such_scenario'" in child.log_path.read_text()
-
-
-def test_a_start_up_value_outside_its_declared_range_exits_with_status_2(tmp_path):
-    """rclpy raises its own exception for a value beyond a declared range: still a one-line
-    error naming the parameter and exit status 2, not a traceback."""
-    nodes = Nodes(DOMAIN, tmp_path)
-    child = nodes.start('task_controller', 'rate_hz:=0.5')
+    child = nodes.start(node, param)
     try:
         child.popen.wait(timeout=START_S)
     finally:
         nodes.stop()
     log = child.log_path.read_text()
     assert child.returncode == 2, log
-    assert 'rate_hz' in log and 'Traceback' not in log
+    assert message in log and 'Traceback' not in log

@@ -274,7 +274,8 @@ class Monitor:
         return self.sim_t - self.request_sim_t
 
     def _stamp(self, msg) -> float:
-        stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        from physint_msgs_py.convert import time_from_msg
+        stamp = time_from_msg(msg.header.stamp)
         self.sim_t = stamp if self.sim_t is None else max(self.sim_t, stamp)
         return stamp
 

@@ -26,7 +26,6 @@ Each criterion is judged on one signal, everywhere (docs/design.md, Judging):
 """
 from __future__ import annotations
 
-import math
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -34,7 +33,8 @@ import pinocchio as pin
 
 from physint_msgs_py.records import PhysicalInteractionTask
 from physint_ros.core.object_model import ObjectModel
-from physint_ros.core.scenario import LiftJudge, perturb_pose, Scenario, success_checks
+from physint_ros.core.scenario import (LiftJudge, perturb_pose, pose_goal_error, Scenario,
+                                       success_checks)
 
 SETTLE_S = 0.5           # measured after the end: an overshoot after the stop counts
 UNDISTURBED_M = 0.005    # with a pose goal, other objects may move at most this
@@ -171,12 +171,11 @@ class Episode:
             return
         w = np.asarray(wrench, dtype=float)
         w_hand = -(self.h_M_s.dualAction @ w)          # hand on object, at H, hand axes
-        if self._frames is not None:
+        if self._frames is not None:      # an angular task has no free force axis
             f_t = self._frames.hand_on_object_in_task(w, hMg)
             free = float(f_t[:3] @ self._frames.dir_t) if self._frames.kind != 'angular' \
                 else 0.0
-            across = float(np.linalg.norm(f_t[:3] - free * self._frames.dir_t)) \
-                if self._frames.kind != 'angular' else float(np.linalg.norm(f_t[:3]))
+            across = float(np.linalg.norm(f_t[:3] - free * self._frames.dir_t))
             force = float(np.linalg.norm(f_t[:3]))
         else:                                          # a transport: no task direction
             free, force = 0.0, float(np.linalg.norm(w_hand[:3]))
@@ -295,11 +294,8 @@ class Episode:
         goal = self.success.pose_goal
         if goal is not None:
             final = self.roots.get(goal.object)
-            error = None if final is None else goal.world_M_goal.actInv(final)
-            out['placement_error_m'] = None if error is None else \
-                float(np.linalg.norm(error.translation))
-            out['placement_error_deg'] = None if error is None else \
-                math.degrees(float(np.linalg.norm(pin.log3(error.rotation))))
+            out['placement_error_m'], out['placement_error_deg'] = \
+                (None, None) if final is None else pose_goal_error(goal, final)
             out['disturbed'] = self.disturbed()
         if self.lift_judge is not None:
             out.update(self.lift_judge.summary())

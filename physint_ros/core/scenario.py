@@ -534,12 +534,18 @@ def success_checks(success: SuccessCriterion, *, task_done: bool,
         if world_M_object_final is None:
             checks['pose_goal'] = False
         else:
-            error = goal.world_M_goal.actInv(world_M_object_final)
-            checks['pose_goal'] = bool(
-                np.linalg.norm(error.translation) <= goal.position_tol_m and
-                math.degrees(np.linalg.norm(pin.log3(error.rotation))) <=
-                goal.rotation_tol_deg)
+            err_m, err_deg = pose_goal_error(goal, world_M_object_final)
+            checks['pose_goal'] = bool(err_m <= goal.position_tol_m and
+                                       err_deg <= goal.rotation_tol_deg)
     return checks
+
+
+def pose_goal_error(goal: PoseGoal, world_M_object: pin.SE3) -> tuple[float, float]:
+    """(m, deg) of the object's frame O from the goal: the translation and the rotation
+    angle of goal_M_object."""
+    goal_M_object = goal.world_M_goal.actInv(world_M_object)
+    return (float(np.linalg.norm(goal_M_object.translation)),
+            math.degrees(float(np.linalg.norm(pin.log3(goal_M_object.rotation)))))
 
 
 class LiftJudge:

@@ -312,15 +312,3 @@ def tactile_from_image(msg, rows: int = 8, cols: int = 5):
     if not np.all(np.isfinite(pressure)):
         raise ValueError('tactile image: non-finite pressure')
     return pressure
-
-
-def declare_core_params(node: Node, prefix: str, defaults: dict,
-                        exclude: Iterable[str] = ()) -> dict:
-    """Declare `<prefix>.<key>` for every declarable default of a core class's DEFAULTS
-    (core.pipeline.declarable: numbers and bools; `exclude`d ones are set by the node or
-    come from the hand) and return the values."""
-    from physint_ros.core.pipeline import declarable
-    return {key: declare(node, f'{prefix}.{key}', value,
-                         f'{prefix} parameter {key} (core default {defaults[key]!r}); '
-                         f'applies from the next plan')
-            for key, value in declarable(defaults, exclude).items()}

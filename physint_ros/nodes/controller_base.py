@@ -32,7 +32,7 @@ from std_msgs.msg import String
 from physint_msgs_py.convert import se3_from_pose_msg, twist_stamped_msg
 from physint_msgs_py.records import PhysicalInteractionTask, TaskStatus
 from physint_ros.core import pipeline
-from physint_ros.nodes.common import (check_startup_parameters, declare, declare_core_params,
+from physint_ros.nodes.common import (check_startup_parameters, declare,
                                       decode_or_log, Latest, now_s, positive, posture_msg,
                                       QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATUS,
                                       robot_pose, stamp_s, string_msg, topic,
@@ -102,7 +102,10 @@ class ControllerNode(Node):
         """Declare `<group>.<key>` for the core class of a core.pipeline.CORE_GROUPS entry
         (its declarable DEFAULTS, less what the node or the hand sets)."""
         defaults, exclude = pipeline.CORE_GROUPS[group]
-        values = declare_core_params(self, group, defaults, exclude=exclude)
+        values = {key: declare(self, f'{group}.{key}', value,
+                               f'{group} parameter {key} (core default {defaults[key]!r}); '
+                               f'applies from the next plan')
+                  for key, value in pipeline.declarable(defaults, exclude).items()}
         self._core_groups[group] = tuple(values)
         return values
 

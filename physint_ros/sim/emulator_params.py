@@ -41,12 +41,17 @@ def emulator_config(p: Mapping[str, Any], **overrides: Any) -> EmulatorConfig:
 
 
 def stream_every(p: Mapping[str, Any], stream: str) -> int:
-    """Control periods between two samples of `stream` (rate_<stream> of the node): the
-    node publishes on the control periods where the rate's phase wraps, at most once per
-    period."""
-    period = float(p['control_period'])
-    rate = float(p[f'rate_{stream}'])
-    if rate <= 0 or rate > 1.0 / period + 1e-9:
-        raise ValueError(f'{NODE} parameter rate_{stream}: {rate:g} Hz must be in '
-                         f'(0, {1.0 / period:g}] (the control rate)')
-    return max(1, round(1.0 / (rate * period)))
+    """Control periods between two samples of `stream` (rate_<stream> of the node)."""
+    try:
+        return periods_per_sample(float(p[f'rate_{stream}']), float(p['control_period']))
+    except ValueError as err:
+        raise ValueError(f'{NODE} parameter rate_{stream}: {err}') from None
+
+
+def periods_per_sample(rate_hz: float, control_period: float) -> int:
+    """Control periods between two samples of a stream sent at `rate_hz` (a node sends on
+    the periods where the rate's phase wraps, at most once per period)."""
+    if rate_hz <= 0 or rate_hz > 1.0 / control_period + 1e-9:
+        raise ValueError(f'{rate_hz:g} Hz must be in (0, {1.0 / control_period:g}] (the '
+                         f'control rate)')
+    return max(1, round(1.0 / (rate_hz * control_period)))

@@ -41,7 +41,8 @@ from physint_ros.core.object_model import ObjectModel
 from physint_ros.core.pad_frames import PadFrames
 from physint_ros.core.pipeline import PipelineParams
 from physint_ros.sim.emulator import Commands, Emulator, TwistCommand
-from physint_ros.sim.emulator_params import emulator_config, load_emulator_params, stream_every
+from physint_ros.sim.emulator_params import (emulator_config, load_emulator_params,
+                                             periods_per_sample, stream_every)
 from physint_ros.sim.scene import build_scene
 
 if TYPE_CHECKING:
@@ -89,8 +90,8 @@ class Lockstep:
         ep = dict(emulator_params or load_emulator_params())
         self.every = {s: stream_every(ep, s) for s in
                       ('wrench', 'ee_pose', 'joint_states', 'tactile', 'object_joints')}
-        self.every['estimate'] = max(1, round(1.0 / (self.params.estimate_rate_hz *
-                                                     float(ep['control_period']))))
+        self.every['estimate'] = periods_per_sample(self.params.estimate_rate_hz,
+                                                    float(ep['control_period']))
         models = list(objects) if objects is not None else list(sc.models)
         scene = build_scene(models, world_M_base=world_M_base if world_M_base is not None
                             else sc.robot.world_M_base,
