@@ -129,3 +129,43 @@ def test_task_motion_turns_g_about_the_handle_axis(door):
     # the handle goes down (sense '-'), G moves along the plan's direction at the start
     first = samples[0][1].translation - o_M_g0.translation
     assert float(first @ np.asarray(plan.direction)) > 0
+
+
+def test_a_pregrasp_near_a_box_gets_a_stand_off_and_a_clear_path(checker):
+    """The drawer's pull hook is pre-grasped from above with the distal links 1 cm in front
+    of the drawer (the planned pre-grasp passes the 2 mm arm clearance). The believed pose
+    is centimetres off there, so the reach path ends at a stand-off: the pre-grasp moved
+    along an axis of G by one of `pregrasp_shifts_m` until the hand clears every box by
+    `pregrasp_clearance_m`; the plan's pre-grasp itself is unchanged (the grasp controller
+    servoes on to it at approach speed)."""
+    from physint_ros.core.grasp_selection.path import interpolate
+    sc = load_scenario('drawer_pull')
+    step = sc.steps()[0]
+    model = sc.object(step.object).model
+    plan = make_plan(model, step)
+    result = checker.check(plan, model, model.world_M_object(), sc.robot.world_M_base,
+                           sc.robot.joints, others=sc.models)
+    assert result.feasible, result.reason
+    cfg = checker.config
+    assert result.checks[0].clearance_m < cfg.pregrasp_clearance_m   # the case at hand
+    assert result.plan.pregrasp_frame == plan.pregrasp_frame
+    assert any('stand-off' in n for n in result.plan.notes), result.plan.notes
+    q_end = np.asarray(result.plan.reach_path[-1])
+    scene_all = checker.scene(sc.robot.world_M_base, sc.models, {}, {},
+                              arm=checker.arm_with_fingers(plan.hand_joint_targets))
+    assert checker.arm_clearance(scene_all, q_end, 'robot') >= cfg.pregrasp_clearance_m
+    # the stand-off is the pre-grasp moved along one axis of G by one of the shifts
+    h_M_e = plan.HMG_star.to_se3().inverse() * plan.hand_frame.to_se3().inverse()
+    base_M_o = sc.robot.world_M_base.actInv(model.world_M_object())
+    o_M_p = plan.pregrasp_frame.to_se3()
+    o_M_end = base_M_o.inverse() * checker.kin.flange_pose(q_end) * h_M_e.inverse()
+    shift = o_M_p.rotation.T @ (o_M_end.translation - o_M_p.translation)
+    assert np.count_nonzero(np.abs(shift) > 1e-4) == 1
+    assert np.max(np.abs(shift)) == pytest.approx(
+        min(d for d in cfg.pregrasp_shifts_m if d >= np.max(np.abs(shift)) - 1e-4), abs=1e-4)
+    np.testing.assert_allclose(o_M_end.rotation, o_M_p.rotation, atol=1e-5)
+    # the whole path keeps at least the arm clearance, the hand included
+    path = [np.asarray(q) for q in result.plan.reach_path]
+    for a, b in zip(path[:-1], path[1:]):
+        for q in interpolate(a, b, cfg.path_resolution_rad):
+            assert checker.arm_clearance(scene_all, q, 'robot') >= cfg.arm_clearance_m - 1e-9

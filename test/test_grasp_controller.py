@@ -312,3 +312,75 @@ def test_a_push_posture_needs_no_finger_contact(barrett):
     hand = KinematicHand(plan, start_pose(), touch=10.0)
     log = run(ctrl, hand, 30.0, until=lambda o: o.phase in ('interacting', 'failed'))
     assert log[-1][1].phase == 'interacting', log[-1][1].reason
+
+
+class OffsetPartHand(KinematicHand):
+    """The part is `part_dx` along world x from where it is believed: the fingers touch it
+    only when the hand frame closes within 5 mm of it (x), else they close on air."""
+
+    def __init__(self, plan, world_M_ee, part_dx, **kw):
+        super().__init__(plan, world_M_ee, **kw)
+        self.part_x = plan.grasp_frame.to_se3().translation[0] + part_dx
+        self.closed_at = []
+
+    def follow(self, targets, dt):
+        near = abs(self.world_M_hand.translation[0] - self.part_x) < 0.005
+        self.touch = 1.0 if near else 10.0
+        super().follow(targets, dt)
+
+
+def test_fingers_closing_on_air_search_along_the_opening_axis(barrett):
+    """An enclosing grasp that closes on air missed the part sideways: the controller opens,
+    backs off along the approach axis, moves the believed G along X_G by -15, +15 mm, ...
+    and approaches again; it grasps the part where it is (found at +15 mm along X_G) and
+    keeps that G for the task (the model grasp link says the hand is on the part)."""
+    barrett['postures']['hook_power']['contact'] = 'enclose'
+    plan = make_plan()
+    x_g = plan.grasp_frame.to_se3().rotation[:, 0]
+    assert abs(x_g[0]) == pytest.approx(1.0)       # X_G along world x in make_plan
+    ctrl = GraspController(plan, barrett)
+    hand = OffsetPartHand(plan, start_pose(), part_dx=0.015 * x_g[0], surface_z=0.9)
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('interacting', 'failed'))
+    out = log[-1][1]
+    assert out.phase == 'interacting', out.reason
+    reasons = [o.reason for _, o, _ in log if o.reason.startswith('contact search')]
+    assert reasons[0].endswith('G -15 mm along X_G') and reasons[-1].endswith('G +15 mm '
+                                                                              'along X_G')
+    assert 'retreat' in [o.stage for _, o, _ in log]
+    assert hand.world_M_hand.translation[0] == pytest.approx(hand.part_x, abs=0.004)
+    g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
+    np.testing.assert_allclose(g_shift, 0.015 * x_g, atol=1e-9)
+    hMg = ctrl.model_hMg(hand.world_M_ee, WORLD_M_O)
+    assert np.linalg.norm(hMg.translation[:2]) < 0.004
+
+
+def test_a_search_that_never_finds_the_part_fails_with_the_offsets(barrett):
+    barrett['postures']['hook_power']['contact'] = 'enclose'
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett, search_steps=2)
+    hand = KinematicHand(plan, start_pose(), touch=10.0, surface_z=0.9)
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('interacting', 'failed'))
+    out = log[-1][1]
+    assert out.phase == 'failed'
+    assert out.reason == ('grasp failed: every finger closed on air (f1: closed, f2: closed) '
+                          'at every offset along X_G (-15, +15 mm)')
+
+
+def test_a_hook_stopped_on_its_way_in_searches_along_z_g(barrett):
+    """A hook is stopped behind its part (guarded, along Z_H), never on its way in: a push
+    back along the approach is the part's top. The controller backs off 2 cm and moves G
+    along Z_G; a surface everywhere in the way ends the search."""
+    barrett['postures']['hook_power']['contact'] = 'hook'
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett, search_steps=2)
+    hand = KinematicHand(plan, start_pose(), surface_z=1.03)
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('grasping', 'failed'))
+    out = log[-1][1]
+    assert out.phase == 'failed', out.reason
+    assert out.reason == ('grasp failed: the hook met the part on its way in at every offset '
+                          'along Z_G (-15, +15 mm)')
+    # each retreat backs 2 cm off the surface before the next approach
+    z_retreat = [w.translation[2] for _, o, w in log if o.stage == 'retreat']
+    assert max(z_retreat) > 1.03 + 0.015
+    # never pressed the part harder than the contact criterion needs
+    assert max(hand.k * max(0.0, 1.03 - w.translation[2]) for _, _, w in log) < 8.0

@@ -176,12 +176,16 @@ def test_office_door_handle_turn_is_hook_power_on_the_upper_face(config_dir, pla
     task = plan(model, TaskRequest(object='office_door', part='handle', action='turn',
                                    sense='-', hand=hand), planner=planner)
     assert task.preshape == 'hook_power' and task.planner == planner
-    # the middle of the handle's upper face, in O: centre (0.32, -0.07, 0.05) + 0.01 z
+    # the middle of the handle's upper face, in O: centre (0.32, -0.07, 0.05) + 0.01 z;
+    # the Barrett palm (contact_patch 9 x 9 cm, H on its centre) would reach from y = -0.115
+    # to -0.025, 5 mm from the door face at y = -0.02: G slides 25 mm out (-y), the palm
+    # edge 30 mm off the face (PATCH_CLEARANCE_M), the handle still wholly under the palm
     handle = model.part('handle')
     oMh = model.object_M_part('handle')
     upper_middle = oMh.act(np.array([0, 0, handle.half[2]]))
-    np.testing.assert_allclose(task.grasp_frame.xyz, upper_middle, atol=1e-12)
-    np.testing.assert_allclose(task.grasp_frame.xyz, [0.32, -0.07, 0.06], atol=1e-12)
+    out = 0.025 if hand == 'barrett' else 0.0
+    np.testing.assert_allclose(task.grasp_frame.xyz, upper_middle - [0, out, 0], atol=1e-12)
+    np.testing.assert_allclose(task.grasp_frame.xyz, [0.32, -0.07 - out, 0.06], atol=1e-12)
     # Z pointing down, in O and in the world; Y along the handle, X toward the door
     oMg = task.grasp_frame.to_se3()
     np.testing.assert_allclose(oMg.rotation[:, 2], [0, 0, -1], atol=1e-12)
@@ -196,7 +200,7 @@ def test_office_door_handle_turn_is_hook_power_on_the_upper_face(config_dir, pla
     assert task.Sc == [1, 1, 1, 1, 0, 1]
     # the pre-grasp is 0.10 m over the handle (000 §VI: "a point over the handle")
     assert task.approach == '-Z_G' and task.pregrasp_offset_m == 0.10
-    np.testing.assert_allclose(task.pregrasp_frame.xyz, [0.32, -0.07, 0.16], atol=1e-12)
+    np.testing.assert_allclose(task.pregrasp_frame.xyz, [0.32, -0.07 - out, 0.16], atol=1e-12)
     np.testing.assert_allclose(task.pregrasp_frame.R, task.grasp_frame.R)
     # the adapted posture and its EMH
     adaptor = load_hand(hand)
@@ -656,3 +660,29 @@ def test_planning_the_door_is_fast(config_dir):
         times.append(time.perf_counter() - t0)
     # target well under 0.1 ms (bench/plan_bench.py); loose here for a shared machine
     assert statistics.median(times) < 1e-3
+
+
+@pytest.mark.parametrize('handle_y, shift', [
+    (-0.07, 0.025),    # 4 cm gap: the palm edge 5 mm off the door -> 30 mm, G 25 mm out
+    (-0.09, 0.005),    # 6 cm gap: the edge 25 mm off -> 30 mm, G 5 mm out
+    (-0.055, 0.035),   # 2.5 cm gap: 30 mm is out of reach, G goes as far as the handle
+])                     # stays under the palm (45 - 10 mm), the edge 25 mm off the door
+def test_a_palm_push_keeps_the_palm_off_the_parent_face(handle_y, shift):
+    """contact_patch (barrett hook_power: the 9 x 9 cm palm, H on its centre): G slides
+    out along the support normal, within the palm, until the palm's edge is
+    PATCH_CLEARANCE_M (30 mm) off the door face at y = -0.02."""
+    model = object_model_from_dict({'name': 'door', 'pose': {'xyz': [0.8, 0, 1.0]}, 'parts': [
+        {'name': 'door', 'size': [0.9, 0.04, 2.0],
+         'joint': {'type': 'revolute', 'axis': [0, 0, 1], 'origin': [-0.45, 0, 0],
+                   'range': [0, 1.6]}},
+        {'name': 'handle', 'parent': 'door', 'size': [0.12, 0.02, 0.02],
+         'pose': {'xyz': [0.32, handle_y, 0.05]},
+         'joint': {'type': 'revolute', 'axis': [0, 1, 0], 'origin': [0.05, 0, 0],
+                   'range': [-0.8, 0.0]}}]})
+    task = _plan(model, 'handle', 'turn', sense='-', hand='barrett')
+    assert task.hand_posture == 'hook_power'
+    np.testing.assert_allclose(task.grasp_frame.xyz, [0.32, handle_y - shift, 0.06],
+                               atol=1e-12)
+    assert any('pushing face' in n for n in task.notes) == (shift > 0)
+    palm_edge = handle_y - shift + 0.045
+    assert -0.02 - palm_edge == pytest.approx(min(0.03, 0.035 + (-0.02 - handle_y) - 0.045))

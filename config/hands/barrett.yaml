@@ -91,6 +91,10 @@ postures:
     # the palm) hit the handle or the door during the approach. The Barrett hook power
     # here is therefore a palm push with every finger curled away (measured in the
     # lockstep and end-to-end door runs); the palm face is the contact, H sits on it.
+    # The pushing face is the palm's 9 x 9 cm (geometry.palm), H on its centre: centred on
+    # the handle it comes 5 mm from the door face, less than the believed pose's error, so
+    # the planner slides G (the push point) toward the palm's edge (contact_patch).
+    contact_patch: [0.09, 0.09]
     joints: {spread: 0.0, f1_prox: 2.3, f1_dist: 0.8, f2_prox: 2.3, f2_dist: 0.8, f3_prox: 2.3, f3_dist: 0.8}
     close: {}
     hand_frame: {xyz: [0.0, 0.0, 0.11], rpy: [0, 0, 0]}

@@ -24,9 +24,19 @@ planner asks the arm first (DESIGN.md, Planner contract; issue "every interactio
    one-finger grasps, redundant about Z), every variant is checked and the most
    comfortable feasible one is kept: the largest worst-case joint-limit margin over its
    configurations (004's end-state comfort, applied to the whole interaction).
-5. The reach: a joint-space path from the start configuration to the approved pre-grasp
-   configuration, straight when the arm and the hand (flange and palm) stay clear of
-   every box (the pre-grasp itself is checked so, the grasped part included), else
+5. The pre-grasp stands off: the believed pose is wrong by up to a few centimetres at
+   the part (±5° about the object's frame is 3 cm at 0.35 m), and the reach path arrives
+   at the pre-grasp at path speed. A pre-grasp whose hand comes within
+   `pregrasp_clearance_m` of a box (a palm that slides along the door face to the
+   handle, fingertips in front of a drawer) gets a stand-off: the reach path ends at the
+   hand moved along ±X_G, ±Y_G or ±Z_G by `pregrasp_shifts_m`, the first pose that
+   clears it, and the grasp controller servoes from there to the pre-grasp and on to G,
+   slower and compliant. When none clears it, the path ends at the pre-grasp (which
+   passed the check above).
+6. The reach: a joint-space path from the start configuration to the approved pre-grasp
+   configuration (or its stand-off), straight when the arm and the hand (flange and
+   palm) stay `path_clearance_m` clear of every box (`arm_clearance_m` when no path
+   keeps that much) (the pre-grasp itself is checked so, the grasped part included), else
    RRT-Connect
    (`grasp_selection.path`), so the task starts in the configuration that was approved.
 
@@ -70,6 +80,10 @@ class FeasibilityConfig:
     min_singular_value: float = 0.02    # smallest singular value of the flange Jacobian
     arm_clearance_m: float = 0.002      # arm links to every box but the moving part (the
     #                                     door run passes link6 3-5 mm from the door face)
+    pregrasp_clearance_m: float = 0.03  # the hand at the pre-grasp, off every box: the
+    #                                     believed pose may be 2-5 cm off at the part
+    pregrasp_shifts_m: tuple[float, ...] = (0.02, 0.04)   # tried along each axis of G
+    path_clearance_m: float = 0.03      # the robot along the reach path, where it can be
     task_samples: int = 4               # points of the task motion (besides its start)
     ik_seeds: int = 16                  # pre-grasp IK seeds (start, ready, seeded draws)
     comfortable_margin_rad: float = 0.3  # a chain this far from every limit ends the search
@@ -259,14 +273,14 @@ class _FingerGeometry:
 class _ArmSpace:
     """Arm and hand clear of the obstacles: the PathSpace of the reach path (RRT)."""
 
-    def __init__(self, checker: 'FeasibilityChecker', scene: CollisionScene):
-        self.checker, self.scene = checker, scene
+    def __init__(self, checker: 'FeasibilityChecker', scene: CollisionScene,
+                 clearance: float):
+        self.checker, self.scene, self.clearance = checker, scene, clearance
         self.lower, self.upper = scene.kin.lower, scene.kin.upper
 
     def is_valid(self, q: np.ndarray) -> bool:
         return self.scene.kin.within_limits(q) and \
-            self.checker.arm_clearance(self.scene, q, 'robot') >= \
-            self.checker.config.arm_clearance_m
+            self.checker.arm_clearance(self.scene, q, 'robot') >= self.clearance
 
     def cost(self, q: np.ndarray) -> float:
         return 1.0
@@ -487,7 +501,8 @@ class FeasibilityChecker:
             result.elapsed_ms = elapsed()
             return result
         _, variant, checks, angle = best
-        path = self._reach_path(scene_all, q_start, checks[0].q, rng)
+        variant, q_reach = self._stand_off(variant, base_M_o, checks[0], scene_all)
+        path = self._reach_path(scene_all, q_start, q_reach, rng)
         if path is None:
             where = f'{plan.object}/{plan.part} {plan.action}'
             result = Feasibility(False, f'{where}: no collision-free arm path from the start '
@@ -550,18 +565,60 @@ class FeasibilityChecker:
             return best[1]
         return furthest or [PoseCheck('pre-grasp', targets[0][1], problem='no IK seeds')]
 
+    def _stand_off(self, plan: PhysicalInteractionTask, base_M_o: pin.SE3, check: PoseCheck,
+                   scene_all: CollisionScene) -> tuple[PhysicalInteractionTask, np.ndarray]:
+        """(plan, the configuration the reach path ends in): the approved pre-grasp's, or
+        a stand-off near it, the hand moved along an axis of G until it clears every box
+        by `pregrasp_clearance_m` (module docstring, 5; the first clearing shift, smallest
+        first). The hand then goes from the stand-off to the planned pre-grasp and on to
+        the grasp at approach speed, so a hook still goes straight down behind its part."""
+        cfg = self.config
+        if check.clearance_m >= cfg.pregrasp_clearance_m:
+            return plan, check.q
+        h_M_e = plan.HMG_star.to_se3().inverse() * plan.hand_frame.to_se3().inverse()
+        o_M_p = plan.pregrasp_frame.to_se3()
+        R = o_M_p.rotation
+        for d in cfg.pregrasp_shifts_m:
+            for axis, sign in ((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0), (2, 1.0), (2, -1.0)):
+                shifted = pin.SE3(R, o_M_p.translation + sign * d * R[:, axis])
+                base_M_e = base_M_o * shifted * h_M_e
+                q = self.follow(base_M_e, check.q)
+                if q is None:
+                    continue
+                trial = PoseCheck('pre-grasp stand-off', base_M_e, q)
+                self._judge(trial, scene_all, 'robot')
+                if trial.problem or trial.clearance_m < cfg.pregrasp_clearance_m:
+                    continue
+                label = f'{"+" if sign > 0 else "-"}{"XYZ"[axis]}_G'
+                return replace(plan, notes=[
+                    *plan.notes, f'reach path to a stand-off {1e3 * d:.0f} mm along {label} '
+                    f'of the pre-grasp: the hand {1e3 * check.clearance_m:.0f} mm from a box '
+                    f'there, {1e3 * trial.clearance_m:.0f} mm here (pregrasp_clearance_m '
+                    f'{1e3 * cfg.pregrasp_clearance_m:.0f} mm)']), q
+        return plan, check.q
+
     def _reach_path(self, scene: CollisionScene, q_start: np.ndarray, q_goal: np.ndarray,
                     rng: np.random.Generator) -> list[np.ndarray] | None:
-        """Straight joint-space segment when its arm links stay clear, else RRT-Connect."""
-        space = _ArmSpace(self, scene)
-        pts = interpolate(q_start, q_goal, self.config.path_resolution_rad)
-        if all(space.is_valid(q) for q in pts[1:]):
-            return [q_start.copy(), q_goal.copy()]
-        result = plan_path(space, q_start, q_goal, rng,
-                           PathConfig(resolution=self.config.path_resolution_rad,
-                                      fine_resolution=self.config.path_resolution_rad / 2,
-                                      shortcut_rounds=20))
-        return result.path
+        """Straight joint-space segment when the robot stays clear, else RRT-Connect: first
+        `path_clearance_m` off every box (the believed pose is centimetres off; a finger
+        that passes 2 mm over a book in the belief strikes it), or as much as the ends
+        have; then, when no such path is found, `arm_clearance_m`."""
+        cfg = self.config
+        ends = min(self.arm_clearance(scene, q, 'robot') for q in (q_start, q_goal))
+        wide = min(cfg.path_clearance_m, ends)
+        for clearance in ((wide, cfg.arm_clearance_m) if wide > cfg.arm_clearance_m
+                          else (cfg.arm_clearance_m,)):
+            space = _ArmSpace(self, scene, clearance)
+            pts = interpolate(q_start, q_goal, cfg.path_resolution_rad)
+            if all(space.is_valid(q) for q in pts[1:]):
+                return [q_start.copy(), q_goal.copy()]
+            result = plan_path(space, q_start, q_goal, rng,
+                               PathConfig(resolution=cfg.path_resolution_rad,
+                                          fine_resolution=cfg.path_resolution_rad / 2,
+                                          shortcut_rounds=20))
+            if result.path is not None:
+                return result.path
+        return None
 
 
 __all__ = ['Feasibility', 'FeasibilityChecker', 'FeasibilityConfig', 'PoseCheck',

@@ -101,7 +101,9 @@ class Posture:
     fingers move it by up to 5 cm from the straight-finger value); reach_past_h: how far
     the finger reaches past H along +X_H (a side push with a fingertip: the planner keeps
     the tip off the part's parent face); tips_past_h: how far the fingertips of an
-    enclosing posture reach past H along Z_H (they must not need to pass the parent face).
+    enclosing posture reach past H along Z_H (they must not need to pass the parent face);
+    contact_patch: the (X_H, Y_H) size of the face that pushes, centred on H (a palm: the
+    planner slides G within it to keep the patch off the part's parent face).
     """
 
     name: str
@@ -115,6 +117,7 @@ class Posture:
     center_of_mass: np.ndarray | None = None   # m, ft_sensor frame; None: the hand's
     reach_past_h: float | None = None          # m the finger reaches past H along +X_H
     tips_past_h: float | None = None           # m the fingertips reach past H along +Z_H
+    contact_patch: tuple[float, float] | None = None   # m, X_H x Y_H of the pushing face
 
     @property
     def needs_finger_contact(self) -> bool:
@@ -323,6 +326,12 @@ def _capabilities(source: str, raw: Mapping, where: str) -> dict[str, Any]:
     if raw.get('center_of_mass') is not None:
         out['center_of_mass'] = _vector(source, raw['center_of_mass'], 3,
                                         f'{where}.center_of_mass')
+    if raw.get('contact_patch') is not None:
+        patch = _vector(source, raw['contact_patch'], 2, f'{where}.contact_patch')
+        if np.any(patch <= 0):
+            _fail(source, f'{where}.contact_patch', f'expected two sizes > 0, got '
+                                                    f'{patch.tolist()}')
+        out['contact_patch'] = (float(patch[0]), float(patch[1]))
     return out
 
 

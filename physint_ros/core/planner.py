@@ -74,6 +74,9 @@ PLANNERS = ('full', 'barrett4')
 _IDENTITY = Frame([0.0, 0.0, 0.0], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
 _SIDES = (('+X_G', 0, 1.0), ('-X_G', 0, -1.0), ('+Y_G', 1, 1.0), ('-Y_G', 1, -1.0))
 TIP_CLEARANCE_M = 0.003        # a side-pushing fingertip off the parent face (m)
+PATCH_CLEARANCE_M = 0.03       # a pushing palm off the parent face: the believed pose is
+#                                2-5 cm off at a handle (±5° about O, ±2 cm); the palm
+#                                centred on the door handle was 5 mm off the door (m)
 
 
 class PlanningError(ValueError):
@@ -532,6 +535,8 @@ def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
         face = _opposed_face(g, z)
         task.notes.append(f'{posture.name} pushes on face {face.label}: G on its centre')
         origin = np.array(face.center)
+    if posture.contact_patch is not None and g.support is not None:
+        origin = _patch_off_parent(posture, g, oRg, np.asarray(origin), task.notes)
     if posture.reach_past_h is not None and g.support is not None:
         n = g.support.normal
         half = 0.5 * _extent(g, n)
@@ -550,6 +555,24 @@ def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
                               f'approach, the fingertips {1e3 * TIP_CLEARANCE_M:.0f} mm off '
                               f'the parent face')
     return posture, np.asarray(origin)
+
+
+def _patch_off_parent(posture: Posture, g: geo.PartGeometry, oRg: np.ndarray,
+                      origin: np.ndarray, notes: list[str]) -> np.ndarray:
+    """G slid out along the support normal, within the pushing patch, until the patch's
+    edge is `PATCH_CLEARANCE_M` off the parent face (or as far as the part stays wholly
+    under the patch): a palm centred on a handle nearly touches the door behind it."""
+    n = g.support.normal
+    sx, sy = posture.contact_patch
+    # H = G at the grasp (HMG* = I): the patch spans X_G x Y_G
+    reach = 0.5 * (sx * abs(float(oRg[:, 0] @ n)) + sy * abs(float(oRg[:, 1] @ n)))
+    room = float((origin - g.support.center) @ n) - reach      # patch edge to the parent
+    shift = min(max(0.0, PATCH_CLEARANCE_M - room), max(0.0, reach - 0.5 * _extent(g, n)))
+    if shift <= 0.0:
+        return origin
+    notes.append(f'{posture.name}: G {1e3 * shift:.1f} mm out from the face centre, the '
+                 f'pushing face {1e3 * (room + shift):.0f} mm off the parent face')
+    return origin + shift * n
 
 
 def _press(oRt: np.ndarray, axis: np.ndarray, force: float, f_ref: list[float],

@@ -68,6 +68,15 @@ class GraspOutputs:
     posture: np.ndarray | None = None       # arm null-space reference (rad) on the reach path
 
 
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+def _unit_or(vec: np.ndarray, default: np.ndarray, min_norm: float = 0.01) -> np.ndarray:
+    """vec / |vec|, or `default` when vec is shorter than `min_norm`."""
+    norm = vec_norm(vec)
+    return vec / norm if norm >= min_norm else default
+
+
 def _deadband(vec: np.ndarray, width: float) -> np.ndarray:
     norm = vec_norm(vec)
     if norm <= width or norm < 1e-12:
@@ -145,6 +154,8 @@ class GraspController:
         'free_limit_deg': 15.0,          # free DOFs (Sc = 0) are left alone within this ...
         'free_limit_m': 0.01,            # ... (rotation, translation) of HMG*
         'pregrasp_tol_m': 0.004, 'pregrasp_tol_deg': 2.0,
+        'pregrasp_blocked_tol_m': 0.04,  # held by contact this close to the pre-grasp: on
+        #                                  (the believed pose's error at the part)
         'grasp_tol_m': 0.002, 'grasp_tol_deg': 1.0,
         'guarded_overtravel_m': None,    # None: 0.02 on hook/one-finger preshapes, else 0
         'contact_force_N': 3.0,          # push back along the approach axis = contact ...
@@ -170,6 +181,9 @@ class GraspController:
         'path_gain': 3.0,                # λ of eq. 4 along the reach path (1/s)
         'path_speed': 0.12,              # feed-forward along the reach path (m/s)
         'path_resample_rad': 0.05,       # joint step between reach-path waypoints (rad)
+        'search_step_m': 0.015,          # contact search (_search_next): a hook stopped
+        'search_steps': 4,               # on its way in, or fingers closed on air: back
+        'search_retreat_m': 0.02,        # off, shift G by -/+ one step, then two; retry
     }
 
     def __init__(self, plan: PhysicalInteractionTask, hand: Any = None, *,
@@ -186,6 +200,8 @@ class GraspController:
         self.ee_M_hand = plan.hand_frame.to_se3()
         self.hMg_star = plan.HMG_star.to_se3()
         self.o_M_g = plan.grasp_frame.to_se3()
+        self._o_M_g0 = self.o_M_g               # the planned G (the hook search moves G)
+        self._search_k = 0
         self.o_M_p = plan.pregrasp_frame.to_se3()
         self.Sc = np.asarray(plan.Sc, dtype=float)
         self.preshape = {k: float(v) for k, v in plan.hand_joint_targets.items()}
@@ -216,6 +232,7 @@ class GraspController:
         self._settle_since: float | None = None
         self._touch_since: float | None = None
         self._collision_since: float | None = None
+        self._axis = _Z                     # approach axis in H (set at the pre-grasp)
         self._progress: deque = deque()
         self._err_hist: deque = deque()
         self.h_M_s = self.ee_M_hand.actInv(ee_M_sensor)
@@ -402,9 +419,8 @@ class GraspController:
                 if t - self._settle_since >= prm['settle_s']:
                     states = ', '.join(f'{k}: {v}' for k, v in self.finger_states.items())
                     if self._closed_on_air():
-                        self._set_phase('failed', t, f'grasp failed: every finger closed on '
-                                                     f'air ({states})')
-                        return self._out(None, t, hMg_model)
+                        return self._search_next(world_M_hand, self._axis, t, hMg_model,
+                                                 f'every finger closed on air ({states})')
                     self._set_phase('interacting', t, f'grasped ({states})' if states
                                     else 'grasped')
                     self._set_stage('holding', t)
@@ -454,39 +470,76 @@ class GraspController:
                 return out
             self._set_stage('pregrasp', t)
         f_env = _deadband(w_env_h[:3], prm['reach_deadband_N'])
-        blocked = self._lateral_blocked(world_M_hand, f_env, t)
         if self.stage == 'pregrasp':
+            # the pre-grasp is a waypoint: held off it by contact (a face met where the
+            # belief put free space), the hand goes on to the approach from where it is
+            blocked = self._lateral_blocked(world_M_hand, f_env, t)
             world_M_goal = inputs.world_M_object * self.o_M_p * self._hMg_star_inv()
             hMh_star = world_M_hand.actInv(world_M_goal)
-            if self._arrived(hMh_star, prm['pregrasp_tol_m'], prm['pregrasp_tol_deg'], blocked,
-                             t) and t - self._t_phase >= prm['preshape_time_s']:
+            h = pose_vector(hMh_star)
+            held_off = blocked and vec_norm(h[:3]) <= prm['pregrasp_blocked_tol_m'] and \
+                math.degrees(vec_norm(h[3:])) <= prm['pregrasp_tol_deg']
+            if (held_off or self._arrived(hMh_star, prm['pregrasp_tol_m'],
+                                          prm['pregrasp_tol_deg'], False, _Z, t)) \
+                    and t - self._t_phase >= prm['preshape_time_s']:
                 self._set_stage('approach', t)
+                self._axis = _unit_or(np.array((hMg_model * self._hMg_star_inv()).translation),
+                                      _Z)
                 self._progress.clear()
                 self._err_hist.clear()
                 self._err_window_full = False
             else:
                 v_h = self._servo(hMh_star, prm['gain'])
                 v_h[:3] += prm['reach_compliance'] * f_env
-                return self._out(v_h, t, hMg_model, self.reach_limits)
-        # contact along the approach axis: the part pushes the hand back along -Z_H; on
-        # the way down, more than sideways (a grazed face's friction is no contact with
-        # the part); past the believed grasp (guarded), any push back is the part
-        push = -float(w_env_h[2])
+                # after the reach path only its stand-off is left (core.feasibility): the
+                # last centimetres near the part go at approach speed
+                lim = self.reach_limits if self.path is None else self._limits(
+                    prm['v_approach'], prm['w_max'], prm['a_max'], prm['alpha_max'])
+                return self._out(v_h, t, hMg_model, lim)
+        axis = self._axis if self.stage == 'approach' else _Z
+        blocked = self._lateral_blocked(world_M_hand, f_env - float(f_env @ axis) * axis, t)
+        if self.stage == 'retreat':
+            hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
+            if self._within(hMh_star, prm['grasp_tol_m'], prm['grasp_tol_deg']) or \
+                    t - self._t_stage > 2.0:
+                self._set_stage('approach', t)
+                self._axis = _unit_or(np.array((self.model_hMg(
+                    inputs.world_M_ee, inputs.world_M_object) * self._hMg_star_inv())
+                    .translation), _Z)
+                self._err_hist.clear()
+                self._err_window_full = False
+                return self._out(np.zeros(6), t, hMg_model)
+            lim = self._limits(prm['v_approach'], prm['w_max'], prm['a_max'], prm['alpha_max'])
+            return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model, lim)
+        # contact along the approach axis (the line from the pre-grasp to the grasp, in
+        # H; Z_H for a pre-grasp straight behind G): the part pushes the hand back along
+        # it; on the way in, more than sideways (a grazed face's friction is no contact
+        # with the part); past the believed grasp (guarded, along Z_H), any push back
+        axis = _Z if self.stage == 'guarded' else self._axis
+        f_axis = float(w_env_h[:3] @ axis)
+        push = -f_axis
         touching = push > prm['contact_force_N'] and (
             self.stage == 'guarded'
-            or push > prm['contact_cone'] * vec_norm(w_env_h[:2]))
+            or push > prm['contact_cone'] * vec_norm(w_env_h[:3] - f_axis * axis))
         if not touching:
             self._touch_since = None
         elif self._touch_since is None:
             self._touch_since = t
+        if touching and t - self._touch_since >= prm['contact_persist_s'] and \
+                self.stage == 'approach' and self.contact == 'hook':
+            # a hook is stopped behind the part (guarded, along Z_H), never on its way in:
+            # this is the top of the part (or of its parent), not the gap behind it
+            return self._search_next(world_M_hand, axis, t, hMg_model,
+                                     'the hook met the part on its way in')
         if touching and t - self._touch_since >= prm['contact_persist_s']:
             self._world_M_hand_goal = world_M_hand
             self._enter_grasping(inputs, t, 'contact on approach')
             return self._out(None, t, hMg_model)   # guarded move: stop at once
-        lateral = np.array([1.0, 1.0, 0.0]) * prm['reach_compliance'] * f_env
+        lateral = prm['reach_compliance'] * (f_env - float(f_env @ axis) * axis)
         if self.stage == 'approach':
             hMh_grasp = hMg_model * self._hMg_star_inv()
-            if self._arrived(hMh_grasp, prm['grasp_tol_m'], prm['grasp_tol_deg'], blocked, t):
+            if self._arrived(hMh_grasp, prm['grasp_tol_m'], prm['grasp_tol_deg'], blocked,
+                             axis, t):
                 if self.overtravel > 0.0:
                     self._set_stage('guarded', t)
                     self._world_M_hand_goal = world_M_hand * pin.SE3(
@@ -499,8 +552,8 @@ class GraspController:
                 lim = self._limits(prm['v_approach'], prm['w_max'], prm['a_max'],
                                    prm['alpha_max'])
                 v_h = self._servo(hMh_grasp, prm['gain'])
-                if blocked:
-                    v_h[:2] = 0.0
+                if blocked:        # only the motion along the approach axis is left
+                    v_h[:3] = float(v_h[:3] @ axis) * axis
                 return self._out(v_h + np.concatenate([lateral, np.zeros(3)]), t, hMg_model,
                                  lim)
         # guarded overtravel along the approach axis from where the approach ended
@@ -513,11 +566,46 @@ class GraspController:
         v_h = self._servo(hMh_star, prm['gain']) + np.concatenate([lateral, np.zeros(3)])
         return self._out(v_h, t, hMg_model, lim)
 
-    def _lateral_blocked(self, world_M_hand: pin.SE3, f_env: np.ndarray, t: float) -> bool:
-        """True when a lateral contact force (X/Y of H, past the deadband) has held the
-        hand for `blocked_time_s` with less than 1 mm of motion."""
+    def _search_next(self, world_M_hand: pin.SE3, axis: np.ndarray, t: float,
+                     hMg_model: pin.SE3, why: str) -> GraspOutputs:
+        """Contact search (issue "robust to model errors"): when the part is not where it
+        was believed, back off along the approach axis, move the believed grasp point G
+        by one search step along -/+ the search axis of G, then two, and approach again.
+        A hook stopped on its way in sits on the part's top: it searches along Z_G (toward
+        the gap behind the part, then away); an enclosing grasp that closed on air
+        missed the part sideways: along X_G, its opening axis. No step left: a failed
+        grasp, with the offsets tried."""
         prm = self.params
-        if vec_norm(f_env[:2]) <= 0.0:
+        col = 2 if self.contact == 'hook' else 0
+        step, n = prm['search_step_m'], int(prm['search_steps'])
+        offsets = [sign * step * (1 + k // 2) for k, sign in zip(range(n), (-1.0, 1.0) * n)]
+        k = self._search_k
+        if k >= len(offsets):
+            tried = ', '.join(f'{1e3 * o:+.0f}' for o in offsets)
+            self._set_phase('failed', t, f'grasp failed: {why} at every offset along '
+                                         f'{"XYZ"[col]}_G ({tried} mm)')
+            return self._out(None, t, hMg_model)
+        self._search_k = k + 1
+        shift = np.zeros(3)
+        shift[col] = offsets[k]
+        self.o_M_g = self._o_M_g0 * pin.SE3(np.eye(3), shift)
+        self._world_M_hand_goal = world_M_hand * pin.SE3(
+            np.eye(3), -prm['search_retreat_m'] * axis)
+        self._touch_since = None
+        self._targets = dict(self.preshape)          # open again
+        self._fingers = {}
+        self._set_phase('reaching', t)
+        self._set_stage('retreat', t)
+        self.reason = f'contact search: {why}; G {1e3 * offsets[k]:+.0f} mm along ' \
+                      f'{"XYZ"[col]}_G'
+        return self._out(None, t, hMg_model)
+
+    def _lateral_blocked(self, world_M_hand: pin.SE3, f_lateral: np.ndarray, t: float
+                         ) -> bool:
+        """True when a lateral contact force (across the approach axis, past the deadband)
+        has held the hand for `blocked_time_s` with less than 1 mm of motion."""
+        prm = self.params
+        if vec_norm(f_lateral) <= 0.0:
             self._progress.clear()
             return False
         p = np.array(world_M_hand.translation)
@@ -530,7 +618,7 @@ class GraspController:
         return vec_norm(p - self._progress[0][1]) < 1e-3
 
     def _arrived(self, hMh_star: pin.SE3, tol_m: float, tol_deg: float, blocked: bool,
-                 t: float | None = None) -> bool:
+                 axis: np.ndarray = None, t: float | None = None) -> bool:
         """Within tolerance; or, with the lateral goal blocked by contact, within it along
         the approach axis and in rotation; or stalled (no progress for `stall_window_s`)
         within `stall_tol_factor` x the tolerance (an arm that cannot close the last
@@ -538,7 +626,8 @@ class GraspController:
         h = pose_vector(hMh_star)
         if self._within_h(h, tol_m, tol_deg):
             return True
-        if blocked and abs(h[2]) <= tol_m and math.degrees(vec_norm(h[3:])) <= tol_deg:
+        along = h[2] if axis is None else float(h[:3] @ axis)
+        if blocked and abs(along) <= tol_m and math.degrees(vec_norm(h[3:])) <= tol_deg:
             return True
         if t is None:
             return False
