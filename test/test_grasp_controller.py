@@ -289,13 +289,16 @@ def test_a_held_collision_while_reaching_fails(barrett):
 def test_fingers_closing_on_air_are_a_failed_grasp(barrett, contact):
     """A posture that needs finger contact (contact: enclose, or closing targets when the
     config does not say) and whose fingers all reached their targets untouched holds
-    nothing: the grasp fails instead of handing an empty hand to the task."""
+    nothing: after the contact search (every step closes on air too) the grasp fails
+    instead of handing an empty hand to the task."""
     if contact is not None:
         barrett['postures']['hook_power']['contact'] = contact
     plan = make_plan()
     ctrl = GraspController(plan, barrett)
     hand = KinematicHand(plan, start_pose(), touch=10.0)     # the fingers never touch
-    log = run(ctrl, hand, 30.0, until=lambda o: o.phase in ('interacting', 'failed'))
+    log = run(ctrl, hand, 120.0, until=lambda o: o.phase in ('interacting', 'failed'))
+    assert sum(o.stage == 'retreat' and p.stage != 'retreat' for (_, p, _), (_, o, _)
+               in zip(log, log[1:])) == ctrl.params['enclose_search_steps']
     out = log[-1][1]
     assert out.phase == 'failed', out.reason
     assert 'closed on air' in out.reason
@@ -331,25 +334,25 @@ class OffsetPartHand(KinematicHand):
 
 def test_fingers_closing_on_air_search_along_the_opening_axis(barrett):
     """An enclosing grasp that closes on air missed the part sideways: the controller opens,
-    backs off along the approach axis, moves the believed G along X_G by -15, +15 mm, ...
-    and approaches again; it grasps the part where it is (found at +15 mm along X_G) and
+    backs off along the approach axis, moves the believed G along X_G by -8, +8, -16,
+    +16 mm, ... and approaches again; it grasps the part where it is (+16 mm along X_G) and
     keeps that G for the task (the model grasp link says the hand is on the part)."""
     barrett['postures']['hook_power']['contact'] = 'enclose'
     plan = make_plan()
     x_g = plan.grasp_frame.to_se3().rotation[:, 0]
     assert abs(x_g[0]) == pytest.approx(1.0)       # X_G along world x in make_plan
     ctrl = GraspController(plan, barrett)
-    hand = OffsetPartHand(plan, start_pose(), part_dx=0.015 * x_g[0], surface_z=0.9)
+    hand = OffsetPartHand(plan, start_pose(), part_dx=0.016 * x_g[0], surface_z=0.9)
     log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('interacting', 'failed'))
     out = log[-1][1]
     assert out.phase == 'interacting', out.reason
     reasons = [o.reason for _, o, _ in log if o.reason.startswith('contact search')]
-    assert reasons[0].endswith('G -15 mm along X_G') and reasons[-1].endswith('G +15 mm '
-                                                                              'along X_G')
+    assert [r.rsplit('; ', 1)[1] for r in reasons] == [
+        f'G {d} mm along X_G' for d in ('-8', '+8', '-16', '+16')]
     assert 'retreat' in [o.stage for _, o, _ in log]
     assert hand.world_M_hand.translation[0] == pytest.approx(hand.part_x, abs=0.004)
     g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
-    np.testing.assert_allclose(g_shift, 0.015 * x_g, atol=1e-9)
+    np.testing.assert_allclose(g_shift, 0.016 * x_g, atol=1e-9)
     hMg = ctrl.model_hMg(hand.world_M_ee, WORLD_M_O)
     assert np.linalg.norm(hMg.translation[:2]) < 0.004
 
@@ -357,13 +360,13 @@ def test_fingers_closing_on_air_search_along_the_opening_axis(barrett):
 def test_a_search_that_never_finds_the_part_fails_with_the_offsets(barrett):
     barrett['postures']['hook_power']['contact'] = 'enclose'
     plan = make_plan()
-    ctrl = GraspController(plan, barrett, search_steps=2)
+    ctrl = GraspController(plan, barrett, enclose_search_steps=2)
     hand = KinematicHand(plan, start_pose(), touch=10.0, surface_z=0.9)
     log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('interacting', 'failed'))
     out = log[-1][1]
     assert out.phase == 'failed'
     assert out.reason == ('grasp failed: every finger closed on air (f1: closed, f2: closed) '
-                          'at every offset along X_G (-15, +15 mm)')
+                          'at every offset along X_G (-8, +8 mm)')
 
 
 def test_a_hook_stopped_on_its_way_in_searches_along_z_g(barrett):

@@ -10,10 +10,13 @@ Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
 - reaching: first (`path`), with a plan whose whole-task check approved a reach path
   (`plan.reach_path`, core.feasibility) and the arm base given, along that joint path's
   flange poses (core.control.path_follow) to the approved pre-grasp configuration; then
-  to the pre-grasp (hand at OMP·HMG*⁻¹: G moved back along the approach axis),
-  fingers preshaped; then along the approach axis to the grasp (`approach`), and on hook
-  and one-finger preshapes a guarded overtravel until the F/T feels the part (`guarded`).
-  Reaching uses the model grasp link from the believed object pose.
+  to the pre-grasp (hand at OMP·HMG*⁻¹: G moved back along the approach axis; from the
+  path's stand-off at approach speed), fingers preshaped; then along the approach axis
+  (the line from the pre-grasp to G) to the grasp (`approach`), and on hook and
+  one-finger preshapes a guarded overtravel until the F/T feels the part (`guarded`).
+  Reaching uses the model grasp link from the believed object pose. Contact search
+  (`retreat`): a hook pushed back on its way in, or an enclosing grasp closed on air,
+  backs off, moves the believed G by a search step and approaches again.
 - grasping: the arm holds the pose where the approach ended; each finger closes toward its
   `close` target until its tactile pad reports contact or its joint stalls. An enclosing
   posture (hand config `contact: enclose`) whose fingers all closed on air is a failed
@@ -109,10 +112,10 @@ def close_targets_from_hand(hand: Any, posture: str) -> dict[str, float]:
     return {k: float(v) for k, v in (close or {}).items()}
 
 
-def posture_contact_from_hand(hand: Any, posture: str) -> str | None:
+def posture_contact_from_hand(hand: Any, posture: str, key: str = 'contact') -> Any:
     """The `contact` of `posture` (config/hands/*.yaml: postures.<p>.contact: enclose, hook,
-    face, point) from a hand config mapping or a HandAdaptor-like object; None when the
-    config does not say."""
+    face, point), or another capability `key` of it, from a hand config mapping or a
+    HandAdaptor-like object; None when the config does not say."""
     if hand is None:
         return None
     cfg = hand if isinstance(hand, Mapping) else getattr(hand, 'config', None)
@@ -122,7 +125,7 @@ def posture_contact_from_hand(hand: Any, posture: str) -> str | None:
     entry = postures.get(posture) if isinstance(postures, Mapping) else None
     if entry is None:
         return None
-    return entry.get('contact') if isinstance(entry, Mapping) else getattr(entry, 'contact', None)
+    return entry.get(key) if isinstance(entry, Mapping) else getattr(entry, key, None)
 
 
 @dataclass
@@ -184,6 +187,8 @@ class GraspController:
         'search_step_m': 0.015,          # contact search (_search_next): a hook stopped
         'search_steps': 4,               # on its way in, or fingers closed on air: back
         'search_retreat_m': 0.02,        # off, shift G by -/+ one step, then two; retry
+        'enclose_search_step_m': 0.008,  # closed on air: the tip pinch takes a 20 mm strip
+        'enclose_search_steps': 6,       # in 30 mm, +-5 mm, so the windows must overlap
     }
 
     def __init__(self, plan: PhysicalInteractionTask, hand: Any = None, *,
@@ -202,6 +207,7 @@ class GraspController:
         self.o_M_g = plan.grasp_frame.to_se3()
         self._o_M_g0 = self.o_M_g               # the planned G (the hook search moves G)
         self._search_k = 0
+        self._search_via: list[pin.SE3] = []
         self.o_M_p = plan.pregrasp_frame.to_se3()
         self.Sc = np.asarray(plan.Sc, dtype=float)
         self.preshape = {k: float(v) for k, v in plan.hand_joint_targets.items()}
@@ -215,8 +221,11 @@ class GraspController:
             self.contact is None and bool(self.close))
         overtravel = prm['guarded_overtravel_m']
         if overtravel is None:
+            # pushes, and a pinch made at the parent face (tips_past_h: the fingertips must
+            # reach it, a door further than believed leaves them closing in front of it)
             pushes = plan.preshape in HOOK_LIKE or self.contact in ('hook', 'face', 'point')
-            overtravel = 0.02 if pushes else 0.0
+            at_face = posture_contact_from_hand(hand, plan.hand_posture, 'tips_past_h')
+            overtravel = 0.02 if pushes or at_face is not None else 0.0
         self.overtravel = float(overtravel)
         self.reach_limits = TwistLimits(prm['v_max'], prm['w_max'], prm['a_max'],
                                         prm['alpha_max'])
@@ -502,6 +511,10 @@ class GraspController:
             hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
             if self._within(hMh_star, prm['grasp_tol_m'], prm['grasp_tol_deg']) or \
                     t - self._t_stage > 2.0:
+                if self._search_via:               # backed off: now across
+                    self._world_M_hand_goal = self._search_via.pop(0)
+                    self._t_stage = t
+                    return self._out(np.zeros(6), t, hMg_model)
                 self._set_stage('approach', t)
                 self._axis = _unit_or(np.array((self.model_hMg(
                     inputs.world_M_ee, inputs.world_M_object) * self._hMg_star_inv())
@@ -510,7 +523,9 @@ class GraspController:
                 self._err_window_full = False
                 return self._out(np.zeros(6), t, hMg_model)
             lim = self._limits(prm['v_approach'], prm['w_max'], prm['a_max'], prm['alpha_max'])
-            return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model, lim)
+            v_h = self._servo(hMh_star, prm['gain'])
+            v_h[:3] += prm['reach_compliance'] * f_env      # off a face it rubs on
+            return self._out(v_h, t, hMg_model, lim)
         # contact along the approach axis (the line from the pre-grasp to the grasp, in
         # H; Z_H for a pre-grasp straight behind G): the part pushes the hand back along
         # it; on the way in, more than sideways (a grazed face's friction is no contact
@@ -577,7 +592,8 @@ class GraspController:
         grasp, with the offsets tried."""
         prm = self.params
         col = 2 if self.contact == 'hook' else 0
-        step, n = prm['search_step_m'], int(prm['search_steps'])
+        step, n = (prm['search_step_m'], int(prm['search_steps'])) if col == 2 else \
+            (prm['enclose_search_step_m'], int(prm['enclose_search_steps']))
         offsets = [sign * step * (1 + k // 2) for k, sign in zip(range(n), (-1.0, 1.0) * n)]
         k = self._search_k
         if k >= len(offsets):
@@ -588,9 +604,13 @@ class GraspController:
         self._search_k = k + 1
         shift = np.zeros(3)
         shift[col] = offsets[k]
+        moved = shift - (self._o_M_g0.actInv(self.o_M_g).translation)
         self.o_M_g = self._o_M_g0 * pin.SE3(np.eye(3), shift)
-        self._world_M_hand_goal = world_M_hand * pin.SE3(
-            np.eye(3), -prm['search_retreat_m'] * axis)
+        # back off, then across (G's axes are H's near the grasp, HMG* = I), so the next
+        # approach runs straight along its axis: a diagonal one cuts the part's edge
+        back = world_M_hand * pin.SE3(np.eye(3), -prm['search_retreat_m'] * axis)
+        self._world_M_hand_goal = back
+        self._search_via = [back * pin.SE3(np.eye(3), moved)]
         self._touch_since = None
         self._targets = dict(self.preshape)          # open again
         self._fingers = {}
