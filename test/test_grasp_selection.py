@@ -277,3 +277,73 @@ def test_handover_leaves_the_handle_to_the_person(selector):
     ok, why = selector.verify(res, tool, tool.name, world_M_goal, [table, person],
                               ['gs_person/hand_zone'])
     assert ok, why
+
+
+# --- the believed scene made consistent (support.py) --------------------------------------------
+def test_fit_normal_keeps_the_believed_tilt_only_about_the_line_through_the_points():
+    from physint_ros.core.grasp_selection.support import fit_normal
+    a = np.radians(3.0)
+    n0 = np.array([np.sin(a), 0.0, np.cos(a)])             # tilted 3 deg about world y
+    # two points along x: the plane through them cannot tilt about y -> level normal
+    np.testing.assert_allclose(fit_normal(n0, [np.zeros(3), np.array([0.5, 0, 0])]),
+                               [0, 0, 1], atol=1e-12)
+    # two points along y: the tilt about y is free, the believed one is kept
+    np.testing.assert_allclose(fit_normal(n0, [np.zeros(3), np.array([0, 0.5, 0])]), n0,
+                               atol=1e-12)
+    # one point: any normal fits, the believed one is kept
+    np.testing.assert_allclose(fit_normal(n0, [np.zeros(3)]), n0, atol=1e-12)
+
+
+def test_move_onto_plane_and_stand_on_plane_by_hand():
+    from physint_ros.core.grasp_selection.support import move_onto_plane, stand_on_plane
+    up = np.array([0.0, 0.0, 1.0])
+    # a 4 cm slab, top believed at z = 0 and tilted 3 deg about x, moved onto z = 0.02:
+    # level, its top-face point under (0.1, 0.2) at z = 0.02, centre 2 cm below it
+    slab = pin.SE3(pin.exp3(np.array([np.radians(3.0), 0, 0])), np.array([0, 0, -0.02]))
+    moved = move_onto_plane(slab, [0.8, 1.4, 0.04], up, np.array([0.1, 0.2, 0.02]))
+    np.testing.assert_allclose(moved.rotation, np.eye(3), atol=1e-12)
+    assert moved.translation[2] == pytest.approx(0.0, abs=1e-12)
+    # the pivot (top-face point nearest (0.1, 0.2, .)) keeps its x, y: the slab does not
+    # slide sideways under the object (cos 3 deg: 0.2 mm over the 0.2 m arm)
+    assert abs(moved.translation[1]) < 2e-3
+    # a 14 cm block believed sunk 1 cm and tilted 4 deg about x, stood up on z = 0.5:
+    # bottom centre (0.55, -0.25 + 0.07 sin 4deg, 0.5), centre 7 cm above it
+    block = pin.SE3(pin.exp3(np.array([np.radians(4.0), 0, 0])), np.array([0.55, -0.25, 0.56]))
+    stood = stand_on_plane(block, [0.026, 0.06, 0.14], up, up, np.array([0, 0, 0.5]))
+    np.testing.assert_allclose(stood.rotation @ [0, 0, 1], up, atol=1e-12)
+    np.testing.assert_allclose(stood.translation,
+                               [0.55, -0.25 + 0.07 * np.sin(np.radians(4.0)), 0.57],
+                               atol=1e-12)
+    # the turn is the smallest one: no yaw added
+    x = stood.rotation[:, 0]
+    assert np.degrees(np.arctan2(x[1], x[0])) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_consistent_scene_rests_the_block_on_a_table_through_both_bottoms():
+    from physint_ros.core.grasp_selection.support import consistent_scene, SupportConfig, \
+        top_face, bottom_centre, root_box
+    table = load_object_model(OBJECTS / 'gs_table.yaml')
+    block = load_object_model(OBJECTS / 'pp_block.yaml')
+    tilt = pin.exp3(np.array([np.radians(2.0), np.radians(-1.5), 0.0]))
+    table_b = table.with_world_pose(pin.SE3(tilt, np.array([0.62, 0.0, 0.492])))
+    sunk = pin.SE3(pin.exp3(np.array([0.0, np.radians(3.0), 0.0])),
+                   np.array([0.55, -0.25, 0.555]))               # 1.5 cm into the table
+    block_b = block.with_world_pose(sunk)
+    goal = se3_from_xyz_rpy([0.50, 0.25, 0.57], [0, 0, np.pi / 2])
+    c = consistent_scene(block_b, goal, [table_b], SupportConfig(own_up_weight=0.5))
+    assert len(c.notes) == 2 and 'gs_table/top' in c.notes[0]
+    t_size, t_M = root_box(c.obstacles[0], c.obstacles[0].world_M_object())
+    n, p = top_face(t_size, t_M)
+    b_size, b_M = root_box(c.obj, c.obj.world_M_object())
+    # both bottoms on the fitted top plane
+    assert float(np.dot(bottom_centre(b_size, b_M) - p, n)) == pytest.approx(0.0, abs=1e-9)
+    g_size, g_M = root_box(block, goal)
+    assert float(np.dot(bottom_centre(g_size, g_M) - p, n)) == pytest.approx(0.0, abs=1e-9)
+    # the block's up is halfway between its believed up and the fitted normal
+    own_up = sunk.rotation[:, 2]
+    half = (own_up + n) / np.linalg.norm(own_up + n)
+    np.testing.assert_allclose(b_M.rotation[:, 2], half, atol=1e-9)
+    # nothing to stand on: the scene is left as believed
+    far = block.with_world_pose(se3_from_xyz_rpy([0.55, -0.25, 0.9], [0, 0, 0]))
+    c = consistent_scene(far, goal, [table_b])
+    assert c.notes == [] and c.obj is far and c.obstacles[0] is table_b

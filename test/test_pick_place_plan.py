@@ -174,3 +174,36 @@ def test_planner_node_answers_pick_place_with_a_latched_plan(graph, servers):
     np.testing.assert_allclose(task.goal_frame.xyz, [0.5, 0.25, 0.56])
     assert task.Sc == [1] * 6 and task.selection['breakdown']['ok'] >= 1
     assert task.hand_posture in ('cylindrical_power', 'cylindrical_precision')
+
+
+def test_a_believed_block_floating_over_its_believed_table_still_gets_a_grasp(scenario,
+                                                                              selector):
+    """The believed block 4 mm above the table top (its own pose error, tilted 1 deg): too
+    far to count as standing on it (support_tol 3 mm), too near for the object's 5 mm
+    safety radius, so on the believed poses as they are every candidate is rejected at the
+    pick. On the consistent scene (support.py) the block stands on the table and a grasp
+    is selected; the plan's grasp frame, in the believed O, puts the hand where the
+    selection planned it: over the standing block, approach within 1 deg of vertical."""
+    from physint_ros.core.episode import believed_models
+    from physint_ros.core.pick_place import PickPlaceParams
+    believed = {m.name: m.world_M_object() for m in scenario.models}
+    true_block = believed['pp_block']
+    believed['pp_block'] = pin.SE3(pin.exp3(np.array([0.0, np.radians(1.0), 0.0])),
+                                   true_block.translation + [0.003, 0.004, 0.004])
+    models = believed_models(scenario.models, believed)
+    with pytest.raises(PickPlaceSelectionError, match='safety radius') as info:
+        plan_pick_place(models, scenario.request, selector, rng=np.random.default_rng(0),
+                        world_M_base=scenario.robot.world_M_base,
+                        params=PickPlaceParams(support=None, candidate_rounds=1))
+    assert info.value.result.breakdown()['ik_failed_pick'] == 10
+    task, result = plan_pick_place(models, scenario.request, selector,
+                                   rng=np.random.default_rng(0),
+                                   world_M_base=scenario.robot.world_M_base)
+    assert result.success
+    assert any('gs_table/top' in n for n in task.notes)
+    world_M_g = believed['pp_block'] * task.grasp_frame.to_se3()
+    assert world_M_g.rotation[2, 2] < -np.cos(np.radians(1.0))      # Z_G down
+    # from above, on the block's believed axis (the table is level: the fused up is the
+    # block's half-turned back, 0.5 deg; the 14 cm block's top moves 0.3 mm)
+    np.testing.assert_allclose(world_M_g.translation[:2],
+                               believed['pp_block'].translation[:2], atol=0.002)

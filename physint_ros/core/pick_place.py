@@ -31,6 +31,7 @@ import pinocchio as pin
 from physint_msgs_py.records import Frame, PhysicalInteractionTask, PRESHAPES, TaskRequest
 from physint_ros.core.grasp_selection import GraspCandidate, GraspSelector, Retreat, \
     SelectionResult
+from physint_ros.core.grasp_selection.support import consistent_scene, SupportConfig
 from physint_ros.core.object_model import ObjectModel
 
 
@@ -62,6 +63,14 @@ class PickPlaceParams:
     # grasp); with the fingers straight (every joint 0: a 3.3 cm gap between f3 and f1/f2)
     # the part slides in and the hand reaches the selected grasp. True: preshape open.
     open_preshape: bool = True
+    # The believed scene made consistent before the selection (grasp_selection/support.py):
+    # the liftable standing on its support, the support's top through the object's and the
+    # goal's bottoms. None: plan on the believed poses as they are.
+    support: SupportConfig | None = SupportConfig()
+    # The synthesiser returns a sampled set (candidates.py: temperature); on the pick_place
+    # scene only the grasps from above are feasible, and a set of 10 without one (2 of the
+    # 20 bench-seed-0 trials) is no reason to give up: ask again, this many sets in all.
+    candidate_rounds: int = 3
 
 
 def is_pick_place(request: TaskRequest) -> bool:
@@ -97,13 +106,20 @@ def describe_failure(result: SelectionResult) -> str:
 
 def task_from_selection(request: TaskRequest, model: ObjectModel, result: SelectionResult,
                         world_M_goal: pin.SE3, selector: GraspSelector,
-                        params: PickPlaceParams = PickPlaceParams()
+                        params: PickPlaceParams = PickPlaceParams(),
+                        planned: ObjectModel | None = None, notes: Sequence[str] = ()
                         ) -> PhysicalInteractionTask:
-    """The PhysicalInteractionTask of a successful selection (module docstring)."""
+    """The PhysicalInteractionTask of a successful selection (module docstring).
+    `model`: the object at its believed pose (the pose the controllers get); `planned`:
+    the object as the selection planned on it (the consistent scene's, default `model`):
+    the grasp frame is the chosen hand pose of `planned`'s O expressed in `model`'s O, so
+    the hand goes where the selection put it."""
     if not result.success:
         raise PickPlaceError(describe_failure(result))
     cand: GraspCandidate = result.grasp
-    oMg = cand.oMh                                   # G = the chosen hand pose, HMG* = I
+    planned = model if planned is None else planned
+    o_M_planned = model.world_M_object().actInv(planned.world_M_object())
+    oMg = o_M_planned * cand.oMh                     # G = the chosen hand pose, HMG* = I
     eMh = selector.hand.posture_eMh(cand.posture)
     oMp = oMg * pin.SE3(np.eye(3), np.array([0.0, 0.0, -params.pregrasp_offset_m]))
     path = np.asarray(result.path, dtype=float)
@@ -135,7 +151,7 @@ def task_from_selection(request: TaskRequest, model: ObjectModel, result: Select
         request_id=request.request_id,
         notes=[f'pick_place: grasp {cand.label or cand.posture} selected among '
                f'{len(result.candidates)} candidates (004) in {result.time_s:.2f} s',
-               'task = transport along joint_path (T = G, position controlled)'],
+               *notes, 'task = transport along joint_path (T = G, position controlled)'],
         joint_path=[[float(v) for v in q] for q in path],
         goal_frame=_frame(world_M_goal), selection=selection_breakdown(result))
 
@@ -168,13 +184,46 @@ def plan_pick_place(models: Mapping[str, ObjectModel] | Sequence[ObjectModel],
         model = model.with_world_pose(world_M_object * root_M.inverse())
     others = [m for name, m in scene.items() if name != request.object] + list(obstacles)
     world_M_goal = request.goal.to_se3()
+    planned, others, notes = model, others, []
+    if params.support is not None:
+        c = consistent_scene(model, world_M_goal, others, params.support)
+        planned, others, notes = c.obj, c.obstacles, c.notes
     retreat = Retreat((0.0, 0.0, 1.0), params.lift_m)
-    result = selector.select(model, model.name, world_M_goal, others, candidates, rng=rng,
-                             world_M_base=world_M_base, pick_retreat=retreat,
-                             place_retreat=retreat)
+
+    def select(batch: Sequence[GraspCandidate] | None) -> SelectionResult:
+        return selector.select(planned, planned.name, world_M_goal, others, batch, rng=rng,
+                               world_M_base=world_M_base, pick_retreat=retreat,
+                               place_retreat=retreat)
+
+    result = select(candidates)
+    if candidates is None:
+        result = _ask_again(result, select, selector, planned, rng, params.candidate_rounds)
     if not result.success:
         raise PickPlaceSelectionError(describe_failure(result), result)
-    return task_from_selection(request, model, result, world_M_goal, selector, params), result
+    return task_from_selection(request, model, result, world_M_goal, selector, params,
+                               planned, notes), result
+
+
+def _ask_again(result: SelectionResult, select, selector: GraspSelector, model: ObjectModel,
+               rng: np.random.Generator, rounds: int) -> SelectionResult:
+    """Up to `rounds` - 1 more candidate sets from the selector's synthesiser while no
+    candidate is feasible, each without the grasps already evaluated; a failure carries
+    every evaluated candidate."""
+    tried = [c for c in result.candidates]
+    for _ in range(max(0, rounds - 1)):
+        if result.success:
+            break
+        seen = {c.candidate.label for c in tried}
+        batch = [c for c in selector.synthesiser.candidates(
+            model, selector.config.n_candidates, rng, model.world_M_object())
+            if not c.label or c.label not in seen]
+        if not batch:
+            break
+        result = select(batch)
+        tried += result.candidates
+    if not result.success:
+        result.candidates = tried
+    return result
 
 
 class PickPlaceSelectionError(PickPlaceError):
