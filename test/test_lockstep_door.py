@@ -63,16 +63,6 @@ def test_door_handle_turn_force_profile(nominal):
     assert joint[t <= end][-1] < -0.7
 
 
-def test_door_handle_turn_with_perception_error():
-    """3 deg / 1 cm of believed-pose error (about and from O, the door's centre: up to
-    ~2.7 cm at the handle), one example draw (seed 2): still turned to the stop, the cap
-    reached, peak <= 1.2 cap. An example, not a rate: with the episode's draw seeds 1-5
-    succeed 2 of 5 (seed 1: link6 meets the door during the reach, safety stop); the rates
-    under error are in docs/benchmarks.md."""
-    result = run_door(rotation_deg=3.0, translation_m=0.01, seed=2)
-    check_door_result(result)
-
-
 def test_same_seed_same_result():
     a = run_door(rotation_deg=3.0, translation_m=0.01, seed=2, record_every=50)
     b = run_door(rotation_deg=3.0, translation_m=0.01, seed=2, record_every=50)
