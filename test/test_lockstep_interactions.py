@@ -7,8 +7,8 @@ Each scenario is planned by the planner and run against the MuJoCo emulator with
 controllers; success is judged on the emulator's ground truth (the object's joint travel,
 `object_travel`, and the result's `checks`), with the scenario's own thresholds:
 
-- drawer_pull: the pull hook (distal links behind the bar) pulls the top drawer to its
-  stop, where the 15 N force cap ends the task (>= 0.15 m required);
+- drawer_pull: the pull hook (distal links behind the bar) pulls the top drawer the
+  request's 0.25 m of its 0.35 m range (>= 0.15 m required);
 - button_push: the f3 tip presses the 40 mm mushroom cap, too wide for the 33 mm
   opening, through its travel at the 5 N reference (>= 7 of its 8 mm);
 - knob_turn: the f3 tip presses the 40 mm knob's face (6 N) and turns it by friction
@@ -35,7 +35,7 @@ from physint_ros.sim.lockstep import run_named_scenario, summary
 
 # scenario -> (Barrett posture, ground-truth travel required (the scenario's success), reason)
 SCENARIOS = {
-    'drawer_pull': ('pull_hook', 0.15, 'force cap reached'),
+    'drawer_pull': ('pull_hook', 0.15, 'travel done'),
     'button_push': ('one_finger_frontal', 0.007, 'force reference held'),
     'knob_turn': ('one_finger_frontal', 1.5708, 'travel done'),
     'sliding_door': ('side_push', 0.25, 'travel done'),

@@ -686,3 +686,16 @@ def test_a_palm_push_keeps_the_palm_off_the_parent_face(handle_y, shift):
     assert any('pushing face' in n for n in task.notes) == (shift > 0)
     palm_edge = handle_y - shift + 0.045
     assert -0.02 - palm_edge == pytest.approx(min(0.03, 0.035 + (-0.02 - handle_y) - 0.045))
+
+
+def test_a_pinch_at_the_parent_face_asks_for_the_guarded_overtravel(config_dir):
+    """The tip pinch of the sliding door's 12 mm strip (no gap) ends with the fingertips
+    3 mm off the door face: the plan says so (limits.tips_at_parent_face), so the grasp
+    controller goes on until they touch the door. A grasp of a free-standing box has no
+    parent face: no such limit."""
+    cabinet = load_object_model(config_dir / 'objects' / 'sliding_cabinet.yaml')
+    pinch = _plan(cabinet, 'handle_left', 'push', sense_unknown=True, hand='barrett')
+    assert pinch.hand_posture == 'tip_pinch'
+    assert pinch.limits.get('tips_at_parent_face') == 1.0
+    lift = _plan(box((0.05, 0.05, 0.05)), 'box', 'lift', hand='barrett')
+    assert 'tips_at_parent_face' not in lift.limits

@@ -122,6 +122,7 @@ class _Task:
     requested: bool = False       # t came from the request's direction
     rotation: bool = False        # the task DOF itself is a rotation (knob turn)
     notes: list[str] = field(default_factory=list)
+    tips_at_face: bool = False    # the fingertips end at the parent face (a pinch there)
 
 
 def allowed_actions(part_class: str) -> tuple[str, ...]:
@@ -549,6 +550,7 @@ def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
                               f'the parent face')
     if posture.tips_past_h is not None and math.isfinite(room):
         shift = min(max(0.0, posture.tips_past_h + TIP_CLEARANCE_M - room), out_max)
+        task.tips_at_face = posture.tips_past_h + TIP_CLEARANCE_M >= room
         if shift > 0.0:            # the fingertips stay off the parent face
             origin = np.asarray(origin) - shift * z
             task.notes.append(f'{posture.name}: G {1e3 * shift:.1f} mm back along the '
@@ -670,6 +672,11 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
         # the planned travel runs to the end of the joint's range: the task ends at the
         # stop (the force cap), the travel estimate only past it (TaskController)
         limits['travel_to_stop'] = 1.0
+    if task.tips_at_face:
+        # the pinch is made with the fingertips at the parent face: the grasp controller
+        # goes on along the approach until they touch it (a face further than believed
+        # leaves them closing in front of the part)
+        limits['tips_at_parent_face'] = 1.0
     if posture.reach_past_h is not None:
         # the side of a fingertip on a strip is a point contact: it passes no torque, so a
         # torque the F/T reads at T comes from a contact off T, and yielding to it (the

@@ -112,10 +112,10 @@ def close_targets_from_hand(hand: Any, posture: str) -> dict[str, float]:
     return {k: float(v) for k, v in (close or {}).items()}
 
 
-def posture_contact_from_hand(hand: Any, posture: str, key: str = 'contact') -> Any:
+def posture_contact_from_hand(hand: Any, posture: str) -> str | None:
     """The `contact` of `posture` (config/hands/*.yaml: postures.<p>.contact: enclose, hook,
-    face, point), or another capability `key` of it, from a hand config mapping or a
-    HandAdaptor-like object; None when the config does not say."""
+    face, point) from a hand config mapping or a HandAdaptor-like object; None when the
+    config does not say."""
     if hand is None:
         return None
     cfg = hand if isinstance(hand, Mapping) else getattr(hand, 'config', None)
@@ -125,7 +125,7 @@ def posture_contact_from_hand(hand: Any, posture: str, key: str = 'contact') -> 
     entry = postures.get(posture) if isinstance(postures, Mapping) else None
     if entry is None:
         return None
-    return entry.get(key) if isinstance(entry, Mapping) else getattr(entry, key, None)
+    return entry.get('contact') if isinstance(entry, Mapping) else getattr(entry, 'contact', None)
 
 
 @dataclass
@@ -189,6 +189,7 @@ class GraspController:
         'search_retreat_m': 0.02,        # off, shift G by -/+ one step, then two; retry
         'enclose_search_step_m': 0.008,  # closed on air: the tip pinch takes a 20 mm strip
         'enclose_search_steps': 6,       # in 30 mm, +-5 mm, so the windows must overlap
+        'search_leg_timeout_s': 2.0,     # a back-off or across move held this long: go on
     }
 
     def __init__(self, plan: PhysicalInteractionTask, hand: Any = None, *,
@@ -221,11 +222,12 @@ class GraspController:
             self.contact is None and bool(self.close))
         overtravel = prm['guarded_overtravel_m']
         if overtravel is None:
-            # pushes, and a pinch made at the parent face (tips_past_h: the fingertips must
-            # reach it, a door further than believed leaves them closing in front of it)
+            # pushes, and a pinch made at the parent face (the planner's
+            # `tips_at_parent_face`: a door further than believed leaves the fingertips
+            # closing in front of the part)
             pushes = plan.preshape in HOOK_LIKE or self.contact in ('hook', 'face', 'point')
-            at_face = posture_contact_from_hand(hand, plan.hand_posture, 'tips_past_h')
-            overtravel = 0.02 if pushes or at_face is not None else 0.0
+            at_face = bool(plan.limits.get('tips_at_parent_face'))
+            overtravel = 0.02 if pushes or at_face else 0.0
         self.overtravel = float(overtravel)
         self.reach_limits = TwistLimits(prm['v_max'], prm['w_max'], prm['a_max'],
                                         prm['alpha_max'])
@@ -510,7 +512,7 @@ class GraspController:
         if self.stage == 'retreat':
             hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
             if self._within(hMh_star, prm['grasp_tol_m'], prm['grasp_tol_deg']) or \
-                    t - self._t_stage > 2.0:
+                    t - self._t_stage > prm['search_leg_timeout_s']:
                 if self._search_via:               # backed off: now across
                     self._world_M_hand_goal = self._search_via.pop(0)
                     self._t_stage = t
@@ -638,7 +640,7 @@ class GraspController:
         return vec_norm(p - self._progress[0][1]) < 1e-3
 
     def _arrived(self, hMh_star: pin.SE3, tol_m: float, tol_deg: float, blocked: bool,
-                 axis: np.ndarray = None, t: float | None = None) -> bool:
+                 axis: np.ndarray | None = None, t: float | None = None) -> bool:
         """Within tolerance; or, with the lateral goal blocked by contact, within it along
         the approach axis and in rotation; or stalled (no progress for `stall_window_s`)
         within `stall_tol_factor` x the tolerance (an arm that cannot close the last
