@@ -387,3 +387,26 @@ def test_a_hook_stopped_on_its_way_in_searches_along_z_g(barrett):
     assert max(z_retreat) > 1.03 + 0.015
     # never pressed the part harder than the contact criterion needs
     assert max(hand.k * max(0.0, 1.03 - w.translation[2]) for _, _, w in log) < 8.0
+
+
+def test_a_guarded_overtravel_held_short_by_a_yielding_part_grasps(barrett):
+    """A handle that yields on a soft spring holds the hand short of the 2 cm overtravel
+    with less than the contact force (3 N): no progress for stall_window_s is the part,
+    the grasp is made there (the door run waited for its 30 s reach timeout)."""
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett)
+    hand = KinematicHand(plan, start_pose(), surface_z=0.99, k=100.0)   # 1 N at 1 cm
+    t, out = 0.0, None
+    while t < 40.0:
+        out = ctrl.step(hand.inputs(), t)
+        moved = integrate(hand.world_M_ee, out.twist_ee, DT)
+        if (moved * hand.e_M_h).translation[2] < 0.985:       # blocked 5 mm into it
+            moved = pin.SE3(moved.rotation, np.array([*moved.translation[:2],
+                                                      hand.world_M_ee.translation[2]]))
+        hand.world_M_ee = moved
+        hand.follow(out.finger_targets, DT)
+        t += DT
+        if out.phase != 'reaching':
+            break
+    assert out.phase == 'grasping' and out.reason == 'guarded overtravel held by the part'
+    assert hand.world_M_hand.translation[2] == pytest.approx(0.985, abs=0.002)

@@ -24,10 +24,10 @@ X, Y, Z = np.eye(3)
 
 
 # --- models ---------------------------------------------------------------------------------
-def door_with_handle(gap=True, handle_range=(-0.8, 0.0)):
+def door_with_handle(gap=True, handle_range=(-0.8, 0.0), handle_y=None):
     """A hinged door (O = its centre) with a lever handle on its -y face: 0.04 m clearance
-    (gap) or 0.005 m (no gap)."""
-    y = -0.07 if gap else -0.035
+    (gap) or 0.005 m (no gap), or the handle's centre at `handle_y`."""
+    y = handle_y if handle_y is not None else -0.07 if gap else -0.035
     return object_model_from_dict({'name': 'door', 'pose': {'xyz': [0.8, 0, 1.0]}, 'parts': [
         {'name': 'door', 'size': [0.9, 0.04, 2.0],
          'joint': {'type': 'revolute', 'axis': [0, 0, 1], 'origin': [-0.45, 0, 0],
@@ -671,15 +671,8 @@ def test_a_palm_push_keeps_the_palm_off_the_parent_face(handle_y, shift):
     """contact_patch (barrett hook_power: the 9 x 9 cm palm, H on its centre): G slides
     out along the support normal, within the palm, until the palm's edge is
     PATCH_CLEARANCE_M (30 mm) off the door face at y = -0.02."""
-    model = object_model_from_dict({'name': 'door', 'pose': {'xyz': [0.8, 0, 1.0]}, 'parts': [
-        {'name': 'door', 'size': [0.9, 0.04, 2.0],
-         'joint': {'type': 'revolute', 'axis': [0, 0, 1], 'origin': [-0.45, 0, 0],
-                   'range': [0, 1.6]}},
-        {'name': 'handle', 'parent': 'door', 'size': [0.12, 0.02, 0.02],
-         'pose': {'xyz': [0.32, handle_y, 0.05]},
-         'joint': {'type': 'revolute', 'axis': [0, 1, 0], 'origin': [0.05, 0, 0],
-                   'range': [-0.8, 0.0]}}]})
-    task = _plan(model, 'handle', 'turn', sense='-', hand='barrett')
+    task = _plan(door_with_handle(handle_y=handle_y), 'handle', 'turn', sense='-',
+                 hand='barrett')
     assert task.hand_posture == 'hook_power'
     np.testing.assert_allclose(task.grasp_frame.xyz, [0.32, handle_y - shift, 0.06],
                                atol=1e-12)

@@ -559,6 +559,8 @@ class GraspController:
                              axis, t):
                 if self.overtravel > 0.0:
                     self._set_stage('guarded', t)
+                    self._err_hist.clear()
+                    self._err_window_full = False
                     self._world_M_hand_goal = world_M_hand * pin.SE3(
                         np.eye(3), np.array([0.0, 0.0, self.overtravel]))
                 else:
@@ -578,6 +580,12 @@ class GraspController:
         if self._within(hMh_star, prm['grasp_tol_m'], prm['grasp_tol_deg']):
             self._world_M_hand_goal = world_M_hand
             self._enter_grasping(inputs, t, 'guarded overtravel done without contact')
+            return self._out(np.zeros(6), t, hMg_model)
+        if self._no_progress(vec_norm(np.array(hMh_star.translation)), t):
+            # held short of the overtravel by what it pushes (a handle that yields on its
+            # spring below the contact force): the part is there
+            self._world_M_hand_goal = world_M_hand
+            self._enter_grasping(inputs, t, 'guarded overtravel held by the part')
             return self._out(np.zeros(6), t, hMg_model)
         lim = self._limits(prm['v_guarded'], prm['w_max'], prm['a_max'], prm['alpha_max'])
         v_h = self._servo(hMh_star, prm['gain']) + np.concatenate([lateral, np.zeros(3)])
@@ -653,17 +661,18 @@ class GraspController:
             return True
         if t is None:
             return False
-        prm = self.params
-        err = vec_norm(h[:3]) + vec_norm(h[3:]) * 0.1
+        k = self.params['stall_tol_factor']
+        return self._no_progress(vec_norm(h[:3]) + vec_norm(h[3:]) * 0.1, t) and \
+            self._within_h(h, k * tol_m, k * tol_deg)
+
+    def _no_progress(self, err: float, t: float) -> bool:
+        """True when `err` (m) fell by less than 0.5 mm over the last `stall_window_s`."""
         hist = self._err_hist
         hist.append((t, err))
-        while hist and t - hist[0][0] > prm['stall_window_s']:
+        while hist and t - hist[0][0] > self.params['stall_window_s']:
             hist.popleft()
             self._err_window_full = True
-        k = prm['stall_tol_factor']
-        return (getattr(self, '_err_window_full', False)
-                and hist[0][1] - err < 5e-4
-                and self._within_h(h, k * tol_m, k * tol_deg))
+        return getattr(self, '_err_window_full', False) and hist[0][1] - err < 5e-4
 
     def _enter_grasping(self, inputs: GraspInputs, t: float, why: str) -> None:
         self._set_phase('grasping', t, why)
