@@ -166,6 +166,12 @@ def rotate_about_approach(plan: PhysicalInteractionTask, angle_deg: float
     return replace(plan, **changes)
 
 
+def _g_M_e(plan: PhysicalInteractionTask) -> pin.SE3:
+    """The flange in G when the hand holds G at HMG*: HMG*⁻¹ · EMH⁻¹ (a G pose times this
+    is the flange pose the IK solves for)."""
+    return plan.HMG_star.to_se3().inverse() * plan.hand_frame.to_se3().inverse()
+
+
 def _frame(iMj: pin.SE3) -> Frame:
     return Frame([float(v) + 0.0 for v in iMj.translation],
                  [[float(v) + 0.0 for v in row] for row in iMj.rotation])
@@ -523,10 +529,10 @@ class FeasibilityChecker:
         acceptable chain with the largest worst joint-limit margin wins (the search stops
         at the first one `comfortable_margin_rad` from every limit), else the chain that
         got furthest (its problem is the reason)."""
-        h_M_e = plan.HMG_star.to_se3().inverse() * plan.hand_frame.to_se3().inverse()
+        g_M_e = _g_M_e(plan)
         poses = [('pre-grasp', plan.pregrasp_frame.to_se3()), ('grasp', plan.grasp_frame.to_se3()),
                  *task_motion(model, plan, self.config.task_samples)]
-        targets = [(name, base_M_o * o_M_g * h_M_e) for name, o_M_g in poses]
+        targets = [(name, base_M_o * o_M_g * g_M_e) for name, o_M_g in poses]
         furthest: list[PoseCheck] | None = None
         best: tuple[float, list[PoseCheck]] | None = None
         for seed in seeds:
@@ -575,13 +581,13 @@ class FeasibilityChecker:
         cfg = self.config
         if check.clearance_m >= cfg.pregrasp_clearance_m:
             return plan, check.q
-        h_M_e = plan.HMG_star.to_se3().inverse() * plan.hand_frame.to_se3().inverse()
+        g_M_e = _g_M_e(plan)
         o_M_p = plan.pregrasp_frame.to_se3()
         R = o_M_p.rotation
         for d in cfg.pregrasp_shifts_m:
             for axis, sign in ((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0), (2, 1.0), (2, -1.0)):
                 shifted = pin.SE3(R, o_M_p.translation + sign * d * R[:, axis])
-                base_M_e = base_M_o * shifted * h_M_e
+                base_M_e = base_M_o * shifted * g_M_e
                 q = self.follow(base_M_e, check.q)
                 if q is None:
                     continue
@@ -606,10 +612,10 @@ class FeasibilityChecker:
         cfg = self.config
         ends = min(self.arm_clearance(scene, q, 'robot') for q in (q_start, q_goal))
         wide = min(cfg.path_clearance_m, ends)
+        pts = interpolate(q_start, q_goal, cfg.path_resolution_rad)
         for clearance in ((wide, cfg.arm_clearance_m) if wide > cfg.arm_clearance_m
                           else (cfg.arm_clearance_m,)):
             space = _ArmSpace(self, scene, clearance)
-            pts = interpolate(q_start, q_goal, cfg.path_resolution_rad)
             if all(space.is_valid(q) for q in pts[1:]):
                 return [q_start.copy(), q_goal.copy()]
             result = plan_path(space, q_start, q_goal, rng,

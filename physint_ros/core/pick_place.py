@@ -209,7 +209,7 @@ def _ask_again(result: SelectionResult, select, selector: GraspSelector, model: 
     """Up to `rounds` - 1 more candidate sets from the selector's synthesiser while no
     candidate is feasible, each without the grasps already evaluated; a failure carries
     every evaluated candidate."""
-    tried = [c for c in result.candidates]
+    tried = list(result.candidates)
     for _ in range(max(0, rounds - 1)):
         if result.success:
             break

@@ -40,6 +40,19 @@ def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
+def rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Rotation vector (rad) of the shortest rotation taking direction a onto b (zero when
+    they are parallel or opposed)."""
+    a = np.asarray(a, dtype=float) / np.linalg.norm(a)
+    b = np.asarray(b, dtype=float) / np.linalg.norm(b)
+    axis = cross3(a, b)
+    s = float(np.linalg.norm(axis))
+    c = float(a @ b)
+    if s < 1e-12:
+        return np.zeros(3)
+    return axis / s * np.arctan2(s, c)
+
+
 def cached_matrix(owner: object, name: str, M: pin.SE3, which: str) -> np.ndarray:
     """`M.action`, `M.dualAction` or `M.inverse().action` (`which`: 'action', 'dualAction',
     'inverse_action'), built once and kept on `owner` under `name` for as long as the same

@@ -493,12 +493,8 @@ class GraspController:
             if (held_off or self._arrived(hMh_star, prm['pregrasp_tol_m'],
                                           prm['pregrasp_tol_deg'], False, _Z, t)) \
                     and t - self._t_phase >= prm['preshape_time_s']:
-                self._set_stage('approach', t)
-                self._axis = _unit_or(np.array((hMg_model * self._hMg_star_inv()).translation),
-                                      _Z)
                 self._progress.clear()
-                self._err_hist.clear()
-                self._err_window_full = False
+                self._start_approach(hMg_model, t)
             else:
                 v_h = self._servo(hMh_star, prm['gain'])
                 v_h[:3] += prm['reach_compliance'] * f_env
@@ -517,12 +513,7 @@ class GraspController:
                     self._world_M_hand_goal = self._search_via.pop(0)
                     self._t_stage = t
                     return self._out(np.zeros(6), t, hMg_model)
-                self._set_stage('approach', t)
-                self._axis = _unit_or(np.array((self.model_hMg(
-                    inputs.world_M_ee, inputs.world_M_object) * self._hMg_star_inv())
-                    .translation), _Z)
-                self._err_hist.clear()
-                self._err_window_full = False
+                self._start_approach(hMg_model, t)
                 return self._out(np.zeros(6), t, hMg_model)
             lim = self._limits(prm['v_approach'], prm['w_max'], prm['a_max'], prm['alpha_max'])
             v_h = self._servo(hMh_star, prm['gain'])
@@ -532,7 +523,6 @@ class GraspController:
         # H; Z_H for a pre-grasp straight behind G): the part pushes the hand back along
         # it; on the way in, more than sideways (a grazed face's friction is no contact
         # with the part); past the believed grasp (guarded, along Z_H), any push back
-        axis = _Z if self.stage == 'guarded' else self._axis
         f_axis = float(w_env_h[:3] @ axis)
         push = -f_axis
         touching = push > prm['contact_force_N'] and (
@@ -590,6 +580,14 @@ class GraspController:
         lim = self._limits(prm['v_guarded'], prm['w_max'], prm['a_max'], prm['alpha_max'])
         v_h = self._servo(hMh_star, prm['gain']) + np.concatenate([lateral, np.zeros(3)])
         return self._out(v_h, t, hMg_model, lim)
+
+    def _start_approach(self, hMg_model: pin.SE3, t: float) -> None:
+        """Into the approach: its axis is the line from where the hand is to the grasp
+        (in H), and the stall window starts afresh."""
+        self._set_stage('approach', t)
+        self._axis = _unit_or(np.array((hMg_model * self._hMg_star_inv()).translation), _Z)
+        self._err_hist.clear()
+        self._err_window_full = False
 
     def _search_next(self, world_M_hand: pin.SE3, axis: np.ndarray, t: float,
                      hMg_model: pin.SE3, why: str) -> GraspOutputs:

@@ -41,7 +41,7 @@ import pinocchio as pin
 
 from physint_msgs_py.records import Frame, GraspLinkEstimate, PhysicalInteractionTask, \
     SENSOR_SETS
-from physint_ros.core.se3 import cross3
+from physint_ros.core.se3 import rotation_between
 
 PAD_ROWS, PAD_COLS = 8, 5
 _QUADRANTS = ('upper_left', 'upper_right', 'lower_left', 'lower_right')
@@ -198,18 +198,6 @@ def read_pad(pressure_kpa: np.ndarray, threshold_kpa: float = 5.0, pitch: float 
         tilt[0] = sign * min(mag, max_tilt)
     label = 'tilted_xy' if (tilt_x and tilt_y) else ('tilted_x' if tilt_x else 'tilted_y')
     return PadReading(label, quadrants, tilt, n)
-
-
-def rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Rotation vector (rad) of the shortest rotation taking direction a onto b."""
-    a = np.asarray(a, dtype=float) / np.linalg.norm(a)
-    b = np.asarray(b, dtype=float) / np.linalg.norm(b)
-    axis = cross3(a, b)
-    s = float(np.linalg.norm(axis))
-    c = float(a @ b)
-    if s < 1e-12:
-        return np.zeros(3)
-    return axis / s * np.arctan2(s, c)
 
 
 class GraspLinkEstimator:

@@ -33,6 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from physint_ros.core.object_model import ObjectModel
+from physint_ros.core.se3 import rotation_between
 
 WORLD_UP = np.array([0.0, 0.0, 1.0])
 
@@ -75,19 +76,6 @@ def bottom_centre(size: Sequence[float], world_M_box: pin.SE3,
     return np.asarray(world_M_box.translation) - s * R[:, k] * 0.5 * float(size[k])
 
 
-def rotation_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The smallest rotation taking unit vector a onto unit vector b (a, b not opposed)."""
-    a = np.asarray(a, dtype=float) / np.linalg.norm(a)
-    b = np.asarray(b, dtype=float) / np.linalg.norm(b)
-    axis = np.cross(a, b)
-    s, c = float(np.linalg.norm(axis)), float(np.dot(a, b))
-    if s < 1e-12:
-        if c > 0:
-            return np.eye(3)
-        raise ValueError(f'rotation_between: opposed vectors {a} and {b}')
-    return pin.exp3(axis / s * np.arctan2(s, c))
-
-
 def fit_normal(n0: np.ndarray, points: Sequence[np.ndarray]) -> np.ndarray:
     """The unit normal closest to `n0` of a plane through every point of `points` (one or
     two points: a plane through two points keeps one degree of freedom of tilt, about the
@@ -114,7 +102,7 @@ def move_onto_plane(world_M_box: pin.SE3, size: Sequence[float], normal: np.ndar
     n_top, top_point = top_face(size, world_M_box)
     p = np.asarray(point, dtype=float)
     pivot = p - float(np.dot(p - top_point, n_top)) * n_top   # on the top face's plane
-    R = rotation_between(n_top, normal)
+    R = pin.exp3(rotation_between(n_top, normal))
     turned = pin.SE3(R @ world_M_box.rotation,
                      pivot + R @ (np.asarray(world_M_box.translation) - pivot))
     _, new_top = top_face(size, turned)
@@ -128,7 +116,7 @@ def stand_on_plane(world_M_box: pin.SE3, size: Sequence[float], up: np.ndarray,
     bottom centre on the plane (unit `normal`, through `point`), at the plane point
     nearest to its believed bottom centre."""
     n_top, _ = top_face(size, world_M_box, up)
-    R = rotation_between(n_top, up) @ np.asarray(world_M_box.rotation)
+    R = pin.exp3(rotation_between(n_top, up)) @ np.asarray(world_M_box.rotation)
     bottom = bottom_centre(size, world_M_box, n_top)
     normal = np.asarray(normal, dtype=float)
     on_plane = bottom - float(np.dot(bottom - np.asarray(point, dtype=float), normal)) * normal
