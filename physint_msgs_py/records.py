@@ -77,6 +77,8 @@ class TaskRequest(Record):
     goal: Optional[Frame] = None                # pick_place: world pose of O at the place
     travel: Optional[float] = None              # planned joint travel (rad or m), capped by
     #                                             the joint range (None: the whole range)
+    release: bool = False                       # when done, open the hand and back off (a
+    #                                             step of an object task another follows)
 
     def validate(self, where: str) -> None:
         if self.direction is not None:

@@ -611,7 +611,8 @@ def test_action_the_class_does_not_allow(config_dir):
                                             r"only turn.*flush \(button\), mushroom \(button\)"):
         _plan(panel_model, 'knob', 'push')
     with pytest.raises(PlanningError, match=r"unknown action \(known actions: turn, push, move, "
-                                            r"lift; part 'knob' is a knob, which allows: turn"):
+                                            r"lift, open, close; part 'knob' is a knob, "
+                                            r"which allows: turn"):
         _plan(panel_model, 'knob', 'twist')
 
 

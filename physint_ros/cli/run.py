@@ -193,7 +193,12 @@ class Run:
             if mon.grasp_status is not None and mon.grasp_status.phase == 'failed':
                 return 'failed', f'grasp failed: {mon.grasp_status.reason}'
             if mon.task_status is not None and mon.task_status.phase in ('done', 'failed'):
-                return mon.task_status.phase, mon.task_status.reason
+                # a step that releases the part is over when the hand has backed off
+                releasing = mon.task_status.phase == 'done' and \
+                    getattr(step, 'release', False) and \
+                    (mon.grasp_status is None or mon.grasp_status.phase != 'done')
+                if not releasing:
+                    return mon.task_status.phase, mon.task_status.reason
             sim_elapsed = mon.sim_elapsed()
             if (not self.args.wall_clock and sim_elapsed > self.timeout) or \
                     time.monotonic() > deadline:

@@ -70,6 +70,8 @@ ACTIONS: dict[str, tuple[str, ...]] = {
     'fixed': (),
 }
 ALL_ACTIONS = ('turn', 'push', 'move', 'lift')
+OBJECT_ACTIONS = ('open', 'close')     # DESIGN.md, Object tasks: on a moving part (door,
+#                                        drawer, lid), resolved to a push on its handle
 PLANNERS = ('full', 'barrett4')
 _IDENTITY = Frame([0.0, 0.0, 0.0], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
 _SIDES = (('+X_G', 0, 1.0), ('-X_G', 0, -1.0), ('+Y_G', 1, 1.0), ('-Y_G', 1, -1.0))
@@ -142,6 +144,12 @@ def plan(model: ObjectModel, request: TaskRequest, hands_dir: str | os.PathLike 
     hand; RecordError for an invalid request.
     """
     request.validate('TaskRequest')
+    if request.action in OBJECT_ACTIONS:
+        request, note = resolve_object_action(model, request, hands_dir)
+        task = plan(model, request, hands_dir, planner=planner, params=params,
+                    posture=posture)
+        task.notes.append(note)
+        return task
     where = f'{model.name}/{request.part}: action {request.action!r}'
     if planner not in PLANNERS:
         raise PlanningError(f'{where}: unknown planner {planner!r} '
@@ -170,6 +178,13 @@ def plan_alternatives(model: ObjectModel, request: TaskRequest,
     adaptor's preference order (the first is `plan`'s). Which of them the arm can carry
     out is for the whole-task check to say (core.feasibility.FeasibilityChecker.choose).
     Raises what `plan` raises when no posture fits."""
+    if request.action in OBJECT_ACTIONS:
+        request.validate('TaskRequest')
+        request, note = resolve_object_action(model, request, hands_dir)
+        out = plan_alternatives(model, request, hands_dir, planner=planner, params=params)
+        for task in out:
+            task.notes.append(note)
+        return out
     first = plan(model, request, hands_dir, planner=planner, params=params)
     hand = load_hand(request.hand, hands_dir)
     out = [first]
@@ -184,6 +199,86 @@ def plan_alternatives(model: ObjectModel, request: TaskRequest,
     return out
 
 
+def resolve_object_action(model: ObjectModel, request: TaskRequest,
+                          hands_dir: str | os.PathLike | None = None
+                          ) -> tuple[TaskRequest, str]:
+    """`open` / `close` on a moving part as the push on its handle that does it (DESIGN.md,
+    Object tasks; 001 §5.3), and a note saying how it was resolved.
+
+    The moving part is the requested one, or the nearest part above it with a moving joint
+    (an action on a rigidly attached part moves that joint). The part to grasp is the
+    requested part when it is a handle, else the handle among the moving part's children
+    farthest from a revolute joint's axis (the longest lever; the first one for a
+    prismatic joint). The sense, `open` (`close` is the other one):
+    - prismatic along the normal of the parent face the part stands on (a drawer): out of
+      the parent, the side that carries its handle, read from the boxes, so a drawer at
+      rest in the middle of its range still opens outward;
+    - otherwise (a hinged or a sliding door, whose opening side the boxes cannot tell):
+      away from the closed stop, the end of the range at the rest value 0; with 0 inside
+      the range the sense is left unknown (`sense_unknown`) for the compliant task.
+    An explicit `sense` or `direction` in the request wins. PlanningError when there is
+    no moving part or no handle."""
+    where = f'{model.name}/{request.part}: action {request.action!r}'
+    if request.part not in model:
+        raise PlanningError(f'{model.name}: no part {request.part!r} for action '
+                            f'{request.action!r} (parts: {", ".join(model.part_names)})')
+    thresholds = load_hand(request.hand, hands_dir).thresholds
+    handles = ('door_handle', 'fixed_handle')
+    cls = classify(model, request.part, thresholds)
+    part = model.part(request.part)
+    # a door handle turns on its own joint: what it opens is the part above it
+    above = part.parent if cls == 'door_handle' else request.part
+    moving = None if above is None else model.jointed_ancestor(above)
+    if moving is None:
+        raise PlanningError(f'{where}: neither {above or request.part!r} nor any part above '
+                            f'it has a moving joint: there is nothing to {request.action}')
+    if cls in handles and request.part != moving.name:
+        grasp = request.part
+    else:
+        found = [c.name for c in model.children(moving.name)
+                 if classify(model, c.name, thresholds) in handles]
+        if not found:
+            kids = ', '.join(f'{c.name} ({classify(model, c.name, thresholds)})'
+                             for c in model.children(moving.name)) or 'none'
+            raise PlanningError(f'{where}: {moving.name!r} has no handle to grasp (its '
+                                f'children: {kids}); give an action on a part instead')
+        point, axis = geo.joint_axis(model, moving.name)
+        if moving.joint.type == 'revolute':
+            def lever(name: str) -> float:
+                d = geo.part_geometry(model, name).center - point
+                return float(np.linalg.norm(d - (d @ axis) * axis))
+            grasp = max(found, key=lever)
+        else:
+            grasp = found[0]
+    fields = {**request.to_dict(), 'part': grasp, 'action': 'push'}
+    how = f'{request.action} {moving.name!r} ({moving.joint.type}) by pushing {grasp!r}'
+    if request.sense is not None or request.direction is not None or request.sense_unknown:
+        return TaskRequest.from_dict(fields), f'{how}: the sense as requested'
+    sign, why = None, ''
+    point, axis = geo.joint_axis(model, moving.name)
+    support = geo.support_face(model, moving.name)
+    if moving.joint.type == 'prismatic' and support is not None and \
+            abs(float(axis @ support.normal)) >= math.sqrt(0.5):
+        offset = geo.part_geometry(model, grasp).center - support.center
+        sign = 1.0 if float(axis @ support.normal) > 0 else -1.0
+        why = f'out of its parent, away from its face {support.label}'
+        if float(offset @ support.normal) < 0:
+            raise PlanningError(f'{where}: {grasp!r} is behind the face of the parent that '
+                                f'{moving.name!r} moves out of: it cannot pull it open')
+    if sign is None:
+        sign = _joint_sign_from_range(moving.joint)
+        if sign is not None:
+            why = f'away from the closed stop at 0 of {moving.name!r}'
+    if sign is None:
+        fields['sense_unknown'] = True
+        return TaskRequest.from_dict(fields), \
+            f'{how}: sense unknown (0 is inside the range of {moving.name!r})'
+    if request.action == 'close':
+        sign, why = -sign, f'the opposite of opening ({why})'
+    fields['sense'] = '+' if sign > 0 else '-'
+    return TaskRequest.from_dict(fields), f'{how}: sense {fields["sense"]}, {why}'
+
+
 def _check_action(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdaptor,
                   where: str) -> None:
     action = request.action
@@ -191,7 +286,7 @@ def _check_action(model: ObjectModel, request: TaskRequest, cls: str, hand: Hand
         return
     if action not in ALL_ACTIONS:
         raise PlanningError(f'{where}: unknown action (known actions: '
-                            f'{", ".join(ALL_ACTIONS)}; part {request.part!r} is a {cls}, '
+                            f'{", ".join(ALL_ACTIONS + OBJECT_ACTIONS)}; part {request.part!r} is a {cls}, '
                             f'which allows: {", ".join(ACTIONS[cls]) or "no actions"})')
     capable = [f'{n} ({c})' for n in model.part_names
                if action in ACTIONS[(c := classify(model, n, hand.thresholds))]]
@@ -677,6 +772,10 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
         # goes on along the approach until they touch it (a face further than believed
         # leaves them closing in front of the part)
         limits['tips_at_parent_face'] = 1.0
+    if request.release:
+        # a step another one follows (an object task): when done, open the hand and back
+        # off to the pre-grasp distance, so the next step starts clear of the object
+        limits['release_m'] = float(params.pregrasp_offset_m)
     if posture.reach_past_h is not None:
         # the side of a fingertip on a strip is a point contact: it passes no torque, so a
         # torque the F/T reads at T comes from a contact off T, and yielding to it (the

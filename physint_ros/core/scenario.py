@@ -41,13 +41,18 @@ _SUCCESS_KEYS = {'joint', 'at_least', 'force_cap', 'pose_goal', 'lift'}
 _LIFT_KEYS = {'object', 'height_m', 'hold_s', 'slip_m'}
 _FORCE_CAP_KEYS = {'reach_fraction', 'max_overshoot'}
 _POSE_GOAL_KEYS = {'object', 'xyz', 'rpy', 'position_tol_m', 'rotation_tol_deg'}
-_OBJECT_TASK_KEYS = {'name', 'object'}
+_OBJECT_TASK_KEYS = {'name', 'object', 'travel'}
 _SENSOR_SETS = ('ft', 'ft_tactile')
 
 # Object tasks (001 §5.3): a name for a sequence of object actions. Each step is a partial
-# TaskRequest; the object is the scenario's (or the one named with the object task).
+# TaskRequest; the object is the scenario's (or the one named with the object task). Every
+# step but the last releases the part when done (TaskRequest.release: open the hand, back
+# off), so the next one starts clear of the object; `travel` is the last step's.
 OBJECT_TASKS: dict[str, tuple[dict[str, Any], ...]] = {
     'turn_handle': ({'part': 'handle', 'action': 'turn', 'sense': '-'},),
+    # 001 §6.2.1: unlatch, then open by the handle (its door's hinge sense: DESIGN.md)
+    'open_door': ({'part': 'handle', 'action': 'turn', 'sense': '-'},
+                  {'part': 'door', 'action': 'open'}),
     'press_button': ({'part': 'button', 'action': 'push'},),
     'increase_volume': ({'part': 'knob', 'action': 'turn', 'sense': '+'},),
 }
@@ -156,6 +161,7 @@ class Scenario:
     description: str = ''
     sensor_set: str = 'ft_tactile'
     raw: Mapping[str, Any] = field(default_factory=dict, repr=False)
+    object_task_travel: float | None = None
 
     def object(self, name: str) -> ScenarioObject:
         for obj in self.objects:
@@ -175,10 +181,15 @@ class Scenario:
         if self.task is not None:
             return [self.task]
         obj = self.object_task_object or self.objects[0].name
+        steps = OBJECT_TASKS[self.object_task]
         out = []
-        for i, step in enumerate(OBJECT_TASKS[self.object_task]):
+        for i, step in enumerate(steps):
+            last = i == len(steps) - 1
+            extra = {'release': True} if not last else \
+                ({} if self.object_task_travel is None else {'travel': self.object_task_travel})
             out.append(TaskRequest.from_dict({'version': TaskRequest.VERSION, 'object': obj,
-                                              'request_id': f'{self.name}/{i}', **step}))
+                                              'request_id': f'{self.name}/{i}', **step,
+                                              **extra}))
         return out
 
 
@@ -408,7 +419,7 @@ def scenario_from_dict(data: Any, source: Path | str = '<dict>',
     if len(given) != 1:
         check.fail('request', f'expected exactly one of request, task, object_task; '
                               f'got {", ".join(given) if given else "none"}')
-    request = task = object_task = object_task_object = None
+    request = task = object_task = object_task_object = object_task_travel = None
     if given[0] == 'request':
         request = _load_request(check, data['request'], objects)
     elif given[0] == 'task':
@@ -429,6 +440,9 @@ def scenario_from_dict(data: Any, source: Path | str = '<dict>',
             if object_task_object not in [o.name for o in objects]:
                 check.fail('object_task.object',
                            f'{object_task_object!r} is not an object of the scenario')
+        if 'travel' in ot:
+            object_task_travel = check.number(ot['travel'], 'object_task.travel',
+                                              positive=True)
     pe = check.mapping(data.get('perception_error') or {}, _PERCEPTION_KEYS,
                        'perception_error')
     seed = pe.get('seed')
@@ -451,7 +465,8 @@ def scenario_from_dict(data: Any, source: Path | str = '<dict>',
         check.fail('hand', 'give the hand inside request')
     return Scenario(name, Path(source), objects, robot, request, task, object_task,
                     object_task_object, perception, success, timeout_s,
-                    str(data.get('description', '')), sensor_set, dict(data))
+                    str(data.get('description', '')), sensor_set, dict(data),
+                    object_task_travel=object_task_travel)
 
 
 def load_object_models(refs: Sequence[str], poses: Sequence[float] = ()) -> list[ObjectModel]:

@@ -24,11 +24,13 @@ of reach (parameter `check_feasibility` false skips the check).
 """
 from __future__ import annotations
 
+import math
 import time
 
 from geometry_msgs.msg import PoseStamped
 import numpy as np
 from rclpy.node import Node
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from physint_msgs_py.convert import se3_from_pose_msg
@@ -38,17 +40,19 @@ from physint_msgs_py.strict import RecordError
 from physint_ros.core.object_model import object_model_from_dict, ObjectModelError
 from physint_ros.core.feasibility import FeasibilityChecker
 from physint_ros.core.grasp_selection import GraspSelector
-from physint_ros.core.kinematics import PANDA_READY
+from physint_ros.core.kinematics import ARM_JOINTS, PANDA_READY
 from physint_ros.core.pick_place import is_pick_place, plan_pick_place, PickPlaceParams
 from physint_ros.core.planner import PLANNERS, plan_alternatives, PlannerParams, PlanningError
 from physint_ros.nodes.common import (arm_joints, check_startup_parameters, declare,
                                       non_negative, now_s, one_of, positive, QOS_LATCHED,
-                                      QOS_STATE, QOS_STATUS, robot_base_se3, robot_pose,
+                                      joint_positions, QOS_SENSOR, QOS_STATE, QOS_STATUS,
+                                      robot_base_se3, robot_pose,
                                       run_node,
                                       string_msg, topic, validate_parameters)
 
 NODE_NAME = 'interaction_planner'
 MAX_PENDING = 8
+ARM_FRESH_S = 0.5          # arm/joint_states younger than this is where the arm is
 
 
 class InteractionPlanner(Node):
@@ -70,8 +74,8 @@ class InteractionPlanner(Node):
         declare(self, 'robot_base', [0.0, 0.0, 0.5, 0.0, 0.0, 0.0],
                 'world pose of the arm base for pick_place: x y z roll pitch yaw (m, rad)')
         declare(self, 'robot_joints', [float(v) for v in PANDA_READY],
-                'arm joints (rad) where the reach starts: the whole-task check plans the '
-                'reach path from them')
+                'arm joints (rad) where the reach starts when arm/joint_states is silent: '
+                'the whole-task check plans the reach path from where the arm is')
         declare(self, 'check_feasibility', True,
                 'check IK, joint margins and arm clearance over the whole task before a '
                 'plan goes out')
@@ -96,6 +100,10 @@ class InteractionPlanner(Node):
                                  QOS_LATCHED)
         self.create_subscription(String, topic('task_request'), self._on_request, QOS_STATUS)
         self.create_subscription(String, topic('task_spec'), self._on_task_spec, QOS_STATUS)
+        self._arm_q: list[float] | None = None     # last arm/joint_states, and when
+        self._arm_t = -math.inf
+        self.create_subscription(JointState, topic('arm/joint_states'), self._on_arm,
+                                 QOS_SENSOR)
         self.get_logger().info('waiting for object models and task requests')
 
     def _params(self) -> PlannerParams:
@@ -106,6 +114,24 @@ class InteractionPlanner(Node):
             pregrasp_offset_m=self.get_parameter('pregrasp_offset_m').value)
 
     # --- callbacks ---------------------------------------------------------------------------
+    def _on_arm(self, msg: JointState) -> None:
+        try:
+            q = joint_positions(msg)
+        except ValueError as err:
+            self.get_logger().warning(f'ignoring malformed arm/joint_states: {err}',
+                                      throttle_duration_sec=5.0)
+            return
+        if set(ARM_JOINTS) <= set(q):
+            self._arm_q = [q[n] for n in ARM_JOINTS]
+            self._arm_t = time.monotonic()
+
+    def _q_start(self) -> list[float]:
+        """Where the reach starts: the arm as arm/joint_states last gave it (the next step
+        of an object task starts where the last one ended), else `robot_joints`."""
+        if self._arm_q is not None and time.monotonic() - self._arm_t <= ARM_FRESH_S:
+            return list(self._arm_q)
+        return list(self.get_parameter('robot_joints').value)
+
     def _on_models(self, msg: String) -> None:
         try:
             record = ObjectModels.from_json(msg.data)
@@ -205,7 +231,7 @@ class InteractionPlanner(Node):
             self._checker = FeasibilityChecker()
         result = self._checker.choose(
             plans, model, self._poses.get(model.name, model.world_M_object()),
-            robot_base_se3(self), self.get_parameter('robot_joints').value,
+            robot_base_se3(self), self._q_start(),
             others=[m for m in self._models.values() if m.name != model.name])
         if not result.feasible:
             raise PlanningError(result.reason)

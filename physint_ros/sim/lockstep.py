@@ -78,7 +78,8 @@ class Lockstep:
                  emulator_params: Mapping[str, Any] | None = None,
                  emulator_overrides: Mapping[str, Any] | None = None,
                  feasibility: 'FeasibilityChecker | None' = None,
-                 alternatives: Sequence[PhysicalInteractionTask] = ()):
+                 alternatives: Sequence[PhysicalInteractionTask] = (),
+                 next_steps: Sequence[Any] = (), plan_step: Any = None):
         self.wall0 = time.perf_counter()
         sc = episode.scenario
         self.episode = episode
@@ -99,6 +100,27 @@ class Lockstep:
                             hand0=plan.hand_joint_targets, timestep=float(ep['timestep']))
         self.emu = Emulator(scene, emulator_config(
             ep, **{'seed': episode.seed, **dict(emulator_overrides or {})}))
+        self.scene = scene
+        self.checker = feasibility
+        self.hand = load_hand(scene.hand.source)
+        self.ee_M_sensor = self.hand.ft_sensor
+        self.ft = pipeline.conditioner(self.hand, self.params, plan)
+        self.roots = {m.name: f'{m.name}/{m.root}' for m in scene.objects}
+        self.k = 0
+        self.sensors = self.emu.sensors
+        self.wrench = None          # the held compensated wrench (None: taring)
+        self._held: dict[str, Any] = {}
+        self._next_steps = list(next_steps)
+        self._plan_step = plan_step
+        episode.begin(self.sensors.t, self.sensors.object_joints, self._root_poses())
+        self._use(plan, alternatives, scene.q_arm0)
+
+    def _use(self, plan: PhysicalInteractionTask,
+             alternatives: Sequence[PhysicalInteractionTask], q_start) -> None:
+        """Run `plan` from here: the whole-task check from the arm's configuration
+        `q_start` (the first of the posture alternatives it accepts), then fresh
+        controllers, as the nodes build them when a plan arrives."""
+        scene, episode = self.scene, self.episode
         model = next((m for m in scene.objects if m.name == plan.object), None)
         if model is None:
             raise ValueError(f'Lockstep: the plan is for object {plan.object!r}, the scene has '
@@ -106,39 +128,43 @@ class Lockstep:
         self.world_M_object = episode.believed_poses(scene.objects)[model.name]
         self.rejected = ''
         self.feasibility = None
-        if feasibility is not None and not plan.joint_path and not plan.reach_path:
+        if self.checker is not None and not plan.joint_path and not plan.reach_path:
             # whole-task check on the believed pose, as the planner node does it
-            self.feasibility = feasibility.choose(
+            self.feasibility = self.checker.choose(
                 [plan, *alternatives], model, self.world_M_object, scene.world_M_base,
-                scene.q_arm0, others=[m for m in scene.objects if m.name != model.name])
+                q_start, others=[m for m in scene.objects if m.name != model.name])
             if self.feasibility.feasible:
-                plan = self.plan = self.feasibility.plan
+                plan = self.feasibility.plan
             else:
                 self.rejected = self.feasibility.reason
-        hand = load_hand(scene.hand.source)
-        self.hand = hand
-        self.ee_M_sensor = hand.ft_sensor
+        self.plan = plan
+        hand, prm = self.hand, self.params
         self.e_M_h = plan.hand_frame.to_se3()
-        prm = self.params
-        self.ft = pipeline.conditioner(hand, prm, plan)
         self.estimator = pipeline.estimator(plan, hand, prm,
                                             pad_frames=PadFrames(self.e_M_h))
         self.grasp = pipeline.grasp_controller(plan, hand, prm, scene.world_M_base)
         self.task = pipeline.task_controller(plan, hand, prm, scene.world_M_base)
-        self.roots = {m.name: f'{m.name}/{m.root}' for m in scene.objects}
         self.grasp_phase, self.task_phase, self.phase = 'idle', 'idle', 'idle'
-        self.k = 0
-        self.sensors = self.emu.sensors
         self.state = None
         self.g_out = None
         self.t_out = None
-        self.wrench = None          # the held compensated wrench (None: taring)
-        self._held: dict[str, Any] = {}
         self._link = None           # the grasp link as the task controller last got it
         self._engaged = False
-        episode.begin(self.sensors.t, self.sensors.object_joints, self._root_poses())
         episode.use_plan(plan, self.ee_M_sensor)
         episode.phase(self.sensors.t, 'reaching')
+
+    def _next_step(self) -> None:
+        """The next step of an object task, planned now (as the planner node plans the
+        request the orchestrator sends when a step is done) and checked from where the
+        arm is; the F/T is tared again, free of contact after the release (the grasp
+        controller node's `tare_on_plan`)."""
+        plan, *alternatives = self._plan_step(self._next_steps.pop(0))
+        self.ft.tare(self.params.tare_samples)
+        self.ft.com_sensor = pipeline.hand_center_of_mass(self.hand, plan)
+        self.wrench = None
+        self._use(plan, alternatives, self.sensors.arm_q.copy())
+        if self.rejected:
+            self.episode.end(self.sensors.t, 'failed', f'plan rejected: {self.rejected}')
 
     def _root_poses(self) -> dict[str, pin.SE3]:
         return {name: self.emu.body_pose(body) for name, body in self.roots.items()}
@@ -175,6 +201,10 @@ class Lockstep:
         """One control period: sensors -> estimator -> controllers -> emulator."""
         t = self.sensors.t
         self._sample()
+        if self.rejected:                  # a later step's plan failed its check: hold
+            self.sensors = self.emu.step(Commands())
+            self.k += 1
+            return
         held = self._held
         world_M_ee, joints, tactile = held['world_M_ee'], held['joints'], held['tactile']
         wrench = self.wrench
@@ -193,6 +223,13 @@ class Lockstep:
         phase = self.task_phase if self.task_phase in ('done', 'failed') else g_out.phase
         if g_out.phase == 'failed':
             phase = 'failed'
+        if phase == 'done' and g_out.phase != 'done':
+            phase = 'interacting'            # releasing the part (a step another follows)
+        if phase == 'done' and self._next_steps:
+            self.sensors = self.emu.step(self._commands(g_out, t_out, t))
+            self.k += 1
+            self._next_step()
+            return
         if phase != self.phase:
             self.episode.phase(t, phase)
         if phase in ('done', 'failed'):
@@ -202,13 +239,16 @@ class Lockstep:
             self.episode.end(t, 'failed', self.sensors.stop_reason)
             phase = 'failed'
         self.phase = phase
-        cmd = Commands(twists={'grasp': TwistCommand(g_out.twist_ee, 'ee', t),
-                               'task': TwistCommand(t_out.twist_ee, 'ee', t)},
-                       hand=getattr(t_out, 'finger_targets', None) or g_out.finger_targets,
-                       posture=g_out.posture if g_out.posture is not None
-                       else getattr(t_out, 'posture', None), posture_t=t)
-        self.sensors = self.emu.step(cmd)
+        self.sensors = self.emu.step(self._commands(g_out, t_out, t))
         self.k += 1
+
+    @staticmethod
+    def _commands(g_out, t_out, t: float) -> Commands:
+        return Commands(twists={'grasp': TwistCommand(g_out.twist_ee, 'ee', t),
+                                'task': TwistCommand(t_out.twist_ee, 'ee', t)},
+                        hand=getattr(t_out, 'finger_targets', None) or g_out.finger_targets,
+                        posture=g_out.posture if g_out.posture is not None
+                        else getattr(t_out, 'posture', None), posture_t=t)
 
     def run(self) -> dict:
         ep = self.episode
@@ -267,10 +307,7 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
     from physint_ros.core.scenario import load_scenario
 
     sc = load_scenario(name_or_path)
-    steps = sc.steps()
-    if len(steps) != 1:
-        raise ValueError(f'{sc.source}: lockstep runs one-step scenarios, got {len(steps)}')
-    step = steps[0]
+    step, *next_steps = sc.steps()
     base = sc.robot.world_M_base if world_M_base is None else world_M_base
     models = list(sc.models)
     for name, M in (object_poses or {}).items():
@@ -284,18 +321,22 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
                       record_every=record_every)
     # the planner plans on the models the object-model server serves: the believed poses
     believed = believed_models(models, episode.believed_poses(models))
-    alternatives: list[PhysicalInteractionTask] = []
-    if isinstance(step, PhysicalInteractionTask):
-        plan = step
-    elif is_pick_place(step):
-        plan, _ = plan_pick_place(believed, step, _selector(),
-                                  rng=np.random.default_rng(episode.seed), world_M_base=base)
-    else:
-        plan, *alternatives = plan_alternatives(
-            next(m for m in believed if m.name == step.object), step)
+
+    def plan_step(step) -> list[PhysicalInteractionTask]:
+        """[plan, *posture alternatives] of a step, as the planner node makes them."""
+        if isinstance(step, PhysicalInteractionTask):
+            return [step]
+        if is_pick_place(step):
+            return [plan_pick_place(believed, step, _selector(),
+                                    rng=np.random.default_rng(episode.seed),
+                                    world_M_base=base)[0]]
+        return plan_alternatives(next(m for m in believed if m.name == step.object), step)
+
+    plan, *alternatives = plan_step(step)
     return Lockstep(plan, episode, objects=models, world_M_base=base, q_arm0=sc.robot.joints,
                     feasibility=_checker() if check_feasibility else None,
-                    alternatives=alternatives, **kw).run()
+                    alternatives=alternatives, next_steps=next_steps, plan_step=plan_step,
+                    **kw).run()
 
 
 _SELECTOR = []

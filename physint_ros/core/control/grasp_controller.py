@@ -25,6 +25,9 @@ Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
 - interacting: keeps HMG at HMG* on the DOFs Sc constrains, from the *estimated* grasp
   link, until the task controller reports done or failed; the free DOFs are left alone
   within `free_limit_deg` / `free_limit_m` of HMG* and pulled back to that edge beyond.
+  With `limits.release_m` in the plan (a step of an object task another one follows), a
+  done task is followed by `release` (fingers to the preshape) and `depart` (back along
+  the approach axis): the grasp is done when the hand is clear.
 A stale wrench (None), or missing tactile when the closing needs it, gives a zero twist.
 """
 from __future__ import annotations
@@ -190,6 +193,9 @@ class GraspController:
         'enclose_search_step_m': 0.008,  # closed on air: the tip pinch takes a 20 mm strip
         'enclose_search_steps': 6,       # in 30 mm, +-5 mm, so the windows must overlap
         'search_leg_timeout_s': 2.0,     # a back-off or across move held this long: go on
+        'release_s': 0.5,                # a plan with limits.release_m (a step another one
+        #                                  follows): fingers to the preshape this long, ...
+        'release_timeout_s': 4.0,        # ... then back off along the approach axis
     }
 
     def __init__(self, plan: PhysicalInteractionTask, hand: Any = None, *,
@@ -229,6 +235,7 @@ class GraspController:
             at_face = bool(plan.limits.get('tips_at_parent_face'))
             overtravel = 0.02 if pushes or at_face else 0.0
         self.overtravel = float(overtravel)
+        self.release_m = float(plan.limits.get('release_m', 0.0))
         self.reach_limits = TwistLimits(prm['v_max'], prm['w_max'], prm['a_max'],
                                         prm['alpha_max'])
         self.limiter = TwistLimiter(self.reach_limits)
@@ -398,9 +405,14 @@ class GraspController:
         if inputs.task_phase == 'failed' and self.phase == 'interacting':
             self._set_phase('failed', t, 'task controller failed')
             return self._out(None, t, hMg_model)
-        if inputs.task_phase == 'done' and self.phase == 'interacting':
-            self._set_phase('done', t, 'task done')
-            return self._out(None, t, hMg_model)
+        if inputs.task_phase == 'done' and self.phase == 'interacting' and \
+                self.stage not in ('release', 'depart'):
+            if self.release_m <= 0.0:
+                self._set_phase('done', t, 'task done')
+                return self._out(None, t, hMg_model)
+            self._targets = dict(self.preshape)          # open to the preshape
+            self._world_M_hand_goal = world_M_hand
+            self._set_stage('release', t)
         if self.phase == 'idle':
             self._set_phase('reaching', t)
             self._set_stage('path' if self.path is not None else 'pregrasp', t)
@@ -439,6 +451,8 @@ class GraspController:
             lim = self._limits(prm['v_hold'], prm['w_hold'], prm['a_max'], prm['alpha_max'])
             return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model, lim)
 
+        if self.stage in ('release', 'depart'):
+            return self._release(t, hMg_model, world_M_hand, w_env_h)
         # interacting: eq. 4 on the constrained DOFs, from the estimated grasp link; the free
         # DOFs are free within +-free_limit (beyond it they are pulled back to its edge, so
         # a steady torque about a free axis cannot roll the hand off the part)
@@ -579,6 +593,36 @@ class GraspController:
             return self._out(np.zeros(6), t, hMg_model)
         lim = self._limits(prm['v_guarded'], prm['w_max'], prm['a_max'], prm['alpha_max'])
         v_h = self._servo(hMh_star, prm['gain']) + np.concatenate([lateral, np.zeros(3)])
+        return self._out(v_h, t, hMg_model, lim)
+
+    def _release(self, t: float, hMg_model: pin.SE3, world_M_hand: pin.SE3,
+                 w_env_h: np.ndarray) -> GraspOutputs:
+        """A step of an object task that another one follows (plan `limits.release_m`,
+        set by the planner from the request's `release`): with the task done, the fingers
+        go back to the preshape for `release_s` while the hand holds still (following
+        what pushes it: a handle returning on its spring), then the hand backs off
+        `release_m` along the approach axis, away from the part, and the grasp is done.
+        The next plan then starts from a hand clear of the object, so the F/T is tared
+        free of contact and the reach is planned from where the arm is."""
+        prm = self.params
+        f_env = _deadband(w_env_h[:3], prm['reach_deadband_N'])
+        hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
+        if self.stage == 'release' and t - self._t_stage >= prm['release_s']:
+            self._world_M_hand_goal = world_M_hand * pin.SE3(
+                np.eye(3), -self.release_m * self._axis)
+            self._set_stage('depart', t)
+            hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
+        elif self.stage == 'depart' and (
+                self._within(hMh_star, 5.0 * prm['grasp_tol_m'], 5.0 * prm['grasp_tol_deg'])
+                or t - self._t_stage > prm['release_timeout_s']):
+            moved = 'backed off' if self._within(hMh_star, 5.0 * prm['grasp_tol_m'], 90.0) \
+                else 'held short of'
+            self._set_phase('done', t, f'task done; released and {moved} '
+                                       f'{1e3 * self.release_m:.0f} mm along the approach')
+            return self._out(None, t, hMg_model)
+        v_h = self._servo(hMh_star, prm['gain'])
+        v_h[:3] += prm['reach_compliance'] * f_env
+        lim = self._limits(prm['v_approach'], prm['w_max'], prm['a_max'], prm['alpha_max'])
         return self._out(v_h, t, hMg_model, lim)
 
     def _start_approach(self, hMg_model: pin.SE3, t: float) -> None:
