@@ -410,3 +410,45 @@ def test_a_guarded_overtravel_held_short_by_a_yielding_part_grasps(barrett):
             break
     assert out.phase == 'grasping' and out.reason == 'guarded overtravel held by the part'
     assert hand.world_M_hand.translation[2] == pytest.approx(0.985, abs=0.002)
+
+
+def test_a_step_another_follows_releases_and_backs_off_before_it_is_done(barrett):
+    """limits.release_m (an object task's step with a next one): when the task is done the
+    fingers go back to the preshape, the hand holds still, then backs off along the
+    approach axis by release_m, away from the part, and only then is the grasp done."""
+    plan = make_plan()
+    plan.limits['release_m'] = 0.10
+    ctrl = GraspController(plan, barrett)
+    hand = KinematicHand(plan, start_pose(), surface_z=1.0)
+    run(ctrl, hand, 20.0, until=lambda o: o.phase == 'interacting')
+    assert ctrl.phase == 'interacting'
+    est = GraspLinkState(pin.SE3.Identity(), 1.0, [], 'aligned')
+    z0 = hand.world_M_hand.translation.copy()
+    t, log = 20.0, []
+    while t < 30.0:
+        out = ctrl.step(GraspInputs(hand.world_M_ee, WORLD_M_O, dict(hand.joints),
+                                    hand.tactile(), hand.wrench(), est, 'done'), t)
+        hand.world_M_ee = integrate(hand.world_M_ee, out.twist_ee, DT)
+        hand.follow(out.finger_targets, DT)
+        log.append((t, out, hand.world_M_hand.translation.copy()))
+        t += DT
+        if out.phase == 'done':
+            break
+    stages = [o.stage for _, o, _ in log]
+    assert stages[0] == 'release' and 'depart' in stages and log[-1][1].phase == 'done'
+    assert 'released and backed off 100 mm' in log[-1][1].reason
+    # the fingers open to the preshape at once, and the hand holds still meanwhile
+    assert log[0][1].finger_targets == plan.hand_joint_targets
+    held = [p for _, o, p in log if o.stage == 'release']
+    assert max(np.linalg.norm(p - z0) for p in held) < 0.002
+    assert log[stages.index('depart') - 1][0] - log[0][0] == pytest.approx(
+        ctrl.params['release_s'], abs=2 * DT)
+    # backed off straight up along the approach axis (Z_G down: the pre-grasp side)
+    moved = log[-1][2] - z0
+    assert moved[2] == pytest.approx(0.10, abs=0.006)
+    assert np.linalg.norm(moved[:2]) < 0.005
+
+
+def test_without_release_a_done_task_ends_the_grasp_at_once(barrett):
+    ctrl = GraspController(make_plan(), barrett)
+    assert ctrl.release_m == 0.0

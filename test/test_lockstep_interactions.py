@@ -19,8 +19,9 @@ controllers; success is judged on the emulator's ground truth (the object's join
   possible) and slide the door (>= 0.25 m);
 - slider_move: the straight side push is out of reach low at the panel, the 60-degree f3
   pushes the slider with the side of its tip to its stop (>= 0.05 m);
-- door_open: the palm pushes the unlatched door open by its handle with no hinge model,
-  following the arc by compliance (>= 20 degrees).
+- door_open: the object task open_door: the palm turns the handle down, lets go and backs
+  off, then pushes the door open by its handle with no hinge model, following the arc by
+  compliance (>= 20 degrees).
 
 Run `python test/test_lockstep_interactions.py` to print the result summaries.
 """
@@ -68,6 +69,23 @@ def test_the_posture_is_the_one_the_hand_and_the_arm_can_do(result):
     name, res = result
     assert res['hand_posture'] == SCENARIOS[name][0], summary(res)
     assert res['feasibility']['feasible'] and res['plan_rejected'] == ''
+
+
+def test_an_object_task_runs_its_steps_in_order(result):
+    """door_open: the handle turned by its own joint first (the 15 N cap ends the turn
+    at about 0.43 rad: the planner's grasp sits 5 cm from the pivot on the model's
+    1.5 N m/rad spring), the hand released it and backed off, then the door step ran."""
+    name, res = result
+    if name != 'door_open':
+        assert len(res['steps']) == 1, summary(res)
+        return
+    turn, push = res['steps']
+    assert (turn['part'], turn['action'], push['part'], push['action']) == \
+        ('handle', 'turn', 'handle', 'push'), res['steps']
+    assert turn['joint'] == 'office_door/handle' and turn['joint_travel'] >= 0.3, res['steps']
+    assert 'force cap reached' in turn['task_reason'], res['steps']
+    assert 'released and backed off 100 mm' in turn['grasp_reason'], res['steps']
+    assert push['rejected'] == '' and 'travel done' in push['task_reason'], res['steps']
 
 
 # Known, measured and left for the issue on model errors: the two-finger pinch of the 12 mm

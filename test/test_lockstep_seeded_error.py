@@ -21,8 +21,12 @@ from physint_ros.sim.lockstep import run_named_scenario, summary
 SCENARIOS = ('book_grasp', 'button_push', 'door_handle_turn', 'door_open', 'drawer_pull',
              'knob_turn', 'lift_large', 'lift_small', 'pick_place', 'slider_move',
              'sliding_door', 'sliding_door_unknown_sense')
-# measured at this draw (2026-12-16)
+# measured at this draw (2026-12-16; door_open 2026-12-21)
 KNOWN = {
+    'door_open': 'the first step (the handle turn) is out of reach from the 0.5 m pedestal '
+                 'here: the palm-down pre-grasp above the handle is near a singularity '
+                 '(11 of the 20 draws of --seed 0 rejected; door_handle_turn stands on a '
+                 '0.7 m base for this, where the door push is out of reach)',
     'knob_turn': 'the f3 tip off the knob face centre turns it by friction and slips: the '
                  'hand turns 2.36 rad, the knob 1.47 (< 1.57)',
     'pick_place': 'the block is not where believed: the fingers close on air at every '

@@ -693,3 +693,41 @@ def test_a_pinch_at_the_parent_face_asks_for_the_guarded_overtravel(config_dir):
     assert pinch.limits.get('tips_at_parent_face') == 1.0
     lift = _plan(box((0.05, 0.05, 0.05)), 'box', 'lift', hand='barrett')
     assert 'tips_at_parent_face' not in lift.limits
+
+
+# --- object actions: open / close (DESIGN.md, Object tasks) ---------------------------------
+def test_open_a_door_pushes_its_handle_away_from_the_closed_stop():
+    for part in ('door', 'handle'):        # on the door, or on its handle: the same plan
+        task = _plan(door_with_handle(), part, 'open')
+        assert (task.part, task.action, task.part_class) == ('handle', 'push', 'door_handle')
+        assert task.sense_known
+        # + of the hinge: the handle side moves along +y of O (the door's -y face pushed)
+        np.testing.assert_allclose(task.direction, [0, 1, 0], atol=1e-9)
+        assert 'away from the closed stop at 0' in task.notes[-1]
+    with pytest.raises(PlanningError, match=r"joint of 'door' cannot move in the - sense"):
+        _plan(door_with_handle(), 'door', 'close')     # it is closed: at its stop
+
+
+def test_open_a_drawer_pulls_it_out_of_its_face_wherever_it_rests_in_its_range():
+    for drawer_range in ((0.0, 0.3), (-0.1, 0.2)):     # closed at 0, or 0 mid-range
+        task = _plan(drawer_with_pull(drawer_range=drawer_range), 'drawer', 'open')
+        assert (task.part, task.action) == ('pull', 'push')
+        np.testing.assert_allclose(task.direction, [0, -1, 0], atol=1e-9)   # out, to -y
+        assert 'out of its parent' in task.notes[-1]
+    closing = _plan(drawer_with_pull(drawer_range=(-0.1, 0.2)), 'pull', 'close')
+    np.testing.assert_allclose(closing.direction, [0, 1, 0], atol=1e-9)
+
+
+def test_open_a_sliding_door_follows_its_range_or_leaves_the_sense_unknown():
+    task = _plan(sliding_door(), 'door', 'open')
+    assert task.part == 'strip' and task.sense_known
+    np.testing.assert_allclose(task.direction, [1, 0, 0], atol=1e-9)
+    free = _plan(sliding_door(door_range=(-0.2, 0.2)), 'door', 'open')   # 0 mid-range
+    assert not free.sense_known and 'sense unknown' in free.notes[-1]
+
+
+def test_open_without_a_moving_part_or_a_handle_is_refused_with_the_reason():
+    with pytest.raises(PlanningError, match=r"'carcass' nor any part above it has a moving"):
+        _plan(drawer_with_pull(), 'carcass', 'open')
+    with pytest.raises(PlanningError, match=r"'knob' has no handle to grasp"):
+        _plan(panel(), 'knob', 'open')

@@ -244,3 +244,12 @@ def test_lift_judge_on_samples():
     slipping.observe(1.0, at(0.91), at(1.02), True)     # 1 cm down the fingers
     slipping.observe(2.0, at(0.91), at(1.02), True)
     assert slipping.checks() == {'lift_height': True, 'lift_held': True, 'lift_no_slip': False}
+
+
+def test_an_object_task_releases_between_its_steps_and_gives_the_last_its_travel():
+    sc = load_scenario('door_open')
+    turn, open_ = sc.steps()
+    assert (turn.part, turn.action, turn.sense, turn.release) == ('handle', 'turn', '-', True)
+    assert (open_.part, open_.action, open_.release, open_.travel) == \
+        ('door', 'open', False, 0.4)
+    assert [s.request_id for s in sc.steps()] == ['door_open/0', 'door_open/1']

@@ -150,11 +150,13 @@ def scenario_action(scenario: str) -> str:
     from physint_ros.core.scenario import load_scenario
 
     sc = load_scenario(scenario)
-    step = sc.steps()[0]
-    if hasattr(step, 'part_class'):  # a hand-written PhysicalInteractionTask
-        return f'{step.part_class} {step.action}'
-    model = sc.object(step.object).model
-    return f'{classify(model, step.part)} {step.action}'
+    labels = []
+    for step in sc.steps():            # an object task: its steps, in order
+        if hasattr(step, 'part_class'):  # a hand-written PhysicalInteractionTask
+            labels.append(f'{step.part_class} {step.action}')
+        else:
+            labels.append(f'{classify(sc.object(step.object).model, step.part)} {step.action}')
+    return ', then '.join(labels)
 
 
 # --- runners: (trial, ROS domain id) -> result dict -------------------------------------------

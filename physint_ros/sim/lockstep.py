@@ -112,6 +112,7 @@ class Lockstep:
         self._held: dict[str, Any] = {}
         self._next_steps = list(next_steps)
         self._plan_step = plan_step
+        self.steps: list[dict] = []       # per step: plan, how it ended, its part's travel
         episode.begin(self.sensors.t, self.sensors.object_joints, self._root_poses())
         self._use(plan, alternatives, scene.q_arm0)
 
@@ -138,6 +139,13 @@ class Lockstep:
             else:
                 self.rejected = self.feasibility.reason
         self.plan = plan
+        joints = self.sensors.object_joints
+        own = f'{plan.object}/{plan.part}'
+        self.steps.append({'request_id': plan.request_id, 'part': plan.part,
+                           'action': plan.action, 'hand_posture': plan.hand_posture,
+                           'rejected': self.rejected, 'task_reason': '',
+                           'grasp_reason': '', 'joint': own if own in joints else None,
+                           'joint_travel': 0.0, '_q0': joints.get(own)})
         hand, prm = self.hand, self.params
         self.e_M_h = plan.hand_frame.to_se3()
         self.estimator = pipeline.estimator(plan, hand, prm,
@@ -194,6 +202,10 @@ class Lockstep:
                 self.episode.wrench(s.t, self.wrench, self.state.hMg)
         if self._due('object_joints'):      # ground truth, for the judge only
             self.episode.joints(s.t, s.object_joints)
+            rec = self.steps[-1]
+            if rec['joint'] is not None:      # the grasped part's own joint, per step
+                rec['joint_travel'] = max(rec['joint_travel'],
+                                          abs(s.object_joints[rec['joint']] - rec['_q0']))
             for name, M in self._root_poses().items():
                 self.episode.body(s.t, name, M)
 
@@ -225,6 +237,8 @@ class Lockstep:
             phase = 'failed'
         if phase == 'done' and g_out.phase != 'done':
             phase = 'interacting'            # releasing the part (a step another follows)
+        if phase in ('done', 'failed') or self.sensors.stopped:
+            self.steps[-1].update(task_reason=t_out.status.reason, grasp_reason=g_out.reason)
         if phase == 'done' and self._next_steps:
             self.sensors = self.emu.step(self._commands(g_out, t_out, t))
             self.k += 1
@@ -279,6 +293,8 @@ class Lockstep:
             'feasibility': None if self.feasibility is None else self.feasibility.summary(),
             'peak_contact_force_N': float(getattr(task, 'peak_contact_force', 0.0)),
             'task_stage': getattr(task, 'stage', ''),
+            'steps': [{k: v for k, v in rec.items() if not k.startswith('_')}
+                      for rec in self.steps],
             'wall_time_s': time.perf_counter() - self.wall0,
         })
         return out

@@ -195,7 +195,7 @@ class GraspController:
         'search_leg_timeout_s': 2.0,     # a back-off or across move held this long: go on
         'release_s': 0.5,                # a plan with limits.release_m (a step another one
         #                                  follows): fingers to the preshape this long, ...
-        'release_timeout_s': 4.0,        # ... then back off along the approach axis
+        'release_timeout_s': 6.0,        # ... then back off along the approach axis
     }
 
     def __init__(self, plan: PhysicalInteractionTask, hand: Any = None, *,
@@ -613,9 +613,9 @@ class GraspController:
             self._set_stage('depart', t)
             hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
         elif self.stage == 'depart' and (
-                self._within(hMh_star, 5.0 * prm['grasp_tol_m'], 5.0 * prm['grasp_tol_deg'])
+                self._within(hMh_star, prm['pregrasp_tol_m'], prm['pregrasp_tol_deg'])
                 or t - self._t_stage > prm['release_timeout_s']):
-            moved = 'backed off' if self._within(hMh_star, 5.0 * prm['grasp_tol_m'], 90.0) \
+            moved = 'backed off' if self._within(hMh_star, prm['pregrasp_tol_m'], 180.0) \
                 else 'held short of'
             self._set_phase('done', t, f'task done; released and {moved} '
                                        f'{1e3 * self.release_m:.0f} mm along the approach')
