@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from physint_ros.core.feasibility import (FeasibilityChecker, FeasibilityConfig,
+from physint_ros.core.feasibility import (closer_pregrasp, FeasibilityChecker, FeasibilityConfig,
                                           rotate_about_approach, task_motion)
 from physint_ros.core.kinematics import PANDA_READY
 from physint_ros.core.object_model import object_model_from_dict
@@ -169,3 +169,32 @@ def test_a_pregrasp_near_a_box_gets_a_stand_off_and_a_clear_path(checker):
     for a, b in zip(path[:-1], path[1:]):
         for q in interpolate(a, b, cfg.path_resolution_rad):
             assert checker.arm_clearance(scene_all, q, 'robot') >= cfg.arm_clearance_m - 1e-9
+
+
+def test_a_pregrasp_out_of_reach_comes_closer_along_the_approach(checker):
+    """door_open's handle from the 0.5 m pedestal: the palm-down pre-grasp 0.10 m above
+    the handle has no IK solution at this believed pose (trial 2 of the benchmark at
+    --seed 0); 80 mm above it has, so the plan goes out with the pre-grasp there, on the
+    same approach line and orientation."""
+    from physint_ros.cli.bench import trial_seed
+    from physint_ros.core.episode import believed_models, Episode
+    from physint_ros.core.planner import plan_alternatives
+    sc = load_scenario('door_open')
+    episode = Episode(sc, seed=trial_seed(0, 'door_open', 2), rotation_deg=5.0,
+                      translation_m=0.02)
+    model = believed_models(sc.models, episode.believed_poses(sc.models))[0]
+    plans = plan_alternatives(model, sc.steps()[0])
+    first = checker.check(plans[0], model, model.world_M_object(), sc.robot.world_M_base,
+                          sc.robot.joints, others=[])
+    assert first.feasible
+    assert first.plan.pregrasp_offset_m == pytest.approx(0.08)
+    assert first.variants['+0 deg'].startswith('pre-grasp: no IK solution')
+    assert first.variants['+0 deg, pre-grasp 80 mm'] == 'ok'
+    o_M_g = plans[0].grasp_frame.to_se3()
+    p0, p1 = plans[0].pregrasp_frame.to_se3(), first.plan.pregrasp_frame.to_se3()
+    np.testing.assert_allclose(p1.rotation, p0.rotation, atol=1e-12)
+    d0, d1 = p0.translation - o_M_g.translation, p1.translation - o_M_g.translation
+    assert np.linalg.norm(d1) == pytest.approx(0.08, abs=1e-9)
+    np.testing.assert_allclose(d1 / 0.08, d0 / np.linalg.norm(d0), atol=1e-9)
+    # the planned pre-grasp, where it is reachable, is never moved
+    assert closer_pregrasp(plans[0], 0.10).pregrasp_frame.to_se3().isApprox(p0, 1e-9)

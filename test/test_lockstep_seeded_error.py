@@ -21,7 +21,11 @@ from physint_ros.sim.lockstep import run_named_scenario, summary
 SCENARIOS = ('book_grasp', 'button_push', 'door_handle_turn', 'door_open', 'drawer_pull',
              'knob_turn', 'lift_large', 'lift_small', 'pick_place', 'slider_move',
              'sliding_door', 'sliding_door_unknown_sense')
-# measured at this draw (2026-12-16; door_open 2026-12-21)
+# measured at this draw (2026-12-16)
+KNOWN = {
+    'knob_turn', 'lift_large', 'lift_small', 'pick_place', 'slider_move',
+             'sliding_door', 'sliding_door_unknown_sense')
+# measured at this draw (2026-12-16)
 KNOWN = {
     'door_open': 'the first step (the handle turn) is out of reach from the 0.5 m pedestal '
                  'here: the palm-down pre-grasp above the handle is near a singularity '

@@ -23,7 +23,11 @@ planner asks the arm first (DESIGN.md, Planner contract; issue "every interactio
    Z_G (a half turn, which keeps every axis of G up to its sign; any quarter turn for
    one-finger grasps, redundant about Z), every variant is checked and the most
    comfortable feasible one is kept: the largest worst-case joint-limit margin over its
-   configurations (004's end-state comfort, applied to the whole interaction).
+   configurations (004's end-state comfort, applied to the whole interaction). When no
+   variant reaches the pre-grasp itself (out of reach or near a singularity: a palm-down
+   pre-grasp 10 cm above a door handle at 1.05 m from the 0.5 m pedestal), the pre-grasp
+   comes closer along the approach line, to each of `short_pregrasp_m` in turn (never
+   under the believed pose's error at the part; the approach from there is guarded).
 5. The pre-grasp stands off: the believed pose is wrong by up to a few centimetres at
    the part (±5° about the object's frame is 3 cm at 0.35 m), and the reach path arrives
    at the pre-grasp at path speed. A pre-grasp whose hand comes within
@@ -83,6 +87,8 @@ class FeasibilityConfig:
     pregrasp_clearance_m: float = 0.03  # the hand at the pre-grasp, off every box: the
     #                                     believed pose may be 2-5 cm off at the part
     pregrasp_shifts_m: tuple[float, ...] = (0.02, 0.04)   # tried along each axis of G
+    short_pregrasp_m: tuple[float, ...] = (0.08, 0.06, 0.05)   # the pre-grasp distance when
+    #                                     the planned one (0.10 m) is out of reach
     path_clearance_m: float = 0.03      # the robot along the reach path, where it can be
     task_samples: int = 4               # points of the task motion (besides its start)
     ik_seeds: int = 16                  # pre-grasp IK seeds (start, ready, seeded draws)
@@ -164,6 +170,21 @@ def rotate_about_approach(plan: PhysicalInteractionTask, angle_deg: float
             changes[key] = [float(x) + 0.0 for x in
                             np.concatenate([Rz.T @ v[:3], Rz.T @ v[3:]])]
     return replace(plan, **changes)
+
+
+def closer_pregrasp(plan: PhysicalInteractionTask, offset_m: float) -> PhysicalInteractionTask:
+    """The plan with its pre-grasp P moved along the line from G to P to `offset_m` from
+    G (same orientation): the approach keeps its axis, only its start comes closer."""
+    o_M_g, o_M_p = plan.grasp_frame.to_se3(), plan.pregrasp_frame.to_se3()
+    d = o_M_p.translation - o_M_g.translation
+    n = float(np.linalg.norm(d))
+    if n < 1e-9:
+        return plan
+    moved = pin.SE3(o_M_p.rotation, o_M_g.translation + d * (offset_m / n))
+    return replace(plan, pregrasp_frame=_frame(moved), pregrasp_offset_m=float(offset_m),
+                   notes=[*plan.notes, f'pre-grasp {1e3 * offset_m:.0f} mm from G, not '
+                                       f'{1e3 * n:.0f}: the planned one is out of reach '
+                                       f'(whole-task feasibility)'])
 
 
 def _g_M_e(plan: PhysicalInteractionTask) -> pin.SE3:
@@ -482,23 +503,16 @@ class FeasibilityChecker:
         rng = np.random.default_rng(cfg.seed)
         seeds = [q_start, PANDA_READY.copy()] + [rng.uniform(self.kin.lower, self.kin.upper)
                                                  for _ in range(max(0, cfg.ik_seeds - 2))]
-        best: tuple[float, PhysicalInteractionTask, list[PoseCheck], float] | None = None
         variants: dict[str, str] = {}
-        first_problem = ''
-        for angle in grasp_variants(plan.preshape):
-            variant = rotate_about_approach(plan, angle)
-            checks = self._chain(variant, model, base_M_o, seeds, scene, scene_all)
-            problems = [c.problem for c in checks if c.problem]
-            label = f'{angle:+.0f} deg'
-            variants[label] = problems[0] if problems else 'ok'
-            if problems:
-                first_problem = first_problem or problems[0]
+        best, first_problem = self._best_variant(plan, model, base_M_o, seeds, scene,
+                                                 scene_all, variants, '')
+        for d in cfg.short_pregrasp_m:
+            if best is not None or not first_problem.startswith('pre-grasp') or \
+                    d >= plan.pregrasp_offset_m - 1e-9:
                 continue
-            comfort = min(c.margin_rad for c in checks)
-            if best is None or comfort > best[0] + 1e-9:
-                best = (comfort, variant, checks, angle)
-            if comfort >= cfg.comfortable_margin_rad:
-                break              # comfortable enough: the other variants cannot matter
+            best, _ = self._best_variant(closer_pregrasp(plan, d), model, base_M_o, seeds,
+                                         scene, scene_all, variants,
+                                         f', pre-grasp {1e3 * d:.0f} mm')
         elapsed = lambda: (time.perf_counter() - t0) * 1e3   # noqa: E731
         if best is None:
             where = f'{plan.object}/{plan.part} {plan.action}'
@@ -521,6 +535,30 @@ class FeasibilityChecker:
         result.plan = replace(variant, reach_path=[[float(v) for v in q] for q in path],
                               feasibility=result.summary())
         return result
+
+    def _best_variant(self, plan: PhysicalInteractionTask, model: ObjectModel,
+                      base_M_o: pin.SE3, seeds: Sequence[np.ndarray], scene: CollisionScene,
+                      scene_all: CollisionScene, variants: dict[str, str], suffix: str
+                      ) -> tuple[tuple | None, str]:
+        """((comfort, variant, checks, angle) of the most comfortable feasible rotation
+        about the approach, or None; the first problem met), each variant's outcome in
+        `variants` under its angle and `suffix` (module docstring, 4)."""
+        best = None
+        first_problem = ''
+        for angle in grasp_variants(plan.preshape):
+            variant = rotate_about_approach(plan, angle)
+            checks = self._chain(variant, model, base_M_o, seeds, scene, scene_all)
+            problems = [c.problem for c in checks if c.problem]
+            variants[f'{angle:+.0f} deg{suffix}'] = problems[0] if problems else 'ok'
+            if problems:
+                first_problem = first_problem or problems[0]
+                continue
+            comfort = min(c.margin_rad for c in checks)
+            if best is None or comfort > best[0] + 1e-9:
+                best = (comfort, variant, checks, angle)
+            if comfort >= self.config.comfortable_margin_rad:
+                break              # comfortable enough: the other variants cannot matter
+        return best, first_problem
 
     def _chain(self, plan: PhysicalInteractionTask, model: ObjectModel, base_M_o: pin.SE3,
                seeds: Sequence[np.ndarray], scene: CollisionScene,
@@ -628,4 +666,5 @@ class FeasibilityChecker:
 
 
 __all__ = ['Feasibility', 'FeasibilityChecker', 'FeasibilityConfig', 'PoseCheck',
-           'dof_part', 'grasp_variants', 'rotate_about_approach', 'task_motion']
+           'closer_pregrasp', 'dof_part', 'grasp_variants', 'rotate_about_approach',
+           'task_motion']
