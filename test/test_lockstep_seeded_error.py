@@ -23,14 +23,6 @@ SCENARIOS = ('book_grasp', 'button_push', 'door_handle_turn', 'door_open', 'draw
              'sliding_door', 'sliding_door_unknown_sense')
 # measured at this draw (2026-12-16)
 KNOWN = {
-    'knob_turn', 'lift_large', 'lift_small', 'pick_place', 'slider_move',
-             'sliding_door', 'sliding_door_unknown_sense')
-# measured at this draw (2026-12-16)
-KNOWN = {
-    'door_open': 'the first step (the handle turn) is out of reach from the 0.5 m pedestal '
-                 'here: the palm-down pre-grasp above the handle is near a singularity '
-                 '(11 of the 20 draws of --seed 0 rejected; door_handle_turn stands on a '
-                 '0.7 m base for this, where the door push is out of reach)',
     'knob_turn': 'the f3 tip off the knob face centre turns it by friction and slips: the '
                  'hand turns 2.36 rad, the knob 1.47 (< 1.57)',
     'pick_place': 'the block is not where believed: the fingers close on air at every '
