@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
-from typing import Any, Iterator, Mapping, Sequence
+from typing import Any, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -379,9 +379,34 @@ def object_model_from_dict(data: Any, source: str = '<dict>') -> ObjectModel:
     return ObjectModel(name, world_M_base, parts, source, str(data.get('description', '')))
 
 
+# Other file formats (URDF, MJCF) by suffix: the loader is registered from outside the core
+# (physint_ros.importers, which needs MuJoCo's parser), so the core stays free of MuJoCo
+# while every caller of load_object_model (scenarios, the model server, physint-plan, the
+# emulator) accepts those files once the importers package is imported (physint_ros does).
+ModelLoader = Callable[[Path], ObjectModel]
+_MODEL_FORMATS: dict[str, ModelLoader] = {}
+_EXTERNAL_FORMATS = {'.urdf': 'URDF', '.xml': 'MJCF'}
+
+
+def register_model_format(suffix: str, loader: ModelLoader) -> None:
+    """Make load_object_model read files ending in `suffix` (e.g. '.urdf') with `loader`,
+    which returns a validated ObjectModel or raises ObjectModelError naming the file."""
+    if not suffix.startswith('.') or suffix.lower() in ('.yaml', '.yml'):
+        raise ValueError(f'register_model_format: expected a suffix such as ".urdf" other '
+                         f'than .yaml, got {suffix!r}')
+    _MODEL_FORMATS[suffix.lower()] = loader
+
+
 def load_object_model(path: str | Path) -> ObjectModel:
-    """Load and validate a model YAML file; errors name the file."""
+    """Load and validate a model file; errors name the file. YAML (DESIGN.md format), or a
+    registered format by suffix (URDF .urdf, MJCF .xml: converted on load)."""
     path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in _MODEL_FORMATS:
+        return _MODEL_FORMATS[suffix](path)
+    if suffix in _EXTERNAL_FORMATS:
+        raise ObjectModelError(f'{path}: a {_EXTERNAL_FORMATS[suffix]} model needs the '
+                               f'importer (import physint_ros.importers)')
     try:
         text = path.read_text()
     except OSError as err:
