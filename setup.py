@@ -24,6 +24,7 @@ TOOLS = {
     'physint-topic': 'physint_ros.cli.topic:main',
     'physint-bench': 'physint_ros.cli.bench:main',
     'physint-snapshot': 'physint_ros.cli.snapshot:main',
+    'physint-import': 'physint_ros.cli.import_model:main',
 }
 
 

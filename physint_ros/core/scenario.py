@@ -1,9 +1,11 @@
 """Scenario files (DESIGN.md, Scenario files; Scenarios and success).
 
 A scenario names the objects of the scene (object-model names in config/objects/ or
-paths relative to the scenario file, each with an optional world-pose override), the
-robot set-up, what to do (exactly one of `request`, `task` or `object_task`), the
-believed-pose error bound, the ground-truth success criterion and a timeout.
+paths relative to the scenario file: YAML models, or URDF / MJCF files converted on load
+by physint_ros.importers; each with an optional world-pose override and an optional
+`name` overriding the model's), the robot set-up, what to do (exactly one of `request`,
+`task` or `object_task`), the believed-pose error bound, the ground-truth success
+criterion and a timeout.
 
 Pure Python (numpy, pinocchio, yaml): no rclpy, so the orchestrator, the benchmark, the
 emulator and the tests share one loader. Errors are `ScenarioError` naming the file and
@@ -32,7 +34,7 @@ DEFAULT_TIMEOUT_S = 60.0
 
 _SCENARIO_KEYS = {'name', 'description', 'objects', 'robot', 'request', 'task', 'object_task',
                   'perception_error', 'success', 'timeout_s', 'hand', 'sensor_set'}
-_OBJECT_KEYS = {'model', 'pose', 'dynamics'}
+_OBJECT_KEYS = {'model', 'name', 'pose', 'dynamics'}
 _DYNAMICS_KEYS = {'damping', 'friction', 'spring', 'rest', 'mass', 'stop_stiffness'}
 _POSE_KEYS = {'xyz', 'rpy'}
 _ROBOT_KEYS = {'base', 'joints'}
@@ -241,7 +243,9 @@ def _load_objects(check: _Check, data: Any, base: Path) -> tuple[ScenarioObject,
         except FileNotFoundError as err:
             check.fail(f'{where}.model', str(err))
         try:
-            model = load_object_model(path)
+            model = load_object_model(path)       # a .urdf / .xml is converted on load
+            if entry.get('name') is not None:
+                model = _renamed(check, model, entry['name'], f'{where}.name')
             if entry.get('dynamics') is not None:
                 model = _with_dynamics(check, model, path, entry['dynamics'],
                                        f'{where}.dynamics')
@@ -257,13 +261,25 @@ def _load_objects(check: _Check, data: Any, base: Path) -> tuple[ScenarioObject,
     return tuple(out)
 
 
+def _renamed(check: _Check, model: ObjectModel, name: Any, where: str) -> ObjectModel:
+    """The model under the scenario's object name (an imported URDF / MJCF file keeps its
+    robot / model name otherwise)."""
+    name = check.text(name, where)
+    if '/' in name:
+        check.fail(where, f'expected a name without "/", got {name!r}')
+    return ObjectModel(name, model.world_M_base, list(model), model.source, model.description)
+
+
 def _with_dynamics(check: _Check, model: ObjectModel, path: Path, data: Any,
                    where: str) -> ObjectModel:
     """The model with the scenario's per-part dynamics overrides (emulator-only mechanics
     of this situation, e.g. a latched door): {part: {damping, friction, spring, rest,
-    mass, stop_stiffness}}, merged over the model file's values."""
+    mass, stop_stiffness}}, merged over the model file's values (a YAML file's mapping as
+    written; a converted URDF / MJCF model's own mapping)."""
     data = check.mapping(data, set(model.part_names), where)
-    raw = yaml.safe_load(path.read_text())
+    raw = yaml.safe_load(path.read_text()) if path.suffix.lower() in ('.yaml', '.yml') \
+        else model.to_dict()
+    raw['name'] = model.name
     parts = {p.get('name'): p for p in raw.get('parts', []) if isinstance(p, Mapping)}
     for part, values in data.items():
         values = check.mapping(values, _DYNAMICS_KEYS, f'{where}.{part}')
