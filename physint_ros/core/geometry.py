@@ -264,7 +264,8 @@ def joint_axis(model: ObjectModel, name: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def rotational_task_direction(model: ObjectModel, dof_part: str,
-                              grasped_part: str) -> tuple[np.ndarray, Face, float]:
+                              grasped_part: str, face_part: str | None = None
+                              ) -> tuple[np.ndarray, Face, float]:
     """000 §IV-B: a revolute DOF of `dof_part` as a translational direction (in O).
 
     Of the four faces of `dof_part`'s box whose normals are perpendicular to the joint axis,
@@ -272,19 +273,22 @@ def rotational_task_direction(model: ObjectModel, dof_part: str,
     that it is the motion of `grasped_part`'s centre when the joint coordinate increases.
     Returns (direction for q increasing, that face, speed factor |v·n| per unit joint rate,
     m/rad). Raises ValueError when the grasped centre does not move along that normal.
+    `face_part`: take the faces from this part's box instead (a lever rigidly attached to
+    the latch body that carries the joint turns like a handle: its own faces count).
     """
     memo = _cache(model).memo
-    key = ('rotational_task_direction', dof_part, grasped_part)
+    key = ('rotational_task_direction', dof_part, grasped_part, face_part)
     if key not in memo:
-        memo[key] = _rotational_task_direction(model, dof_part, grasped_part)
+        memo[key] = _rotational_task_direction(model, dof_part, grasped_part,
+                                               face_part or dof_part)
     t_plus, face, speed = memo[key]
     return t_plus.copy(), face, speed
 
 
-def _rotational_task_direction(model: ObjectModel, dof_part: str,
-                               grasped_part: str) -> tuple[np.ndarray, Face, float]:
+def _rotational_task_direction(model: ObjectModel, dof_part: str, grasped_part: str,
+                               face_part: str) -> tuple[np.ndarray, Face, float]:
     point, axis = joint_axis(model, dof_part)
-    geo = part_geometry(model, dof_part)
+    geo = part_geometry(model, face_part)
     best = None
     for face in geo.faces:
         if abs(float(face.normal @ axis)) < 1e-6:
@@ -296,7 +300,7 @@ def _rotational_task_direction(model: ObjectModel, dof_part: str,
     along = float(velocity @ best.normal)
     if abs(along) < 1e-9:
         raise ValueError(f'{model.name}/{grasped_part}: its centre does not move along the '
-                         f'normal of face {best.label} of {dof_part!r} when the joint of '
+                         f'normal of face {best.label} of {face_part!r} when the joint of '
                          f'{dof_part!r} turns (it lies on or in line with the axis)')
     return (best.normal if along > 0 else -best.normal), best, abs(along)
 

@@ -153,7 +153,8 @@ def plan(model: ObjectModel, request: TaskRequest, hands_dir: str | os.PathLike 
         raise PlanningError(f'{model.name}: no part {request.part!r} for action '
                             f'{request.action!r} (parts: {", ".join(model.part_names)})')
     hand = load_hand(request.hand, hands_dir)
-    cls = classify(model, request.part, hand.thresholds)
+    cls = _class_for_action(model, request, classify(model, request.part, hand.thresholds),
+                            hand)
     _check_action(model, request, cls, hand, where)
     if request.sense is not None and request.sense_unknown:
         raise PlanningError(f'{where}: sense {request.sense!r} and sense_unknown contradict '
@@ -182,6 +183,30 @@ def plan_alternatives(model: ObjectModel, request: TaskRequest,
         except PlanningError:
             continue                     # this posture does not fit the grasp
     return out
+
+
+def _rigid_turn_dof(model: ObjectModel, name: str, action: str) -> str | None:
+    """The part whose revolute joint a turn of the rigidly attached part `name` moves: the
+    nearest moving joint above it (DESIGN.md, Object tasks), when that joint is revolute;
+    None when the part has a moving joint of its own, or no revolute joint is above it."""
+    part = model.part(name)
+    if action != 'turn' or part.parent is None or (part.joint is not None and
+                                                   part.joint.moves):
+        return None
+    anc = model.jointed_ancestor(part.parent)
+    return anc.name if anc is not None and anc.joint.type == 'revolute' else None
+
+
+def _class_for_action(model: ObjectModel, request: TaskRequest, cls: str,
+                      hand: HandAdaptor) -> str:
+    """The class the part is planned as. A turn on a fixed handle rigidly attached below a
+    revolute joint (a lever fixed to its latch body, as URDF / MJCF files model handles)
+    turns that joint, so the part is planned as what it would be on the joint: a knob when
+    compact, else a door handle (classify.py rule 4); any other case keeps `cls`."""
+    if cls != 'fixed_handle' or _rigid_turn_dof(model, request.part, request.action) is None:
+        return cls
+    return 'knob' if geo.is_compact(model.part(request.part).size, hand.thresholds) \
+        else 'door_handle'
 
 
 def _check_action(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdaptor,
@@ -242,6 +267,7 @@ def _resolve_task(model: ObjectModel, request: TaskRequest, cls: str, grasped: s
         return task
 
     # The DOF joint.
+    through = None
     if action in ('turn', 'move'):
         own = part.joint if part.joint is not None and part.joint.moves else None
         wanted = 'revolute' if action == 'turn' else 'prismatic'
@@ -249,6 +275,9 @@ def _resolve_task(model: ObjectModel, request: TaskRequest, cls: str, grasped: s
             raise PlanningError(f'{where}: needs a {wanted} joint on {grasped!r}, which has a '
                                 f'{own.type} joint')
         dof = grasped if own is not None else None
+        if dof is None and part.declared_class not in ('door_handle', 'knob'):
+            through = _rigid_turn_dof(model, grasped, action)   # see _class_for_action
+            dof = through
         if dof is None and not (cls == 'knob' or request.direction is not None):
             raise PlanningError(f'{where}: {grasped!r} has no {wanted} joint of its own; '
                                 f'give a direction')
@@ -267,7 +296,8 @@ def _resolve_task(model: ObjectModel, request: TaskRequest, cls: str, grasped: s
             t_plus = geo.joint_axis(model, dof)[1]
         else:
             try:
-                t_plus, face, _ = geo.rotational_task_direction(model, dof, grasped)
+                t_plus, face, _ = geo.rotational_task_direction(
+                    model, dof, grasped, face_part=grasped if through is not None else None)
                 face_label = face.label
             except ValueError as err:
                 raise PlanningError(f'{where}: {err}') from None
@@ -275,6 +305,9 @@ def _resolve_task(model: ObjectModel, request: TaskRequest, cls: str, grasped: s
         t_plus = g.support.normal.copy()
 
     task = _Task(np.zeros(3), False, dof=dof, dof_type=dof_type, rotation=rotation)
+    if through is not None:
+        task.notes.append(f'{grasped!r} is rigidly attached: the turn moves the joint of '
+                          f'{through!r}, the nearest moving joint above it')
     if request.direction is not None:
         task.t = _unit(request.direction, where)
         task.sense_known = task.requested = True

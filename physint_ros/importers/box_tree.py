@@ -3,7 +3,9 @@
 Mapping, body by body (parents first, as MuJoCo numbers them):
 
 - A body becomes a part named after the body; its box is its largest geom (by volume;
-  ties: the first in the file). Of a body's geoms only the colliding ones count when it
+  ties: the first in the file), its axes relabelled to lie closest to the parent part's
+  frame (a box has 24 equivalent frames; the planner reads box axes, and a hand-written
+  model aligns a door with its carcass whatever frame the file's body has). Of a body's geoms only the colliding ones count when it
   has any (URDF <collision>, or MJCF geoms with contype/conaffinity), else its visual
   ones: a link with a collision box and the same box as visual must give one part.
 - Every other geom of the body becomes a rigidly attached child part, written as the
@@ -30,6 +32,7 @@ Mapping, body by body (parents first, as MuJoCo numbers them):
 """
 from __future__ import annotations
 
+from dataclasses import replace
 import math
 from typing import Any
 
@@ -39,6 +42,7 @@ import pinocchio as pin
 
 from physint_ros.importers.errors import ModelImportError
 from physint_ros.importers.reader import GeomBox, ReadModel
+from physint_ros.importers.shapes import canonical_box
 
 CONTINUOUS_RANGE = (-math.pi, math.pi)
 _DIGITS = 12          # rounding of the written numbers (m, rad): float noise off, 1e-12
@@ -60,7 +64,8 @@ def box_tree_dict(read: ReadModel, name: str | None = None) -> dict[str, Any]:
     part_of: dict[int, str] = {}
     top = [b for b in range(1, mj.nbody) if mj.body_parentid[b] == 0]
     if by_body.get(0):
-        root_box = _largest(by_body[0])
+        root_box = _aligned(_largest(by_body[0]), pin.SE3.Identity())
+        by_body[0] = [root_box if g is _largest(by_body[0]) else g for g in by_body[0]]
         root = root_box.name or 'base'
         _add_body_parts(parts, mj, 0, root, by_body[0], None, pin.SE3.Identity(), None)
         body_M_part[0], part_of[0] = root_box.body_M_box, root
@@ -77,14 +82,16 @@ def box_tree_dict(read: ReadModel, name: str | None = None) -> dict[str, Any]:
         parent_body = int(mj.body_parentid[b])
         parentBody_M_body = pin.SE3(_rotation(mj.body_quat[b]),
                                     np.array(mj.body_pos[b], dtype=float))
-        box = _largest(geoms)
         if parent_body == 0 and 0 not in part_of:
-            parent, parent_M_part = None, parentBody_M_body * box.body_M_box
+            parent, parentPart_M_body = None, parentBody_M_body
         else:
             parent = part_of[parent_body]
-            parent_M_part = body_M_part[parent_body].actInv(parentBody_M_body * box.body_M_box)
+            parentPart_M_body = body_M_part[parent_body].actInv(parentBody_M_body)
+        box = _aligned(_largest(geoms), parentPart_M_body)
+        geoms = [box if g is _largest(geoms) else g for g in geoms]
         joint, dynamics = _joint(mj, b, box.body_M_box, path)
-        _add_body_parts(parts, mj, b, bname, geoms, parent, parent_M_part, joint, dynamics)
+        _add_body_parts(parts, mj, b, bname, geoms, parent, parentPart_M_body * box.body_M_box,
+                        joint, dynamics)
         body_M_part[b], part_of[b] = box.body_M_box, bname
     model_name = name or read.name or path.stem
     return {'name': model_name, 'pose': {'xyz': [0.0, 0.0, 0.0], 'rpy': [0.0, 0.0, 0.0]},
@@ -110,6 +117,7 @@ def _add_body_parts(parts: list, mj: mujoco.MjModel, body: int, part_name: str,
     for g in geoms:
         if g is box:
             continue
+        g = _aligned(g, box.body_M_box.inverse())
         parts.append({'name': g.name or f'{body_name}_{g.index}', 'parent': part_name,
                       'size': _numbers(g.size),
                       'pose': _pose(box.body_M_box.actInv(g.body_M_box))})
@@ -150,6 +158,13 @@ def _joint(mj: mujoco.MjModel, body: int, body_M_part: pin.SE3, path) -> tuple:
                 'rest': float(mj.qpos_spring[qadr]) - ref}
     dynamics = {k: _number(v) for k, v in dynamics.items() if abs(v) > 10 ** -_DIGITS}
     return joint, dynamics or None
+
+
+def _aligned(box: GeomBox, frame_M_body: pin.SE3) -> GeomBox:
+    """The same box with its axes relabelled to lie closest to `frame` (its parent part's
+    frame): what a hand-written model would write (shapes.canonical_box)."""
+    size, frame_M_box = canonical_box(box.size, frame_M_body * box.body_M_box)
+    return replace(box, size=size, body_M_box=frame_M_body.actInv(frame_M_box))
 
 
 def _largest(geoms: list[GeomBox]) -> GeomBox:

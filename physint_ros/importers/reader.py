@@ -38,7 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from physint_ros.importers.errors import ModelImportError
-from physint_ros.importers.shapes import (canonical_box, mesh_vertices, Obb, oriented_vertices, points_obb,
+from physint_ros.importers.shapes import (mesh_vertices, Obb, oriented_vertices, points_obb,
                                           primitive_obb, ShapeError)
 
 UNSUPPORTED_URDF_JOINTS = ('planar', 'floating')
@@ -86,6 +86,7 @@ def read_model(path: Path) -> ReadModel:
         except (ValueError, RuntimeError) as err:
             raise ModelImportError(f'{path}: MuJoCo cannot parse the MJCF file: {err}') from None
     name = '' if spec.modelname in ('', 'MuJoCo Model') else spec.modelname
+    _check_tree(spec, path)
     spec.compiler.fusestatic = False
     spec.compiler.discardvisual = False
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_TRUE
@@ -125,6 +126,23 @@ def _urdf_spec(path: Path) -> mujoco.MjSpec:
         return mujoco.MjSpec.from_string(ET.tostring(root, encoding='unicode'))
     except (ValueError, RuntimeError) as err:
         raise ModelImportError(f'{path}: MuJoCo cannot parse the URDF file: {err}') from None
+
+
+def _check_tree(spec: mujoco.MjSpec, path: Path) -> None:
+    """What has no box-tree equivalent, named before MuJoCo's compiler reports it less
+    clearly (a free joint below the top level, a massless moving body): ball and free
+    joints, and bodies without geometry (box_tree.py checks the rest)."""
+    for i, joint in enumerate(spec.joints):
+        kind = mujoco.mjtJoint(joint.type).name.removeprefix('mjJNT_').lower()
+        if kind in ('ball', 'free'):
+            raise ModelImportError(
+                f'{path}: body {joint.parent.name!r}: joint {joint.name or f"#{i}"!r}: type '
+                f'{kind!r} is not supported (the box-tree model has revolute, continuous, '
+                f'prismatic and fixed joints)')
+    for body in list(spec.bodies)[1:]:                 # the first is the worldbody
+        if not any(_kind(g.type) != 'plane' for g in body.geoms):
+            raise ModelImportError(f'{path}: body {body.name!r} has no geometry (the '
+                                   f'box-tree model needs a box for every part)')
 
 
 @dataclass
@@ -209,7 +227,6 @@ def _geom_boxes(mj: mujoco.MjModel, pending: list[_Pending], path: Path) -> list
         except ShapeError as err:
             raise ModelImportError(f'{path}: body {p.body!r}: geom '
                                    f'{p.name or p.index!r}: {err}') from None
-        size, body_M_box = canonical_box(obb.size, body_M_geom * obb.geom_M_box)
-        out.append(GeomBox(p.name, int(mj.geom_bodyid[gid]), p.index, p.collision, size,
-                           body_M_box))
+        out.append(GeomBox(p.name, int(mj.geom_bodyid[gid]), p.index, p.collision, obb.size,
+                           body_M_geom * obb.geom_M_box))
     return out
