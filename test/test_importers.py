@@ -67,12 +67,14 @@ def _urdf_cabinet(extra_links: str = '') -> str:
 <robot name="cabinet">
   <material name="oak"><texture filename="textures/missing_oak.png"/></material>
   <link name="carcass">
-    <visual><origin xyz="0 0 0.45" rpy="0 0 {YAW!r}"/><geometry><box size="0.6 0.45 0.9"/></geometry>
-      <material name="oak"/></visual>
-    <collision><origin xyz="0 0 0.45" rpy="0 0 {YAW!r}"/><geometry><box size="0.6 0.45 0.9"/></geometry></collision>
+    <visual><origin xyz="0 0 0.45" rpy="0 0 {YAW!r}"/>
+      <geometry><box size="0.6 0.45 0.9"/></geometry><material name="oak"/></visual>
+    <collision><origin xyz="0 0 0.45" rpy="0 0 {YAW!r}"/>
+      <geometry><box size="0.6 0.45 0.9"/></geometry></collision>
   </link>
   <link name="door">
-    <collision><origin xyz="0.14 0 0"/><geometry><box size="0.28 0.02 0.4"/></geometry></collision>
+    <collision><origin xyz="0.14 0 0"/>
+      <geometry><box size="0.28 0.02 0.4"/></geometry></collision>
   </link>
   <link name="handle">
     <visual><geometry><box size="0.02 0.02 0.14"/></geometry></visual>
@@ -81,16 +83,19 @@ def _urdf_cabinet(extra_links: str = '') -> str:
     <collision><geometry><box size="0.56 0.02 0.2"/></geometry></collision>
   </link>
   <link name="pull">
-    <collision><origin rpy="0 {math.pi / 2!r} 0"/><geometry><cylinder radius="0.0075" length="0.14"/></geometry></collision>
+    <collision><origin rpy="0 {math.pi / 2!r} 0"/>
+      <geometry><cylinder radius="0.0075" length="0.14"/></geometry></collision>
   </link>
   <joint name="hinge" type="revolute"><parent link="carcass"/><child link="door"/>
     <origin xyz="{_v(hinge.translation)}" rpy="0 0 {YAW!r}"/><axis xyz="0 0 -1"/>
-    <limit lower="0" upper="1.5" effort="10" velocity="1"/><dynamics damping="1.5" friction="0.3"/></joint>
+    <limit lower="0" upper="1.5" effort="10" velocity="1"/>
+    <dynamics damping="1.5" friction="0.3"/></joint>
   <joint name="handle_fixed" type="fixed"><parent link="door"/><child link="handle"/>
     <origin xyz="0.24 -0.05 0"/></joint>
   <joint name="slide" type="prismatic"><parent link="carcass"/><child link="drawer"/>
     <origin xyz="{_v(drawer.translation)}" rpy="0 0 {YAW!r}"/><axis xyz="0 -1 0"/>
-    <limit lower="0" upper="0.35" effort="10" velocity="1"/><dynamics damping="4" friction="1.5"/></joint>
+    <limit lower="0" upper="0.35" effort="10" velocity="1"/>
+    <dynamics damping="4" friction="1.5"/></joint>
   <joint name="pull_fixed" type="fixed"><parent link="drawer"/><child link="pull"/>
     <origin xyz="0 -0.0525 0"/></joint>
   {extra_links}
@@ -126,7 +131,8 @@ def _mjcf_cabinet(degrees: bool = True, door_extra: str = '', assets: str = '') 
         <joint name="slide" type="slide" axis="0 -1 0" range="0 0.35" damping="4"
                frictionloss="1.5"/>
         <geom type="box" size="0.28 0.01 0.1"/>
-        <geom name="pull" type="capsule" size="0.0075" fromto="-0.0625 -0.0525 0 0.0625 -0.0525 0"/>
+        <geom name="pull" type="capsule" size="0.0075"
+              fromto="-0.0625 -0.0525 0 0.0625 -0.0525 0"/>
       </body>
     </body>
   </worldbody>

@@ -5,9 +5,10 @@ Mapping, body by body (parents first, as MuJoCo numbers them):
 - A body becomes a part named after the body; its box is its largest geom (by volume;
   ties: the first in the file), its axes relabelled to lie closest to the parent part's
   frame (a box has 24 equivalent frames; the planner reads box axes, and a hand-written
-  model aligns a door with its carcass whatever frame the file's body has). Of a body's geoms only the colliding ones count when it
-  has any (URDF <collision>, or MJCF geoms with contype/conaffinity), else its visual
-  ones: a link with a collision box and the same box as visual must give one part.
+  model aligns a door with its carcass whatever frame the file's body has). Of a body's
+  geoms only the colliding ones count when it has any (URDF <collision>, or MJCF geoms
+  with contype/conaffinity), else its visual ones: a link with a collision box and the
+  same box as visual must give one part.
 - Every other geom of the body becomes a rigidly attached child part, written as the
   hand-written models write a rigid child (chest_of_drawers.yaml's handles): a part with
   a parent and no `joint`. It is named after the geom, or `<body>_<n>` when unnamed (n:
