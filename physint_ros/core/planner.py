@@ -5,10 +5,14 @@
 {T, v*, f*, Sf} of eq. 3, with limits and a pre-grasp. Every frame is in the object frame O
 (the root part, joints at zero) except EMH (flange frame). Steps:
 
-1. Class of the part (declared, else classify.py) and its allowed actions (Table 1).
+1. Class of the part (declared, else classify.py) and its allowed actions (Table 1). A
+   turn on a fixed handle rigidly attached below a revolute joint (a lever fixed to its
+   latch body) plans it as a door handle (a knob when compact) on that joint (DESIGN.md:
+   an action on a rigidly attached part moves the nearest moving joint above it).
 2. Task direction t in O, in DESIGN.md's order: the request's `direction` (sense known);
    its `sense` ('+'/'-' of the coordinate of the DOF joint: the part's own for turn, move
-   and button push, the nearest jointed ancestor for handle push); the joint itself (sense
+   and button push, the latch's for a rigid lever's turn, the nearest jointed ancestor
+   for handle push); the joint itself (sense
    known when joint zero sits at one end of its range). `sense_unknown` keeps the axis
    only. A revolute DOF becomes a translational t by 000 §IV-B (geometry.py). Fallbacks:
    a button is pressed into its parent face; a door handle push without any jointed
