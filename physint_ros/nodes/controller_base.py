@@ -17,7 +17,15 @@ ControllerNode holds that part. A node built on it:
    timer);
 3. implements `_load_plan` (build the core objects, raise ValueError on a bad plan),
    `_adopt_plan` (switch to them) and `_step` (one control step: messages to the core's
-   inputs, its outputs to messages).
+   inputs, its outputs to messages), and `_phase` and `_node_diagnostics` for
+   `/diagnostics`.
+
+Diagnostics (physint_ros.viz.diagnostics) on `/diagnostics` (diagnostic_msgs/
+DiagnosticArray) at `diagnostics_rate_hz`: `<node>: control` (achieved control rate
+against rate_hz while a plan runs), `<node>: inputs` (age of the newest ee pose and wrench;
+stale while a plan runs: WARN), `<node>: dropped messages` (malformed or rejected
+messages by topic, counted where they are logged; new ones: WARN), `<node>: phase` (failed,
+e.g. a safety stop: ERROR) and what the node adds (the grasp-link quality).
 """
 from __future__ import annotations
 
@@ -37,6 +45,8 @@ from physint_ros.nodes.common import (check_startup_parameters, declare,
                                       QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATUS,
                                       robot_pose, stamp_s, string_msg, topic,
                                       validate_parameters, Validator)
+from physint_ros.nodes.viz import diagnostic_array_msg, diagnostics_publisher
+from physint_ros.viz import diagnostics as diag
 
 ZERO6 = np.zeros(6)
 
@@ -82,6 +92,8 @@ class ControllerNode(Node):
                      'same as the planner\'s', read_only=True)
         self.declare('robot_base', [0.0, 0.0, 0.5, 0.0, 0.0, 0.0], robot_base_description,
                      rule=robot_pose)
+        self.declare('diagnostics_rate_hz', 1.0, '/diagnostics publish rate (Hz)',
+                     rule=positive, minimum=0.01, maximum=100.0, read_only=True)
         self._hands_dir = self.get_parameter('hands_dir').value or None   # read-only
 
         # state of the common streams (converted values, receipt times on the node clock)
@@ -89,6 +101,12 @@ class ControllerNode(Node):
         self._wrench = Latest()
         self._plan: PhysicalInteractionTask | None = None
         self._status_rate = Throttle('')
+        # diagnostics: control steps, input arrivals, dropped (malformed) messages
+        t0 = now_s(self)
+        self._steps = diag.RateMeter(t0)
+        self._ee_rate = diag.RateMeter(t0)
+        self._wrench_rate = diag.RateMeter(t0)
+        self._drops = diag.DropCounter()
 
     # --- parameters ------------------------------------------------------------------------
     def declare(self, name: str, default: Any, description: str, *,
@@ -149,12 +167,15 @@ class ControllerNode(Node):
         self.create_subscription(String, topic('plan'), self._on_plan, QOS_LATCHED)
         self.create_subscription(PoseStamped, topic('ee_pose'), self._on_ee_pose, QOS_SENSOR)
         self._timer = self.create_timer(1.0 / self._p['rate_hz'], self._on_timer)
+        self._diagnostics_pub = diagnostics_publisher(self)
+        self.create_timer(1.0 / self.get_parameter('diagnostics_rate_hz').value,
+                          self._publish_diagnostics)
 
     # --- subscriptions -----------------------------------------------------------------------
     def _on_plan(self, msg: String) -> None:
         """A new plan (a repeat of the current one is ignored): the node's core objects for
         it, or a `failed` status when it cannot be executed."""
-        plan = decode_or_log(self, PhysicalInteractionTask, msg, 'plan')
+        plan = self._decode(PhysicalInteractionTask, msg, 'plan')
         if plan is None or (self._plan is not None and plan.to_json() == self._plan.to_json()):
             return
         try:
@@ -178,14 +199,27 @@ class ControllerNode(Node):
         self._publish_status(status, status.stamp)
 
     def _on_ee_pose(self, msg: PoseStamped) -> None:
+        self._ee_rate.tick()
         try:
             self._ee.set(se3_from_pose_msg(msg.pose), now_s(self), stamp_s(msg))
         except ValueError as err:
-            self.get_logger().error(f'ignoring ee_pose: {err}', throttle_duration_sec=1.0)
+            self._drop('ee_pose', err)
+
+    def _drop(self, what: str, err: Exception) -> None:
+        """Log a malformed or rejected message (throttled) and count it for diagnostics."""
+        self._drops.drop(what)
+        self.get_logger().error(f'ignoring {what}: {err}', throttle_duration_sec=1.0)
+
+    def _decode(self, cls, msg: String, what: str):
+        """decode_or_log, counting a malformed record as dropped."""
+        record = decode_or_log(self, cls, msg, what)
+        if record is None:
+            self._drops.drop(what)
+        return record
 
     def _status_of_plan(self, msg: String, what: str) -> TaskStatus | None:
         """The other controller's TaskStatus when it is about the current plan."""
-        status = decode_or_log(self, TaskStatus, msg, what)
+        status = self._decode(TaskStatus, msg, what)
         if status is not None and self._plan is not None and \
                 status.request_id == self._plan.request_id:
             return status
@@ -195,7 +229,43 @@ class ControllerNode(Node):
     def _on_timer(self) -> None:
         if self._plan is None:
             return
+        self._steps.tick()
         self._step(now_s(self))
+
+    # --- diagnostics -------------------------------------------------------------------------
+    def _phase(self) -> tuple[str, str]:
+        """The node's phase and its reason ('idle', '' without a plan)."""
+        raise NotImplementedError
+
+    def _node_diagnostics(self, t: float) -> list[diag.Status]:
+        """The statuses the node adds to the common ones."""
+        return []
+
+    def diagnostics(self, t: float) -> list[diag.Status]:
+        """The node's statuses now (node time `t`, s); rates since the previous call."""
+        name = self.get_name()
+        phase, reason = self._phase()
+        running = self._plan is not None and phase not in ('idle', 'done', 'failed')
+        p = self._p
+        statuses = [
+            diag.rate_status(f'{name}: control', 'control rate', self._steps.rate(t),
+                             p['rate_hz'], active=self._plan is not None,
+                             ee_pose_hz=self._ee_rate.rate(t),
+                             wrench_hz=self._wrench_rate.rate(t)),
+            diag.inputs_status(f'{name}: inputs',
+                               {'ee_pose': t - self._ee.received,
+                                'wrench': t - self._wrench.received},
+                               {'ee_pose': p['pose_timeout_s'],
+                                'wrench': p['wrench_timeout_s']}, active=running),
+            diag.drops_status(f'{name}: dropped messages', self._drops),
+            diag.phase_status(f'{name}: phase', phase, reason,
+                              self._plan.request_id if self._plan is not None else ''),
+        ]
+        return statuses + self._node_diagnostics(t)
+
+    def _publish_diagnostics(self) -> None:
+        self._diagnostics_pub.publish(diagnostic_array_msg(
+            self.diagnostics(now_s(self)), self.get_clock().now().to_msg()))
 
     def _step(self, t: float) -> None:
         """One control step at node time `t` (a plan is latched)."""

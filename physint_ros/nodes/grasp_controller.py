@@ -43,6 +43,7 @@ from physint_ros.nodes.common import (joint_positions, joint_state_msg, Latest, 
                                       QOS_STATUS, robot_base_se3, run_node, stamp_s,
                                       string_msg, tactile_from_image, topic)
 from physint_ros.nodes.controller_base import ControllerNode, Throttle
+from physint_ros.viz import diagnostics as diag
 
 NODE_NAME = 'grasp_controller'
 
@@ -100,6 +101,7 @@ class GraspControllerNode(ControllerNode):
         self._targets_rate = Throttle({})
         self._estimate_rate = Throttle(False)    # keyed by the estimate's `engaged`
         self._task_fingers: dict[str, float] | None = None   # the transport's release
+        self._link_state = None                  # the estimator's last GraspLinkState
 
         self._start_control()   # grasp/twist, arm/posture_reference, grasp/status, plan,
         #                         ee_pose, the timer
@@ -172,13 +174,14 @@ class GraspControllerNode(ControllerNode):
 
     # --- subscriptions: convert and keep ----------------------------------------------------
     def _on_wrench(self, msg: WrenchStamped) -> None:
+        self._wrench_rate.tick()
         world_M_ee = self._ee.value
         if world_M_ee is None:
             return
         try:
             raw = wrench_from_msg(msg.wrench)
         except ValueError as err:
-            self.get_logger().error(f'ignoring ft/wrench: {err}', throttle_duration_sec=1.0)
+            self._drop('ft/wrench', err)
             return
         stamp = stamp_s(msg)
         world_R_sensor = (world_M_ee * self._ee_M_sensor).rotation
@@ -194,21 +197,19 @@ class GraspControllerNode(ControllerNode):
         try:
             self._joints.update(joint_positions(msg))
         except ValueError as err:
-            self.get_logger().error(f'ignoring hand/joint_states: {err}',
-                                    throttle_duration_sec=1.0)
+            self._drop('hand/joint_states', err)
 
     def _on_tactile(self, finger: str, msg: Image) -> None:
         try:
             self._tactile[finger].set(tactile_from_image(msg), now_s(self), stamp_s(msg))
         except ValueError as err:
-            self.get_logger().error(f'ignoring tactile/{finger}: {err}',
-                                    throttle_duration_sec=1.0)
+            self._drop(f'tactile/{finger}', err)
 
     def _on_object_pose(self, msg: PoseStamped) -> None:
         try:
             self._object.set(se3_from_pose_msg(msg.pose), now_s(self), stamp_s(msg))
         except ValueError as err:
-            self.get_logger().error(f'ignoring object pose: {err}', throttle_duration_sec=1.0)
+            self._drop(f'objects/{self._plan.object}/pose', err)
 
     def _on_task_status(self, msg: String) -> None:
         status = self._status_of_plan(msg, 'task/status')
@@ -221,8 +222,7 @@ class GraspControllerNode(ControllerNode):
         try:
             self._task_fingers = joint_positions(msg)
         except ValueError as err:
-            self.get_logger().error(f'ignoring task/hand_targets: {err}',
-                                    throttle_duration_sec=1.0)
+            self._drop('task/hand_targets', err)
 
     # --- the control step --------------------------------------------------------------------
     def _step(self, t: float) -> None:
@@ -247,6 +247,7 @@ class GraspControllerNode(ControllerNode):
             world_M_ee, wrench, tactile, joints,
             hMg_model=self._grasp.model_hMg(world_M_ee, world_M_object),
             grasp_phase=self._grasp_phase), t)
+        self._link_state = state
         out = self._grasp.step(GraspInputs(world_M_ee, world_M_object, joints, tactile, wrench,
                                            state if state.engaged else None, task_phase), t)
         self._grasp_phase = out.phase
@@ -258,6 +259,20 @@ class GraspControllerNode(ControllerNode):
         self._publish_targets(self._task_fingers or out.finger_targets, t)
         self._publish_status(TaskStatus(phase=out.phase, reason=out.reason,
                                         request_id=self._plan.request_id, stamp=t), t)
+
+    # --- diagnostics -------------------------------------------------------------------------
+    def _phase(self) -> tuple[str, str]:
+        if self._plan is None:
+            return 'idle', ''
+        return self._grasp_phase, self._grasp.reason if self._grasp is not None else ''
+
+    def _node_diagnostics(self, t: float):
+        state = self._link_state
+        return [diag.grasp_link_status(
+            f'{NODE_NAME}: grasp link', state.quality if state is not None else None,
+            bool(state is not None and state.engaged),
+            list(state.sources) if state is not None else None,
+            state.contact if state is not None else '')]
 
     def _publish_targets(self, targets: dict[str, float], t: float) -> None:
         if not targets:

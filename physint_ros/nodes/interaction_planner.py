@@ -21,6 +21,12 @@ Every other plan passes the whole-task check (core.feasibility) on the believed 
 the arm at `robot_base` starting from `robot_joints`: the plan that goes out carries the
 approved reach path; an infeasible one is a failed status whose reason names what is out
 of reach (parameter `check_feasibility` false skips the check).
+
+Markers (physint_ros.viz.markers) on `physint/markers` (visualization_msgs/MarkerArray,
+latched, frame `world`): the part boxes of every model at its believed pose (the models
+of `objects/models` are placed there; the plan's part in orange) and the triads of the
+last plan's grasp, task, hand and pre-grasp frames with its task direction; sent when the
+models or the plan change and again at `markers_rate_hz` (0: only on change).
 """
 from __future__ import annotations
 
@@ -46,6 +52,8 @@ from physint_ros.nodes.common import (arm_joints, check_startup_parameters, decl
                                       QOS_STATE, QOS_STATUS, robot_base_se3, robot_pose,
                                       run_node,
                                       string_msg, topic, validate_parameters)
+from physint_ros.nodes.viz import marker_array_msg, marker_publisher
+from physint_ros.viz import markers
 
 NODE_NAME = 'interaction_planner'
 MAX_PENDING = 8
@@ -76,7 +84,10 @@ class InteractionPlanner(Node):
                 'check IK, joint margins and arm clearance over the whole task before a '
                 'plan goes out')
         declare(self, 'selection_seed', 0, 'seed of the grasp selection (IK seeds, RRT)')
+        declare(self, 'markers_rate_hz', 1.0, 'republish rate of physint/markers (Hz); 0: '
+                'only when the models or the plan change', minimum=0.0, read_only=True)
         self._rules = {'planner': one_of(*PLANNERS), 'force_cap_N': positive,
+                       'markers_rate_hz': non_negative,
                        'linear_speed': positive, 'angular_speed': positive,
                        'pregrasp_offset_m': non_negative, 'robot_base': robot_pose,
                        'robot_joints': arm_joints}
@@ -90,7 +101,12 @@ class InteractionPlanner(Node):
         self._selector = None             # GraspSelector, built on the first pick_place
         self._checker = None              # FeasibilityChecker, built on the first plan
         self._pending: list[TaskRequest] = []
+        self._plan: PhysicalInteractionTask | None = None     # the last published plan
         self._plan_pub = self.create_publisher(String, topic('plan'), QOS_LATCHED)
+        self._markers_pub = marker_publisher(self)
+        rate = self.get_parameter('markers_rate_hz').value
+        if rate > 0:
+            self.create_timer(1.0 / rate, self._publish_markers)
         self._status_pub = self.create_publisher(String, topic('planner/status'), QOS_STATUS)
         self.create_subscription(String, topic('objects/models'), self._on_models,
                                  QOS_LATCHED)
@@ -124,6 +140,7 @@ class InteractionPlanner(Node):
                     PoseStamped, topic(f'objects/{name}/pose'),
                     lambda msg, name=name: self._on_pose(name, msg), QOS_STATE)
         self.get_logger().info(f'object models: {", ".join(models)}')
+        self._publish_markers()
         pending, self._pending = self._pending, []
         for request in pending:
             self._serve(request)
@@ -170,6 +187,8 @@ class InteractionPlanner(Node):
     def _publish(self, task: PhysicalInteractionTask, what: str, start: float) -> None:
         elapsed_ms = (time.perf_counter() - start) * 1e3
         self._plan_pub.publish(string_msg(task))
+        self._plan = task
+        self._publish_markers()
         reason = f'{what} in {elapsed_ms:.2f} ms'
         self._status_pub.publish(string_msg(TaskStatus(
             phase='done', reason=reason, request_id=task.request_id, stamp=now_s(self))))
@@ -226,6 +245,8 @@ class InteractionPlanner(Node):
             return
         elapsed_ms = (time.perf_counter() - start) * 1e3
         self._plan_pub.publish(string_msg(task))
+        self._plan = task
+        self._publish_markers()
         counts = ', '.join(f'{k} {v}' for k, v in result.breakdown().items() if v)
         reason = (f'planned {task.object} pick_place: grasp {result.grasp.label} '
                   f'({task.hand_posture}), {len(task.joint_path)} waypoints, candidates '
@@ -234,12 +255,22 @@ class InteractionPlanner(Node):
             phase='done', reason=reason, request_id=request.request_id, stamp=now_s(self))))
         self.get_logger().info(f'{request.request_id or "request"}: {reason}')
 
+    def _publish_markers(self) -> None:
+        """The boxes of every model and the last plan's frames (module docstring)."""
+        if not self._models:
+            return
+        plan = self._plan
+        specs = markers.box_markers(self._models.values(),
+                                    (plan.object, plan.part) if plan is not None else None)
+        model = self._models.get(plan.object) if plan is not None else None
+        specs += markers.plan_markers(plan, model.world_M_object()) if model is not None \
+            else markers.clear_plan_markers()
+        self._markers_pub.publish(marker_array_msg(specs, self.get_clock().now().to_msg()))
+
     def _fail(self, request_id: str, reason: str) -> None:
         self.get_logger().error(f'{request_id or "request"} failed: {reason}')
         self._status_pub.publish(string_msg(TaskStatus(
             phase='failed', reason=reason, request_id=request_id, stamp=now_s(self))))
-
-
 
 
 def main(args=None):

@@ -21,6 +21,13 @@ Publishes (sensor data QoS unless noted):
   physint/sim/objects/<name>/pose  geometry_msgs/PoseStamped ground-truth world_M_O
   physint/emulator/status    std_msgs/String JSON (reliable): stopped, reason, rtf, ...
   /clock                     rosgraph_msgs/Clock, when sim_time is true
+  /diagnostics               diagnostic_msgs/DiagnosticArray at diagnostics_rate_hz (wall):
+      `mujoco_emulator: rates` (achieved control steps and stream publishes per wall
+      second against the configured rates x real_time_factor; below 80 %: WARN),
+      `mujoco_emulator: watchdog <channel>` per twist channel (idle / active / stale:
+      commanded before but silent longer than its watchdog, contributes zero: WARN),
+      `mujoco_emulator: safety` (a safety stop: ERROR), `mujoco_emulator: dropped
+      messages` (rejected commands by topic; new ones since the last report: WARN)
 Service: physint/emulator/reset_safety (std_srvs/Trigger) releases a safety stop.
 
 Stamps are simulation time when `sim_time` is true (and /clock is published), else the
@@ -56,6 +63,8 @@ from physint_ros.sim.emulator import (CHANNELS, CommandError, Commands, ConfigEr
                                       TwistCommand)
 from physint_ros.sim.scene import build_scene, FINGERS, HAND_JOINTS, SceneError
 from physint_ros.sim.emulator_params import emulator_config
+from physint_ros.nodes.viz import diagnostic_array_msg, diagnostics_publisher
+from physint_ros.viz import diagnostics as diag
 
 NODE_NAME = 'mujoco_emulator'
 STREAMS = ('joint_states', 'ee_pose', 'wrench', 'tactile', 'object_joints', 'clock', 'status')
@@ -172,6 +181,9 @@ class MujocoEmulatorNode(Node):
                                         read_only=True)
         p['seed'] = declare(self, 'seed', 0, 'seed of the sensor-noise Generator',
                             read_only=True, minimum=0)
+        p['diagnostics_rate_hz'] = declare(self, 'diagnostics_rate_hz', 1.0, '/diagnostics '
+                                           'publish rate (Hz, wall clock)', read_only=True,
+                                           minimum=0.01, maximum=100.0)
         p['sim_time'] = declare(self, 'sim_time', False, 'publish /clock and stamp messages '
                                 'with simulation time (other nodes: use_sim_time)',
                                 read_only=True)
@@ -181,7 +193,7 @@ class MujocoEmulatorNode(Node):
                                                 'ft_force_noise', 'ft_torque_noise',
                                                 'tactile_noise')})
         rules.update({'timestep': positive, 'control_period': positive,
-                      'finger_speed': positive})
+                      'finger_speed': positive, 'diagnostics_rate_hz': positive})
         check_startup_parameters(self, rules)
         self.add_on_set_parameters_callback(lambda ps: validate_parameters(rules, ps))
         self._p = p
@@ -245,6 +257,16 @@ class MujocoEmulatorNode(Node):
         self._stats = {'steps': 0, 'wall0': time.perf_counter(), 'sim0': self.emulator.t,
                        'rtf': 0.0, 'lag': 0.0, 'step_s': 0.0, 'publish_s': 0.0, 'dropped': 0}
         self._was_stopped = False
+        # diagnostics: per-channel last command (simulation time) and count, rejected
+        # commands, rate meters on the wall clock
+        self._last_twist: dict[str, float | None] = {c: None for c in CHANNELS}
+        self._twists_received = {c: 0 for c in CHANNELS}
+        self._drops = diag.DropCounter()
+        wall0 = time.perf_counter()
+        self._step_rate = diag.RateMeter(wall0)
+        self._stream_rate = {k: diag.RateMeter(wall0) for k in STREAMS}
+        self._diagnostics_pub = diagnostics_publisher(self)
+        self.create_timer(1.0 / p['diagnostics_rate_hz'], self._publish_diagnostics)
         self._thread = threading.Thread(target=self._run, name='emulator-step', daemon=True)
         self._thread.start()
         objs = ', '.join(self._object_names) or 'no objects'
@@ -287,21 +309,26 @@ class MujocoEmulatorNode(Node):
         if frame not in TWIST_FRAMES:
             self.get_logger().warning(f'{channel}/twist: frame_id {frame!r} rejected (expected '
                                       f'"ee" or "base")', throttle_duration_sec=1.0)
+            self._drops.drop(f'{channel}/twist')
             return
         try:
             cmd = TwistCommand(twist_from_msg(msg.twist), frame, self.emulator.t)
         except (ValueError, CommandError) as err:
             self.get_logger().warning(f'{channel}/twist dropped: {err}',
                                       throttle_duration_sec=1.0)
+            self._drops.drop(f'{channel}/twist')
             return
         with self._lock:
             self._pending.twists[channel] = cmd
+            self._last_twist[channel] = cmd.t
+            self._twists_received[channel] += 1
 
     def _on_hand(self, msg: JointState) -> None:
         names, positions = list(msg.name), list(msg.position)
         if len(names) != len(positions) or not names:
             self.get_logger().warning(f'hand/command dropped: {len(names)} names for '
                                       f'{len(positions)} positions', throttle_duration_sec=1.0)
+            self._drops.drop('hand/command')
             return
         unknown = [n for n in names if n not in HAND_JOINTS]
         bad = [n for n, v in zip(names, positions) if not math.isfinite(v)]
@@ -311,6 +338,7 @@ class MujocoEmulatorNode(Node):
                                              f'{", ".join(HAND_JOINTS)})' if unknown else
                                              f'non-finite targets for {bad}'),
                 throttle_duration_sec=1.0)
+            self._drops.drop('hand/command')
             return
         with self._lock:
             self._pending.hand.update({n: float(v) for n, v in zip(names, positions)})
@@ -322,6 +350,7 @@ class MujocoEmulatorNode(Node):
             self.get_logger().warning(f'arm/posture_reference dropped: expected finite '
                                       f'positions for {", ".join(ARM_JOINTS)}, got '
                                       f'{list(msg.name)}', throttle_duration_sec=1.0)
+            self._drops.drop('arm/posture_reference')
             return
         with self._lock:
             self._pending.posture = [q[n] for n in ARM_JOINTS]
@@ -353,6 +382,7 @@ class MujocoEmulatorNode(Node):
             except CommandError as err:
                 self.get_logger().warning(f'commands dropped: {err}', throttle_duration_sec=1.0)
                 self._stats['dropped'] += 1
+                self._drops.drop('commands (step)')
                 sensors = emu.step()
             self._stats['step_s'] += time.perf_counter() - t0
             self._stats['steps'] += 1
@@ -382,6 +412,7 @@ class MujocoEmulatorNode(Node):
         if not due:
             return
         for k in due:
+            self._stream_rate[k].tick()
             nxt = self._due[k] + self._period[k]
             self._due[k] = nxt if nxt > t else t + self._period[k]
         stamp = self._stamp(t)
@@ -430,6 +461,34 @@ class MujocoEmulatorNode(Node):
                   'lag_s': round(st['lag'], 4), 'dropped_commands': st['dropped'],
                   'objects': self._object_names}
         self._pub['status'].publish(String(data=json.dumps(status)))
+
+    # --- diagnostics (executor thread) ---------------------------------------------------------
+    def diagnostics(self) -> list[diag.Status]:
+        """The emulator's statuses now (module docstring); rates since the previous call."""
+        emu, p = self.emulator, self._p
+        wall = time.perf_counter()
+        self._step_rate.count = self._stats['steps']
+        target = self._rtf / emu.control_period if self._rtf > 0 else 0.0
+        streams = {f'{k}_hz': self._stream_rate[k].rate(wall) for k in STREAMS
+                   if k != 'clock' or self._sim_time}
+        rates = diag.rate_status(f'{NODE_NAME}: rates', 'control rate',
+                                 self._step_rate.rate(wall), target, active=target > 0,
+                                 real_time_factor=self._rtf, **streams)
+        now = emu.t
+        with self._lock:
+            last = dict(self._last_twist)
+            received = dict(self._twists_received)
+        statuses = [rates]
+        statuses += [diag.watchdog_status(f'{NODE_NAME}: watchdog {c}', c, last[c], now,
+                                          p[f'watchdog_{c}'], received[c]) for c in CHANNELS]
+        statuses.append(diag.safety_status(f'{NODE_NAME}: safety', emu.stopped,
+                                           emu.stop_reason))
+        statuses.append(diag.drops_status(f'{NODE_NAME}: dropped messages', self._drops))
+        return statuses
+
+    def _publish_diagnostics(self) -> None:
+        self._diagnostics_pub.publish(diagnostic_array_msg(
+            self.diagnostics(), self.get_clock().now().to_msg()))
 
     def destroy_node(self):
         self._stop.set()

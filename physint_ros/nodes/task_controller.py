@@ -13,6 +13,14 @@ from `robot_base`); while it releases and after, its finger targets go out on
 `physint/task/hand_targets` (JointState), which the grasp controller then sends to the
 hand instead of its own.
 
+Markers on `physint/markers` (visualization_msgs/MarkerArray, frame `world`, at
+`markers_rate_hz` while a plan is latched): the hand frame now (`live/hand`: world_M_ee ·
+EMH) and, for a plan with a translational task direction, the force the hand exerts along
+it at the task frame's origin (`live/force` 0: length force · `force_marker_scale`,
+coloured against the cap; 1: the force cap on the same scale). The task frame is the live
+world_M_ee · EMH · HMG · GMT, through the grasp-link estimate while interacting (HMG*
+otherwise). Diagnostics: controller_base, plus the grasp link the task runs on.
+
 A stale ee pose or grasp status gives a zero twist without stepping the core; a stale
 wrench or grasp link reaches the core as None (it holds still, and its own timeouts
 decide a failure). The twist's header stamp is the stamp of the wrench sample the step
@@ -31,10 +39,13 @@ from physint_ros.core.control.transport import TransportController
 from physint_ros.core.estimation.grasp_link import GraspLinkState
 from physint_ros.core import pipeline
 from physint_ros.core.hands import load_hand
-from physint_ros.nodes.common import (decode_or_log, joint_state_msg, Latest, now_s, positive,
+from physint_ros.nodes.common import (joint_state_msg, Latest, now_s, positive,
                                       QOS_COMMAND, QOS_SENSOR, QOS_STATUS, robot_base_se3,
                                       run_node, stamp_s, string_msg, topic)
 from physint_ros.nodes.controller_base import ControllerNode, Throttle
+from physint_ros.nodes.viz import marker_array_msg, marker_publisher
+from physint_ros.viz import diagnostics as diag
+from physint_ros.viz import markers
 
 NODE_NAME = 'task_controller'
 
@@ -59,6 +70,11 @@ class TaskControllerNode(ControllerNode):
                      'stale (s)', rule=positive, minimum=0.0)
         self.declare('grasp_status_timeout_s', 1.0, 'a grasp/status older than this is '
                      'stale: hold still (s)', rule=positive, minimum=0.0)
+        self.declare('markers_rate_hz', 10.0, 'physint/markers rate of the live hand frame '
+                     'and force arrows (Hz)', rule=positive, minimum=0.1, maximum=100.0,
+                     read_only=True)
+        self.declare('force_marker_scale', markers.FORCE_SCALE, 'force arrow length per '
+                     'newton (m/N)', rule=positive, minimum=0.0)
         self.declare_core_group('task')
         self.declare_core_group('transport')
         self._check_parameters()
@@ -68,6 +84,7 @@ class TaskControllerNode(ControllerNode):
         self._grasp_status = Latest()
         self._task: TaskController | TransportController | None = None
         self._fingers_rate = Throttle(None)
+        self._force_along_task = 0.0       # N, the last step's (markers)
 
         self._start_control()   # task/twist, arm/posture_reference, task/status, plan,
         #                         ee_pose, the timer
@@ -79,6 +96,9 @@ class TaskControllerNode(ControllerNode):
                                  QOS_COMMAND)
         self.create_subscription(String, topic('grasp/status'), self._on_grasp_status,
                                  QOS_STATUS)
+        self._markers_pub = marker_publisher(self)
+        self.create_timer(1.0 / self.get_parameter('markers_rate_hz').value,
+                          self._publish_markers)
         self.get_logger().info(f'waiting for a plan (rate {self._p["rate_hz"]:g} Hz)')
 
     # --- plans -------------------------------------------------------------------------------
@@ -94,6 +114,7 @@ class TaskControllerNode(ControllerNode):
         self._link = Latest()
         self._status_rate.key = ''          # the plan's first phase goes out at once
         self._fingers_rate = Throttle(None)
+        self._force_along_task = 0.0
         what = f'transport along {len(task.waypoints)} waypoints' \
             if isinstance(task, TransportController) else f'travel {task.travel_goal}'
         self.get_logger().info(f'plan {plan.request_id!r}: {plan.object}/{plan.part} '
@@ -104,14 +125,14 @@ class TaskControllerNode(ControllerNode):
 
     # --- subscriptions -----------------------------------------------------------------------
     def _on_wrench(self, msg: WrenchStamped) -> None:
+        self._wrench_rate.tick()
         try:
             self._wrench.set(wrench_from_msg(msg.wrench), now_s(self), stamp_s(msg))
         except ValueError as err:
-            self.get_logger().error(f'ignoring ft/wrench_compensated: {err}',
-                                    throttle_duration_sec=1.0)
+            self._drop('ft/wrench_compensated', err)
 
     def _on_estimate(self, msg: String) -> None:
-        record = decode_or_log(self, GraspLinkEstimate, msg, 'grasp_link/estimate')
+        record = self._decode(GraspLinkEstimate, msg, 'grasp_link/estimate')
         if record is not None:
             self._link.set(grasp_link_state(record), now_s(self), record.stamp)
 
@@ -139,6 +160,7 @@ class TaskControllerNode(ControllerNode):
         link = self._link.fresh(t, p['grasp_link_timeout_s']) \
             if grasp_status.phase == 'interacting' else None
         out = self._task.step(TaskInputs(wrench, link, grasp_status.phase, world_M_ee), t)
+        self._force_along_task = float(out.force_along_task)
         self._publish_motion(out, wrench, t)
         self._publish_fingers(getattr(out, 'finger_targets', None), t)
         status = out.status
@@ -155,6 +177,45 @@ class TaskControllerNode(ControllerNode):
         if self._fingers_rate.due(targets, t, self._p['status_rate_hz']):
             self._fingers_pub.publish(joint_state_msg(targets, t))
             self._fingers_rate.sent(dict(targets), t)
+
+    # --- markers and diagnostics --------------------------------------------------------------
+    def _publish_markers(self) -> None:
+        """The live hand frame and the force along the task direction (module docstring)."""
+        if self._plan is None:
+            return
+        t = now_s(self)
+        world_M_ee = self._ee.fresh(t, self._p['pose_timeout_s'])
+        if world_M_ee is None:
+            return
+        plan, task = self._plan, self._task
+        world_M_hand = world_M_ee * plan.hand_frame.to_se3()
+        specs = markers.live_hand_markers(world_M_hand)
+        if isinstance(task, TaskController) and task.kind in ('linear', 'force'):
+            link = self._link.fresh(t, self._p['grasp_link_timeout_s'])
+            hMg = link.hMg if link is not None else task.hMg_star
+            specs += markers.force_markers(world_M_ee * task.ee_M_task(hMg), task.dir_t,
+                                           self._force_along_task, task.force_cap,
+                                           self.get_parameter('force_marker_scale').value)
+        else:
+            specs += markers.force_markers(world_M_hand, None, 0.0, None)
+        self._markers_pub.publish(marker_array_msg(specs, self.get_clock().now().to_msg()))
+
+    def _phase(self) -> tuple[str, str]:
+        if self._task is None:
+            return 'idle', ''
+        return self._task.phase, self._task.reason
+
+    def _node_diagnostics(self, t: float):
+        grasp = self._grasp_status.value
+        interacting = grasp is not None and grasp.phase == 'interacting'
+        link = self._link.value
+        status = diag.grasp_link_status(
+            f'{NODE_NAME}: grasp link', link.quality if link is not None else None,
+            interacting, list(link.sources) if link is not None else None,
+            link.contact if link is not None else '')
+        status.values.update(diag.values(age_s=t - self._link.received,
+                                         force_along_task_N=self._force_along_task))
+        return [status]
 
     def _final_status(self, t: float) -> TaskStatus:
         return TaskStatus(phase=self._task.phase, reason=self._task.reason,
