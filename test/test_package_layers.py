@@ -3,6 +3,8 @@
 - physint_msgs_py is the bottom layer: no module of it imports physint_ros.
 - The core (physint_ros/core) and the emulator (physint_ros/sim) never import rclpy; the
   core never imports mujoco or the layers above it (sim, nodes, cli).
+- The marker and diagnostic records (physint_ros/viz) import neither rclpy nor mujoco nor
+  the sim, nodes or cli layers.
 
 Every import statement counts, at module level or inside a function, class or `if` (lazy
 imports included); relative imports are resolved against the module's package.
@@ -65,6 +67,9 @@ def _violations(folder: str, forbidden: tuple[str, ...], root: Path = REPO) -> l
     ('physint_ros/core', ('rclpy', 'mujoco', 'physint_ros.sim', 'physint_ros.nodes',
                           'physint_ros.cli')),
     ('physint_ros/sim', ('rclpy', 'physint_ros.nodes', 'physint_ros.cli')),
+    # marker and diagnostic records: plain data, unit-testable without a graph or MuJoCo
+    ('physint_ros/viz', ('rclpy', 'mujoco', 'physint_ros.sim', 'physint_ros.nodes',
+                         'physint_ros.cli')),
 ])
 def test_layer_does_not_import_the_layers_above(folder, forbidden):
     assert _violations(folder, forbidden) == []
