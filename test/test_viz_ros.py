@@ -1,6 +1,6 @@
 """Markers and the controllers' diagnostics across processes (issue 13), through DDS on a
 private domain (deadlines, no sleeps): object_model_server, interaction_planner and
-task_controller run as node processes; this process requests a plan, plays the emulator's
+the two controllers run as node processes; this process requests a plan, plays the emulator's
 ee_pose and listens on physint/markers and /diagnostics."""
 from __future__ import annotations
 
@@ -35,6 +35,7 @@ def graph(tmp_path_factory):
                 'rotation_error_deg:=5.0', 'translation_error_m:=0.02', 'seed:=3')
     nodes.start('interaction_planner', 'robot_base:=[0.0, 0.0, 0.7, 0.0, 0.0, 0.0]')
     nodes.start('task_controller', 'rate_hz:=50.0', 'diagnostics_rate_hz:=4.0')
+    nodes.start('grasp_controller', 'rate_hz:=50.0', 'diagnostics_rate_hz:=4.0')
     g = Graph(DOMAIN, 'viz_probe')
     g.markers = {}                # (ns, id) -> the newest Marker
     g.models, g.plans, g.diagnostics = [], [], []
@@ -159,3 +160,19 @@ def test_task_controller_diagnostics_count_a_malformed_estimate(graph):
                           is not None and s.level == DiagnosticStatus.OK, 10.0)
     control = {kv.key: kv.value for kv in _latest(graph, 'task_controller: control').values}
     assert float(control['target_hz']) == 50.0 and float(control['achieved_hz']) > 0.0
+
+
+def test_grasp_controller_diagnostics_report_the_grasp_link_and_its_phase(graph):
+    """The grasp controller steps the latched plan on the played ee pose and the believed
+    object pose: its estimator's quality is reported (not engaged: no grasp yet, OK)."""
+    def reported():
+        s = _latest(graph, 'grasp_controller: grasp link')
+        return s is not None and any(kv.key == 'quality' for kv in s.values)
+    assert graph.wait_for(reported, START_S), \
+        [s.name for a in graph.diagnostics for s in a.status]
+    link = _latest(graph, 'grasp_controller: grasp link')
+    values = {kv.key: kv.value for kv in link.values}
+    assert link.level == DiagnosticStatus.OK and values['engaged'] == 'false'
+    assert 0.0 <= float(values['quality']) <= 1.0
+    phase = {kv.key: kv.value for kv in _latest(graph, 'grasp_controller: phase').values}
+    assert phase['request_id'] == 'viz-1' and phase['phase'] != 'idle'

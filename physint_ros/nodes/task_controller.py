@@ -18,8 +18,8 @@ Markers on `physint/markers` (visualization_msgs/MarkerArray, frame `world`, at
 EMH) and, for a plan with a translational task direction, the force the hand exerts along
 it at the task frame's origin (`live/force` 0: length force · `force_marker_scale`,
 coloured against the cap; 1: the force cap on the same scale). The task frame is the live
-world_M_ee · EMH · HMG · GMT, through the grasp-link estimate while interacting (HMG*
-otherwise). Diagnostics: controller_base, plus the grasp link the task runs on.
+world_M_ee · EMH · HMG · GMT, through the grasp-link estimate while the grasp controller
+is interacting (HMG* otherwise), as the control step uses it. Diagnostics: controller_base, plus the grasp link the task runs on.
 
 A stale ee pose or grasp status gives a zero twist without stepping the core; a stale
 wrench or grasp link reaches the core as None (it holds still, and its own timeouts
@@ -191,8 +191,10 @@ class TaskControllerNode(ControllerNode):
         world_M_hand = world_M_ee * plan.hand_frame.to_se3()
         specs = markers.live_hand_markers(world_M_hand)
         if isinstance(task, TaskController) and task.kind in ('linear', 'force'):
-            link = self._link.fresh(t, self._p['grasp_link_timeout_s'])
-            hMg = link.hMg if link is not None else task.hMg_star
+            grasp = self._grasp_status.value
+            link = self._link.fresh(t, self._p['grasp_link_timeout_s']) \
+                if grasp is not None and grasp.phase == 'interacting' else None
+            hMg = link.hMg if link is not None else task.hMg_star     # as the step does
             specs += markers.force_markers(world_M_ee * task.ee_M_task(hMg), task.dir_t,
                                            self._force_along_task, task.force_cap,
                                            self.get_parameter('force_marker_scale').value)
