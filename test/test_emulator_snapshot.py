@@ -50,3 +50,84 @@ def test_unknown_scene_and_viewer_without_display(tmp_path):
     proc = subprocess.run([sys.executable, '-m', 'physint_ros.cli.snapshot', 'office_door',
                            '--viewer'], capture_output=True, text=True, timeout=60, env=env)
     assert proc.returncode == 3 and 'display' in proc.stderr
+
+
+# --- the plan drawn into the scene (issue 13) -------------------------------------------------
+def _door_plan():
+    from physint_ros.core.planner import plan as make_plan
+    from physint_ros.core.scenario import load_scenario
+    scenario = load_scenario('door_handle_turn')
+    model = scenario.object('office_door').model
+    return model, make_plan(model, scenario.steps()[0])
+
+
+def test_plan_markers_become_decorative_geoms_in_the_scene():
+    """No GL needed: mjv_updateScene fills an MjvScene, the overlay appends one arrow geom
+    per marker, from the marker's start point along its direction."""
+    import mujoco
+    import numpy as np
+    from physint_ros.sim.overlay import add_marker_geoms, OverlayError
+    from physint_ros.sim.scene import build_scene
+    from physint_ros.viz.markers import plan_markers
+    model, plan = _door_plan()
+    scene = build_scene([model])
+    data = scene.new_data()
+    mujoco.mj_forward(scene.model, data)
+    mjv = mujoco.MjvScene(scene.model, maxgeom=2000)
+    mujoco.mjv_updateScene(scene.model, data, mujoco.MjvOption(), None, mujoco.MjvCamera(),
+                           mujoco.mjtCatBit.mjCAT_ALL, mjv)
+    before = mjv.ngeom
+    specs = plan_markers(plan, model.world_M_object())
+    assert add_marker_geoms(mujoco, mjv, specs) == len(specs) == 13
+    assert mjv.ngeom == before + 13
+    added = [mjv.geoms[i] for i in range(before, mjv.ngeom)]
+    assert all(g.type == mujoco.mjtGeom.mjGEOM_ARROW for g in added)
+    for geom, spec in zip(added, specs):
+        assert np.allclose(geom.pos, spec.points[0], atol=1e-6)
+        assert geom.size[2] == pytest.approx(spec.length, rel=1e-5)     # arrow length
+        direction = np.subtract(spec.points[1], spec.points[0]) / spec.length
+        assert np.allclose(np.asarray(geom.mat).reshape(3, 3)[:, 2], direction, atol=1e-5)
+    small = mujoco.MjvScene(scene.model, maxgeom=before + 2)
+    mujoco.mjv_updateScene(scene.model, data, mujoco.MjvOption(), None, mujoco.MjvCamera(),
+                           mujoco.mjtCatBit.mjCAT_ALL, small)
+    with pytest.raises(OverlayError, match='full'):
+        add_marker_geoms(mujoco, small, specs)
+
+
+@pytest.mark.skipif(BACKEND is None, reason='no offscreen GL backend')
+def test_snapshot_with_the_plan_differs_only_near_the_plan_frames(tmp_path):
+    import json
+    from PIL import Image
+    import numpy as np
+    _, plan = _door_plan()
+    plan_file = tmp_path / 'plan.json'
+    plan_file.write_text(json.dumps(plan.to_dict()))           # as physint-plan prints it
+    size = ('--width', '320', '--height', '240')
+    env = {'MUJOCO_GL': BACKEND}
+    plain, drawn, shown = tmp_path / 'plain.png', tmp_path / 'plan.png', tmp_path / 'show.png'
+    for out, extra in ((plain, ()), (drawn, ('--plan', str(plan_file))),
+                       (shown, ('--show-plan',))):
+        proc = _run('door_handle_turn', str(out), *size, *extra, env=env)
+        assert proc.returncode == 0, proc.stderr
+    assert '13 plan geoms' in proc.stdout
+    a, b = (np.asarray(Image.open(p)).astype(int) for p in (plain, drawn))
+    changed = np.abs(a - b).sum(axis=2) > 30
+    assert changed.any()
+    assert changed.mean() < 0.05                  # only the arrows, not the whole frame
+    rows, cols = np.nonzero(changed)
+    assert np.ptp(rows) < 120 and np.ptp(cols) < 160     # in one region (the handle's)
+    assert np.array_equal(np.asarray(Image.open(shown)), np.asarray(Image.open(drawn)))
+
+
+def test_snapshot_plan_for_an_object_not_in_the_scene_is_an_error(tmp_path):
+    import json
+    _, plan = _door_plan()
+    data = plan.to_dict()
+    data['object'] = 'kitchen_drawer'
+    plan_file = tmp_path / 'plan.json'
+    plan_file.write_text(json.dumps(data))
+    proc = _run('door_handle_turn', str(tmp_path / 'x.png'), '--plan', str(plan_file),
+                env={'MUJOCO_GL': BACKEND or 'egl'})
+    assert proc.returncode in (1, 3) and 'Traceback' not in proc.stderr
+    if proc.returncode == 1:
+        assert "not in the scene" in proc.stderr

@@ -7,6 +7,11 @@ is MUJOCO_GL when set, else the first of egl, osmesa that the system provides. `
 opens MuJoCo's passive viewer instead (needs a display) and runs the physics, holding the
 arm, until the window is closed.
 
+`--plan PLAN.json` (a PhysicalInteractionTask as `physint-plan` prints it) or `--show-plan`
+(the scenario's first step, planned here) draws the plan into the image: triads of its
+grasp, task, hand and pre-grasp frames and the task direction (physint_ros.viz.markers),
+placed with the scene's pose of the plan's object, as decorative MuJoCo geoms.
+
 Exit status: 0 done, 1 bad scene, 2 bad arguments, 3 no usable GL backend or display.
 """
 from __future__ import annotations
@@ -57,7 +62,42 @@ def _parser() -> argparse.ArgumentParser:
                    metavar='X,Y,Z', help='camera target in world (m)')
     p.add_argument('--posture', default='', help='hand posture of the hand config')
     p.add_argument('--viewer', action='store_true', help="open MuJoCo's passive viewer")
+    plan = p.add_mutually_exclusive_group()
+    plan.add_argument('--plan', metavar='PLAN.json', help='draw this plan\'s frames and '
+                      'pre-grasp (a PhysicalInteractionTask JSON, e.g. physint-plan output)')
+    plan.add_argument('--show-plan', action='store_true', help='plan the scenario\'s first '
+                      'step and draw its frames and pre-grasp')
     return p
+
+
+def load_plan_markers(args, setup) -> list:
+    """The plan's marker records (viz.markers.plan_markers) in the scene's world, or []
+    without --plan / --show-plan; ValueError / OSError with a message when the plan cannot
+    be read or made, or its object is not in the scene."""
+    if not (args.plan or args.show_plan):
+        return []
+    from physint_msgs_py.records import PhysicalInteractionTask
+    from physint_ros.viz.markers import plan_markers
+    if args.plan:
+        plan = PhysicalInteractionTask.from_json(Path(args.plan).read_text())
+    else:
+        from physint_ros.core.planner import plan as make_plan
+        from physint_ros.core.scenario import load_scenario
+        try:
+            scenario = load_scenario(args.scene)
+        except (FileNotFoundError, ValueError):
+            raise ValueError(f'--show-plan needs a scenario, got {args.scene!r} (give a plan '
+                             f'with --plan)') from None
+        step = scenario.steps()[0]
+        if isinstance(step, PhysicalInteractionTask):
+            plan = step
+        else:
+            plan = make_plan(scenario.object(step.object).model, step)
+    models = {m.name: m for m in setup.objects}
+    if plan.object not in models:
+        raise ValueError(f'the plan is for object {plan.object!r}, not in the scene '
+                         f'(objects: {", ".join(models) or "none"})')
+    return plan_markers(plan, models[plan.object].world_M_object())
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -116,6 +156,11 @@ def main(argv: list[str] | None = None) -> int:
     except (FileNotFoundError, ObjectModelError, SceneError, ValueError) as err:
         print(f'physint-snapshot: {err}', file=sys.stderr)
         return 1
+    try:
+        overlay = load_plan_markers(args, setup)
+    except (OSError, ValueError) as err:    # RecordError, PlanningError are ValueErrors
+        print(f'physint-snapshot: plan: {" ".join(str(err).split())}', file=sys.stderr)
+        return 1
     data = scene.new_data()
     camera = _camera(mujoco, scene, data, args)
     if args.viewer:
@@ -127,8 +172,10 @@ def main(argv: list[str] | None = None) -> int:
               f'{os.environ["MUJOCO_GL"]} ({type(err).__name__}: {err}); install EGL or '
               'OSMesa (apt-get install -y libegl1, or libosmesa6)', file=sys.stderr)
         return 3
+    from physint_ros.sim.overlay import add_marker_geoms
     try:
         renderer.update_scene(data, camera)
+        added = add_marker_geoms(mujoco, renderer.scene, overlay)
         pixels = renderer.render()
     finally:
         renderer.close()
@@ -137,7 +184,8 @@ def main(argv: list[str] | None = None) -> int:
     out.parent.mkdir(parents=True, exist_ok=True)
     Image.fromarray(pixels).save(out)
     print(f'{out}: {args.width}x{args.height} px, {len(setup.objects)} object(s) from '
-          f'{setup.source}, MUJOCO_GL={os.environ["MUJOCO_GL"]}')
+          f'{setup.source}, MUJOCO_GL={os.environ["MUJOCO_GL"]}'
+          + (f', {added} plan geoms' if overlay else ''))
     return 0
 
 
