@@ -20,3 +20,4 @@ grasp_controller:
     hand_command_rate_hz: 10.0    # hand/command republish rate; changes at once
     estimate_rate_hz: 100.0       # grasp_link and grasp_link/estimate rate (the lock at once)
     robot_base: [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]   # the reach follows the plan's reach_path
+    diagnostics_rate_hz: 1.0      # /diagnostics rate (Hz): control rate, inputs, drops, link

@@ -11,3 +11,4 @@ interaction_planner:
     robot_base: [0.0, 0.0, 0.5, 0.0, 0.0, 0.0]   # world pose of the arm base (m, rad)
     robot_joints: [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]   # where the reach starts
     check_feasibility: true       # IK, joint margins, arm clearance over the whole task
+    markers_rate_hz: 1.0          # physint/markers republish rate (Hz); 0: only on change

@@ -24,6 +24,7 @@ mujoco_emulator:
     rate_object_joints: 50.0
     rate_clock: 100.0
     rate_status: 2.0
+    diagnostics_rate_hz: 1.0          # /diagnostics (wall clock): rates, watchdogs, safety, drops
     # twist watchdogs (s): a channel silent for longer contributes zero
     watchdog_grasp: 0.05
     watchdog_task: 0.05

@@ -12,3 +12,6 @@ task_controller:
     status_rate_hz: 10.0          # task/status republish rate; phase changes at once
     hands_dir: ""                 # folder of hand configs ("": config/hands), as the planner's
     hand: barrett                 # F/T sensor pose when the plan's hand is `ideal`
+    diagnostics_rate_hz: 1.0      # /diagnostics rate (Hz): control rate, inputs, drops, link
+    markers_rate_hz: 10.0         # physint/markers: live hand frame and force arrows (Hz)
+    force_marker_scale: 0.01      # force arrow length per newton (m/N)
