@@ -19,7 +19,8 @@ EMH) and, for a plan with a translational task direction, the force the hand exe
 it at the task frame's origin (`live/force` 0: length force · `force_marker_scale`,
 coloured against the cap; 1: the force cap on the same scale). The task frame is the live
 world_M_ee · EMH · HMG · GMT, through the grasp-link estimate while the grasp controller
-is interacting (HMG* otherwise), as the control step uses it. Diagnostics: controller_base, plus the grasp link the task runs on.
+is interacting (HMG* otherwise), as the control step uses it. Diagnostics:
+controller_base, plus the grasp link the task runs on.
 
 A stale ee pose or grasp status gives a zero twist without stepping the core; a stale
 wrench or grasp link reaches the core as None (it holds still, and its own timeouts

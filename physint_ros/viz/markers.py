@@ -10,13 +10,15 @@ in world, m; `scale` = shaft diameter, head diameter, head length, m), or a DELE
 only on the model and on which element it is, never on the order of arrival, so RViz and
 Foxglove replace markers instead of piling them up:
 
-| namespace | ids | what | from |
-|---|---|---|---|
-| `objects/<object>` | part index in the model | box of each part at joint zero | planner |
-| `plan/grasp`, `plan/task`, `plan/hand`, `plan/pregrasp` | 0 x, 1 y, 2 z | triads of G, T, H (= G·HMG*^-1) and the pre-grasp P | planner |
-| `plan/task_direction` | 0 | the task direction at T's origin | planner |
-| `live/hand` | 0, 1, 2 | triad of the hand frame now (world_M_ee · EMH) | task controller |
-| `live/force` | 0 measured, 1 cap | force along the task direction at T's origin: measured (length ∝ force, signed) and the force cap (the same scale) | task controller |
+- `objects/<object>`, id = part index in the model: the box of each part at joint zero
+  (interaction_planner);
+- `plan/grasp`, `plan/task`, `plan/hand`, `plan/pregrasp`, ids 0 x, 1 y, 2 z: triads of
+  G, T, H (= G·HMG*^-1) and the pre-grasp P; `plan/task_direction` 0: the task direction
+  at T's origin (interaction_planner);
+- `live/hand`, ids 0-2: triad of the hand frame now, world_M_ee · EMH (task_controller);
+- `live/force` 0: the force the hand exerts along the task direction at T's origin
+  (length proportional to the force, signed), 1: the force cap on the same scale
+  (task_controller).
 
 The plan's frames come from the PhysicalInteractionTask (OMG, OMT, OMP in the object frame
 O; EMH; HMG*) placed with the believed world_M_object.
