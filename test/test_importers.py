@@ -247,6 +247,25 @@ def test_imported_cabinet_plans_like_the_hand_written_one(tmp_path, yaml_cabinet
     assert got.limits['travel'] == pytest.approx(want.limits['travel'], abs=1e-9)
 
 
+@pytest.mark.parametrize('fmt', ['urdf', 'mjcf'])
+def test_open_on_an_imported_moving_part_grasps_its_rigid_handle(tmp_path, yaml_cabinet, fmt):
+    """001 §5.3's object task on the imported model: `{part: drawer_link, action: open}`
+    grasps the drawer's rigidly attached pull and moves the drawer out of the carcass;
+    the door (and a request on its fixed handle) opens away from its stop at 0."""
+    text = _urdf_cabinet() if fmt == 'urdf' else _mjcf_cabinet()
+    model = import_model(_write(tmp_path, f'cabinet.{"urdf" if fmt == "urdf" else "xml"}',
+                                text))
+    for part, grasped in (('drawer', 'pull'), ('door', 'handle'), ('handle', 'handle')):
+        got = plan(model, TaskRequest(object=model.name, part=part, action='open'))
+        want = plan(yaml_cabinet, TaskRequest(object=yaml_cabinet.name, part=part,
+                                              action='open'))
+        assert (got.part, got.action, got.sense_known) == (grasped, 'push', True)
+        np.testing.assert_allclose(got.direction, want.direction, atol=1e-9)
+    drawer = plan(model, TaskRequest(object=model.name, part='drawer', action='open'))
+    # O is the carcass box (the root part): out of its front face, -y
+    np.testing.assert_allclose(drawer.direction, [0.0, -1.0, 0.0], atol=1e-9)
+
+
 def test_request_for_an_unknown_part_of_an_imported_model_is_an_error(tmp_path):
     model = import_model(_write(tmp_path, 'cabinet.urdf', _urdf_cabinet()))
     with pytest.raises(PlanningError, match=r"no part 'knob'.*parts: carcass"):
