@@ -92,3 +92,21 @@ def test_controller_nodes_report_the_pipeline_parameters(tmp_path: Path):
     finally:
         graph.close()
         procs.stop_all(children)
+
+
+def test_lockstep_compensates_the_hand_weight_of_the_posture_the_check_chose():
+    """The grasp controller node sets the F/T conditioner's centre of mass from the plan it
+    adopts, the posture the whole-task check chose; lockstep must too. On the sliding door
+    the check passes over the first posture (hook_precision) for a side push; a conditioner
+    left with the first posture's centre of mass read a phantom wrench (17 -> 9 of 20
+    successes under error)."""
+    import numpy as np
+    from physint_ros.core.pipeline import hand_center_of_mass
+    from physint_ros.core.planner import plan_alternatives
+    from physint_ros.sim.lockstep import _checker, Lockstep
+    sc = load_scenario('sliding_door')
+    plans = plan_alternatives(sc.models[0], sc.steps()[0])
+    ls = Lockstep(plans[0], Episode(sc), feasibility=_checker(), alternatives=plans[1:])
+    assert ls.plan.hand_posture != plans[0].hand_posture         # the case at hand
+    np.testing.assert_allclose(ls.ft.com_sensor, hand_center_of_mass(ls.hand, ls.plan))
+    assert not np.allclose(hand_center_of_mass(ls.hand, plans[0]), ls.ft.com_sensor)

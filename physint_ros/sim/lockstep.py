@@ -139,6 +139,10 @@ class Lockstep:
             else:
                 self.rejected = self.feasibility.reason
         self.plan = plan
+        # gravity compensation with the posture the check chose (the grasp controller
+        # node's _adopt_plan): a conditioner built for another posture reads a phantom
+        # wrench (the sliding door's side push fell from 17 to 9 of 20 under error)
+        self.ft.com_sensor = pipeline.hand_center_of_mass(self.hand, plan)
         joints = self.sensors.object_joints
         own = f'{plan.object}/{plan.part}'
         self.steps.append({'request_id': plan.request_id, 'part': plan.part,
@@ -168,7 +172,6 @@ class Lockstep:
         controller node's `tare_on_plan`)."""
         plan, *alternatives = self._plan_step(self._next_steps.pop(0))
         self.ft.tare(self.params.tare_samples)
-        self.ft.com_sensor = pipeline.hand_center_of_mass(self.hand, plan)
         self.wrench = None
         self._use(plan, alternatives, self.sensors.arm_q.copy())
         if self.rejected:
