@@ -5,8 +5,9 @@
 Structured records travel as JSON in std_msgs/String so `ros2 topic echo` shows them.
 """
 from physint_msgs_py.records import (Frame, GraspLinkEstimate, ObjectModels,
-                                     PhysicalInteractionTask, TaskRequest, TaskStatus)
+                                     PhysicalInteractionTask, TaskCancel, TaskRequest,
+                                     TaskStatus)
 from physint_msgs_py.strict import RecordError
 
 __all__ = ['Frame', 'GraspLinkEstimate', 'ObjectModels', 'PhysicalInteractionTask',
-           'RecordError', 'TaskRequest', 'TaskStatus']
+           'RecordError', 'TaskCancel', 'TaskRequest', 'TaskStatus']

@@ -63,7 +63,16 @@ class ObjectModels(Record):
 
 @dataclass
 class TaskRequest(Record):
-    """`task_request`: an object action on a part (001 Table 1), or a hand-written task."""
+    """`task_request`: an object action on a part (001 Table 1), or a hand-written task.
+
+    `request_id` names the request for its whole life (core/requests.py): sent again with
+    the same id it is the same request (planned once, executed once, never restarted); a
+    new id preempts the running task (its status: failed, "preempted by <new id>"); an id
+    heard before that is no longer current is stale and ignored; `task_cancel` stops it.
+    An empty id is not idempotent (every request without an id is a new one). The topic
+    is reliable and transient-local (QOS_REQUEST): a request sent before the planner
+    matched is still delivered.
+    """
 
     object: str
     part: str
@@ -91,6 +100,24 @@ class TaskRequest(Record):
         check_choice(self.task_frame, TASK_FRAME_PLACEMENTS, f'{where}.task_frame')
         if self.travel is not None and not self.travel > 0:
             raise RecordError(f'{where}.travel: must be > 0 (rad or m), got {self.travel!r}')
+
+
+@dataclass
+class TaskCancel(Record):
+    """`task_cancel`: stop the request `request_id` (never empty). The controllers hold
+    still (zero twists), keep the finger targets (the hand opens nothing) and report
+    `failed` with the reason "cancelled" (plus this record's `reason`, if any) under that
+    request id; the planner answers `failed` "cancelled" on `planner/status`. Cancelling a
+    finished request does nothing; a cancel that arrives before its request makes the
+    request be ignored. Reliable, transient-local (QOS_REQUEST), like `task_request`."""
+
+    request_id: str
+    reason: str = ''                   # why, appended to the statuses' "cancelled"
+
+    def validate(self, where: str) -> None:
+        if not self.request_id:
+            raise RecordError(f'{where}.request_id: a cancel names a request id, got an '
+                              f'empty one')
 
 
 @dataclass
@@ -176,7 +203,11 @@ class GraspLinkEstimate(Record):
 
 @dataclass
 class TaskStatus(Record):
-    """`task/status`: the task controller's phase and why it is there."""
+    """`task/status` (and `grasp/status`, `planner/status`): a phase of PHASES and why it
+    is there, for the request `request_id`. A task stopped by a cancel is `failed` with a
+    reason starting "cancelled"; one replaced by a newer request is `failed` with
+    "preempted by <new id>"; the planner answers an ignored stale request with `failed`
+    "stale request ..." under the stale id."""
 
     phase: str
     reason: str = ''

@@ -42,7 +42,7 @@ QOS_LATCHED = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: sensor streams (wrench, tactile, joint states, poses from the emulator): best effort.
 QOS_SENSOR = qos_profile_sensor_data
-#: commands (twists, hand targets, task requests): reliable, the newest matters.
+#: commands (twists, hand targets): reliable, the newest matters.
 QOS_COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
@@ -50,6 +50,18 @@ QOS_COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 QOS_STATUS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=20,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
+#: requests out (task_request, task_spec, task_cancel): reliable and transient-local, so a
+#: request sent before the planner or a controller matched is still delivered; depth 1:
+#: a late subscriber gets only each sender's newest request (the ids make the replay
+#: safe: core/requests.py).
+QOS_REQUEST = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: requests in: the same, compatible with QOS_REQUEST (and only with transient-local
+#: publishers), with a short queue so a burst is not lost while a plan is computed.
+QOS_REQUEST_QUEUE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=10,
+                               reliability=ReliabilityPolicy.RELIABLE,
+                               durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: a periodically republished state (believed object poses): reliable, newest only.
 QOS_STATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.RELIABLE,
@@ -67,6 +79,18 @@ def string_msg(record: Record) -> String:
 def record_from_msg(cls: type[R], msg: String) -> R:
     """Decode a record from a String message; RecordError (a ValueError) when malformed."""
     return cls.from_json(msg.data)
+
+
+def subscribe_requests(node: Node, on_request: Callable[[String], None],
+                       on_spec: Callable[[String], None],
+                       on_cancel: Callable[[String], None]) -> None:
+    """The request topics, `task_request` (TaskRequest), `task_spec` (hand-written
+    PhysicalInteractionTask) and `task_cancel` (TaskCancel), with QOS_REQUEST_QUEUE (a
+    publisher with another durability than transient-local is incompatible: rclpy logs it
+    on the subscriber's side)."""
+    node.create_subscription(String, topic('task_request'), on_request, QOS_REQUEST_QUEUE)
+    node.create_subscription(String, topic('task_spec'), on_spec, QOS_REQUEST_QUEUE)
+    node.create_subscription(String, topic('task_cancel'), on_cancel, QOS_REQUEST_QUEUE)
 
 
 # --- parameters ----------------------------------------------------------------------------

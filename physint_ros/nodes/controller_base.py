@@ -18,7 +18,21 @@ ControllerNode holds that part. A node built on it:
 3. implements `_load_plan` (build the core objects, raise ValueError on a bad plan),
    `_adopt_plan` (switch to them) and `_step` (one control step: messages to the core's
    inputs, its outputs to messages), and `_phase` and `_node_diagnostics` for
-   `/diagnostics`.
+   `/diagnostics`; optionally `_held_step` (what it keeps sending while held).
+
+Requests (core/requests.py, docs/design.md Requests): both nodes also listen to
+`task_request`, `task_spec` and `task_cancel` (QOS_REQUEST_QUEUE) and execute a plan only
+if it answers the current request: the newest request id heard; until a request is heard,
+or when the current request's plan already runs or finished, a plan with an id never
+heard counts as its own request (hand-written plans on `plan`); a plan for a request
+still waiting for its own is kept back until its request arrives. A plan identical to the
+running one, another plan for the running request, a stale or a cancelled one are ignored
+(logged, counted in the phase diagnostics), so a re-sent request never restarts a task.
+A new request id while a task runs, or a cancel of the current id, *holds* the node: the
+core is no longer stepped, the twist is zero at every period, the grasp controller keeps
+sending the finger targets it last sent (the hand opens nothing), and the status of the
+stopped plan is `failed` with the reason "preempted by <new id>" or "cancelled" (at once,
+then at `status_rate_hz`), until the next plan is adopted.
 
 Diagnostics (physint_ros.viz.diagnostics) on `/diagnostics` (diagnostic_msgs/
 DiagnosticArray) at `diagnostics_rate_hz`: `<node>: control` (achieved control rate
@@ -38,13 +52,15 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from physint_msgs_py.convert import se3_from_pose_msg, twist_stamped_msg
-from physint_msgs_py.records import PhysicalInteractionTask, TaskStatus
+from physint_msgs_py.records import (PhysicalInteractionTask, TaskCancel, TaskRequest,
+                                     TaskStatus)
 from physint_ros.core import pipeline
+from physint_ros.core import requests
 from physint_ros.nodes.common import (check_startup_parameters, declare,
                                       decode_or_log, Latest, now_s, positive, posture_msg,
                                       QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATUS,
-                                      robot_pose, stamp_s, string_msg, topic,
-                                      validate_parameters, Validator)
+                                      robot_pose, stamp_s, string_msg, subscribe_requests,
+                                      topic, validate_parameters, Validator)
 from physint_ros.nodes.viz import diagnostic_array_msg, diagnostics_publisher
 from physint_ros.viz import diagnostics as diag
 
@@ -101,6 +117,13 @@ class ControllerNode(Node):
         self._wrench = Latest()
         self._plan: PhysicalInteractionTask | None = None
         self._status_rate = Throttle('')
+        # requests: which plan answers the current request (core/requests.py)
+        self._requests = requests.RequestTracker()
+        self._held: TaskStatus | None = None      # the stopped plan's status while held
+        self._waiting: PhysicalInteractionTask | None = None   # a plan kept back
+        self._finished_id: str | None = None      # the plan whose end the tracker knows
+        self._adopted = 0                          # plans adopted, requests/plans ignored
+        self._ignored = 0
         # diagnostics: control steps, input arrivals, dropped (malformed) messages
         t0 = now_s(self)
         self._steps = diag.RateMeter(t0)
@@ -165,6 +188,7 @@ class ControllerNode(Node):
         self._status_pub = self.create_publisher(String, topic(self._status_topic),
                                                  QOS_STATUS)
         self.create_subscription(String, topic('plan'), self._on_plan, QOS_LATCHED)
+        subscribe_requests(self, self._on_request, self._on_task_spec, self._on_cancel)
         self.create_subscription(PoseStamped, topic('ee_pose'), self._on_ee_pose, QOS_SENSOR)
         self._timer = self.create_timer(1.0 / self._p['rate_hz'], self._on_timer)
         self._diagnostics_pub = diagnostics_publisher(self)
@@ -173,19 +197,105 @@ class ControllerNode(Node):
 
     # --- subscriptions -----------------------------------------------------------------------
     def _on_plan(self, msg: String) -> None:
-        """A new plan (a repeat of the current one is ignored): the node's core objects for
-        it, or a `failed` status when it cannot be executed."""
+        """A plan: adopted when it answers the current request (module docstring), kept
+        back or ignored otherwise."""
         plan = self._decode(PhysicalInteractionTask, msg, 'plan')
-        if plan is None or (self._plan is not None and plan.to_json() == self._plan.to_json()):
+        if plan is not None:
+            self._offer(plan)
+
+    def _offer(self, plan: PhysicalInteractionTask) -> None:
+        """The tracker's decision on `plan`; adopted: the node's core objects for it, or a
+        `failed` status when it cannot be executed."""
+        decision = self._requests.on_plan(plan.request_id, plan.to_json())
+        if decision.verdict == requests.WAIT:
+            self._waiting = plan
+            self.get_logger().info(decision.reason)
             return
+        if not decision.acts:
+            self._ignore(decision)
+            return
+        if self._waiting is not None and self._waiting.request_id == plan.request_id:
+            self._waiting = None
+        t = now_s(self)
+        if self._running():     # a plan for an id never heard replaces a running task
+            self._hold(f'preempted by {plan.request_id!r}', t)
         try:
             core = self._load_plan(plan)
         except (ValueError, FileNotFoundError) as err:
+            self._requests.finish(plan.request_id)
             self.get_logger().error(f'cannot execute plan {plan.request_id!r}: {err}')
             self._publish_bad_plan(TaskStatus(phase='failed', reason=f'bad plan: {err}',
-                                              request_id=plan.request_id, stamp=now_s(self)))
+                                              request_id=plan.request_id, stamp=t))
             return
         self._adopt_plan(plan, core)
+        self._held, self._finished_id = None, None
+        self._status_rate.key = ''              # the plan's first phase goes out at once
+        self._adopted += 1
+
+    def _ignore(self, decision: requests.Decision) -> None:
+        self._ignored += 1
+        log = self.get_logger()
+        (log.info if decision.verdict == requests.DUPLICATE else log.warning)(decision.reason)
+
+    def _running(self) -> bool:
+        """A plan is latched, not held and its task has not ended."""
+        return self._plan is not None and self._held is None and \
+            self._phase()[0] not in ('done', 'failed')
+
+    def _hold(self, reason: str, t: float) -> None:
+        """Stop the running plan (module docstring): zero twist now and at every period,
+        its status `failed` with `reason` at once."""
+        self._requests.finish(self._plan.request_id)
+        self._held = TaskStatus(phase='failed', reason=reason,
+                                request_id=self._plan.request_id, stamp=t)
+        self._hold_still(t)
+        self._status_pub.publish(string_msg(self._held))
+        self._status_rate.sent('failed', t)
+        self.get_logger().warning(f'plan {self._plan.request_id!r} stopped: {reason}')
+
+    def _on_request(self, msg: String) -> None:
+        request = self._decode(TaskRequest, msg, 'task_request')
+        if request is not None:
+            self._on_request_id(request.request_id)
+
+    def _on_task_spec(self, msg: String) -> None:
+        spec = self._decode(PhysicalInteractionTask, msg, 'task_spec')
+        if spec is not None:
+            self._on_request_id(spec.request_id)
+
+    def _on_request_id(self, request_id: str) -> None:
+        """A request (task_request or task_spec): a new id holds a running task (preempt)
+        and adopts its plan if it came first."""
+        decision = self._requests.on_request(request_id)
+        if not decision.acts:
+            self._ignore(decision)
+            return
+        self.get_logger().info(decision.reason)
+        if decision.verdict == requests.PREEMPT and self._running():
+            self._hold(f'preempted by {request_id!r}', now_s(self))
+        waiting = self._waiting
+        if waiting is not None and waiting.request_id == request_id:
+            self._offer(waiting)
+
+    def _on_cancel(self, msg: String) -> None:
+        cancel = self._decode(TaskCancel, msg, 'task_cancel')
+        if cancel is None:
+            return
+        decision = self._requests.on_cancel(cancel.request_id)
+        if decision.verdict != requests.CANCEL:
+            self._ignore(decision)
+            return
+        reason = 'cancelled' + (f': {cancel.reason}' if cancel.reason else '')
+        t = now_s(self)
+        if self._waiting is not None and self._waiting.request_id == cancel.request_id:
+            self._waiting = None
+        if self._plan is not None and self._plan.request_id == cancel.request_id and \
+                self._held is None:
+            self._hold(reason, t)
+        else:       # no plan of it here yet (a preempted task is held already)
+            self._status_pub.publish(string_msg(TaskStatus(
+                phase='failed', reason=reason, request_id=cancel.request_id, stamp=t)))
+            self.get_logger().warning(f'request {cancel.request_id!r} {reason}')
 
     def _load_plan(self, plan: PhysicalInteractionTask) -> Any:
         """The core objects for `plan`; ValueError / FileNotFoundError when it is bad."""
@@ -230,7 +340,21 @@ class ControllerNode(Node):
         if self._plan is None:
             return
         self._steps.tick()
-        self._step(now_s(self))
+        t = now_s(self)
+        if self._held is not None:
+            self._hold_still(t)
+            self._held_step(t)
+            self._held.stamp = t
+            self._publish_status(self._held, t)
+            return
+        self._step(t)
+        if self._finished_id != self._plan.request_id and \
+                self._phase()[0] in ('done', 'failed'):
+            self._finished_id = self._plan.request_id
+            self._requests.finish(self._plan.request_id)
+
+    def _held_step(self, t: float) -> None:
+        """What the node keeps sending while held, besides the zero twist and the status."""
 
     # --- diagnostics -------------------------------------------------------------------------
     def _phase(self) -> tuple[str, str]:
@@ -244,9 +368,16 @@ class ControllerNode(Node):
     def diagnostics(self, t: float) -> list[diag.Status]:
         """The node's statuses now (node time `t`, s); rates since the previous call."""
         name = self.get_name()
-        phase, reason = self._phase()
+        phase, reason = (self._held.phase, self._held.reason) if self._held is not None \
+            else self._phase()
         running = self._plan is not None and phase not in ('idle', 'done', 'failed')
         p = self._p
+        phase_status = diag.phase_status(f'{name}: phase', phase, reason,
+                                         self._plan.request_id if self._plan is not None
+                                         else '')
+        phase_status.values.update(diag.values(
+            current_request=self._requests.current or '', plans_adopted=self._adopted,
+            ignored=self._ignored))
         statuses = [
             diag.rate_status(f'{name}: control', 'control rate', self._steps.rate(t),
                              p['rate_hz'], active=self._plan is not None,
@@ -258,8 +389,7 @@ class ControllerNode(Node):
                                {'ee_pose': p['pose_timeout_s'],
                                 'wrench': p['wrench_timeout_s']}, active=running),
             diag.drops_status(f'{name}: dropped messages', self._drops),
-            diag.phase_status(f'{name}: phase', phase, reason,
-                              self._plan.request_id if self._plan is not None else ''),
+            phase_status,
         ]
         return statuses + self._node_diagnostics(t)
 

@@ -19,6 +19,12 @@ part) replace the grasp controller's on `hand/command` until the next plan. A st
 twist; a stale wrench reaches the core as None (it holds still); malformed messages are
 logged and dropped.
 
+Requests (controller_base, core/requests.py): only a plan that answers the current request
+is executed; a preempt or a cancel holds the node (zero twist, the last finger targets
+sent again at `hand_command_rate_hz`: the hand opens nothing). A new plan that follows a
+grasp in contact (a preempt while grasping or interacting) does not tare the F/T sensor
+(the hand is not free).
+
 The twist's header stamp is the stamp of the newest wrench sample the step used (the
 sensor time it answers; `now` when the wrench is stale), so the sensor-to-command latency
 can be measured downstream (bench/loop_bench.py).
@@ -152,13 +158,17 @@ class GraspControllerNode(ControllerNode):
 
     def _adopt_plan(self, plan: PhysicalInteractionTask, core) -> None:
         hand, params, grasp, estimator = core
+        in_contact = self._plan is not None and self._grasp_phase in ('grasping',
+                                                                      'interacting')
         if hand is not self._hand:
             self._hand = hand
             self._ee_M_sensor = hand.ft_sensor
             self._ft = pipeline.conditioner(hand, params, plan)
         else:
-            if self.get_parameter('tare_on_plan').value:
+            if self.get_parameter('tare_on_plan').value and not in_contact:
                 self._ft.tare(self.get_parameter('tare_samples').value)
+            elif in_contact:
+                self.get_logger().info('no tare for the new plan: the hand was in contact')
             self._ft.com_sensor = pipeline.hand_center_of_mass(hand, plan)
         self._plan, self._grasp, self._estimator = plan, grasp, estimator
         self._grasp_phase = 'idle'
@@ -217,7 +227,8 @@ class GraspControllerNode(ControllerNode):
             self._task_status = status
 
     def _on_task_fingers(self, msg: JointState) -> None:
-        if self._plan is None or self._grasp_phase not in ('interacting', 'done'):
+        if self._plan is None or self._held is not None or \
+                self._grasp_phase not in ('interacting', 'done'):
             return                  # only a transport holding this plan's grasp releases it
         try:
             self._task_fingers = joint_positions(msg)
@@ -259,6 +270,10 @@ class GraspControllerNode(ControllerNode):
         self._publish_targets(self._task_fingers or out.finger_targets, t)
         self._publish_status(TaskStatus(phase=out.phase, reason=out.reason,
                                         request_id=self._plan.request_id, stamp=t), t)
+
+    def _held_step(self, t: float) -> None:
+        """Held: the finger targets last sent, again (the hand opens nothing)."""
+        self._publish_targets(self._targets_rate.key, t)
 
     # --- diagnostics -------------------------------------------------------------------------
     def _phase(self) -> tuple[str, str]:

@@ -6,7 +6,18 @@ Subscribes `physint/objects/models` (ObjectModels JSON, latched) and
 (PhysicalInteractionTask JSON, latched) and `physint/planner/status` (TaskStatus JSON:
 `done` with the planning time, or `failed` with the reason). A malformed or impossible
 request is logged and answered with a failed status; the node stays up. A request that
-arrives before the models is kept and planned when they come.
+arrives before the models is kept and planned when they come (only the newest: a newer
+request supersedes it).
+
+Requests are idempotent (core/requests.py; `task_request`, `task_spec` and `task_cancel`
+are reliable and transient-local, QOS_REQUEST_QUEUE, so a request sent before this node
+matched is delivered when it starts): a request id is planned once. The same id again
+publishes nothing (the latched plan stands; a request that failed gets its failed status
+again); an id heard before that is no longer current is stale: ignored, answered with
+`failed` "stale request ..." under that id; a new id preempts (it is planned from where
+the arm is: `arm/joint_states`, see `_q_start`). `task_cancel` (TaskCancel JSON) of the
+current id drops it if it still waits for the models and is answered `failed` "cancelled";
+the controllers stop the task themselves.
 
 Pick and place (action `pick_place`, or `lift` with a `goal`): the task-oriented grasp
 selection of 004 (core.pick_place) with the other object models as obstacles and the
@@ -40,8 +51,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from physint_msgs_py.convert import se3_from_pose_msg
-from physint_msgs_py.records import (ObjectModels, PhysicalInteractionTask, TaskRequest,
-                                     TaskStatus)
+from physint_msgs_py.records import (ObjectModels, PhysicalInteractionTask, TaskCancel,
+                                     TaskRequest, TaskStatus)
 from physint_msgs_py.strict import RecordError
 from physint_ros.core.object_model import object_model_from_dict, ObjectModelError
 from physint_ros.core.feasibility import FeasibilityChecker
@@ -49,17 +60,18 @@ from physint_ros.core.grasp_selection import GraspSelector
 from physint_ros.core.kinematics import ARM_JOINTS, PANDA_READY
 from physint_ros.core.pick_place import is_pick_place, plan_pick_place, PickPlaceParams
 from physint_ros.core.planner import PLANNERS, plan_alternatives, PlannerParams, PlanningError
+from physint_ros.core import requests
 from physint_ros.nodes.common import (arm_joints, check_startup_parameters, declare,
                                       non_negative, now_s, one_of, positive, QOS_LATCHED,
                                       joint_positions, QOS_SENSOR, QOS_STATE, QOS_STATUS,
                                       robot_base_se3, robot_pose,
-                                      run_node,
-                                      string_msg, topic, validate_parameters)
+                                      run_node, string_msg, subscribe_requests, topic,
+                                      validate_parameters)
 from physint_ros.nodes.viz import marker_array_msg, marker_publisher
 from physint_ros.viz import markers
 
 NODE_NAME = 'interaction_planner'
-MAX_PENDING = 8
+MAX_ANSWERS = 100         # failed answers kept for duplicate requests
 ARM_FRESH_S = 0.5          # arm/joint_states younger than this is where the arm is
 
 
@@ -104,7 +116,9 @@ class InteractionPlanner(Node):
         self._pose_subs: dict = {}
         self._selector = None             # GraspSelector, built on the first pick_place
         self._checker = None              # FeasibilityChecker, built on the first plan
-        self._pending: list[TaskRequest] = []
+        self._pending: TaskRequest | None = None   # the current request, before the models
+        self._requests = requests.RequestTracker()
+        self._failed: dict[str, TaskStatus] = {}   # request id -> its failed answer
         self._plan: PhysicalInteractionTask | None = None     # the last published plan
         self._plan_pub = self.create_publisher(String, topic('plan'), QOS_LATCHED)
         self._markers_pub = marker_publisher(self)
@@ -114,8 +128,7 @@ class InteractionPlanner(Node):
         self._status_pub = self.create_publisher(String, topic('planner/status'), QOS_STATUS)
         self.create_subscription(String, topic('objects/models'), self._on_models,
                                  QOS_LATCHED)
-        self.create_subscription(String, topic('task_request'), self._on_request, QOS_STATUS)
-        self.create_subscription(String, topic('task_spec'), self._on_task_spec, QOS_STATUS)
+        subscribe_requests(self, self._on_request, self._on_task_spec, self._on_cancel)
         self._arm_q: list[float] | None = None     # last arm/joint_states, and when
         self._arm_t = -math.inf
         self.create_subscription(JointState, topic('arm/joint_states'), self._on_arm,
@@ -167,9 +180,9 @@ class InteractionPlanner(Node):
                     lambda msg, name=name: self._on_pose(name, msg), QOS_STATE)
         self.get_logger().info(f'object models: {", ".join(models)}')
         self._publish_markers()
-        pending, self._pending = self._pending, []
-        for request in pending:
-            self._serve(request)
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            self._serve(pending)
 
     def _on_pose(self, name: str, msg: PoseStamped) -> None:
         self._poses[name] = se3_from_pose_msg(msg.pose)
@@ -180,20 +193,60 @@ class InteractionPlanner(Node):
         except RecordError as err:
             self._fail('', f'malformed task_request: {err}')
             return
+        if not self._accept(request.request_id):
+            return
         if not self._models:
-            if len(self._pending) >= MAX_PENDING:
-                self._pending.pop(0)
-            self._pending.append(request)
+            if self._pending is not None:
+                self.get_logger().info(f'request {self._pending.request_id!r} superseded '
+                                       f'before the models came')
+            self._pending = request
             self.get_logger().warn(f'request {request.request_id!r} waits for the object '
                                    f'models')
             return
         self._serve(request)
+
+    def _accept(self, request_id: str) -> bool:
+        """The tracker's decision on a request: True to plan it; otherwise it is logged and,
+        when stale or cancelled, answered (a duplicate of a failed request gets its failed
+        answer again; a duplicate of a planned one nothing: the latched plan stands)."""
+        decision = self._requests.on_request(request_id)
+        if decision.acts:
+            if decision.verdict == requests.PREEMPT:
+                self.get_logger().info(decision.reason)
+            return True
+        if decision.verdict == requests.DUPLICATE:
+            answer = self._failed.get(request_id)
+            if answer is not None:
+                self._status_pub.publish(string_msg(answer))
+            self.get_logger().info(decision.reason + (': failed again' if answer else
+                                                      ': the latched plan stands'))
+            return False
+        self._fail(request_id, decision.reason if decision.verdict != requests.CANCELLED
+                   else 'cancelled')
+        return False
+
+    def _on_cancel(self, msg: String) -> None:
+        try:
+            cancel = TaskCancel.from_json(msg.data)
+        except RecordError as err:
+            self.get_logger().error(f'ignoring malformed task_cancel: {err}')
+            return
+        decision = self._requests.on_cancel(cancel.request_id)
+        if decision.verdict != requests.CANCEL:
+            self.get_logger().info(decision.reason)
+            return
+        if self._pending is not None and self._pending.request_id == cancel.request_id:
+            self._pending = None
+        self._fail(cancel.request_id, 'cancelled' + (f': {cancel.reason}' if cancel.reason
+                                                     else ''))
 
     def _on_task_spec(self, msg: String) -> None:
         try:
             task = PhysicalInteractionTask.from_json(msg.data)
         except RecordError as err:
             self._fail('', f'malformed task_spec: {err}')
+            return
+        if not self._accept(task.request_id):
             return
         model = self._models.get(task.object)
         if model is None:
@@ -295,8 +348,13 @@ class InteractionPlanner(Node):
 
     def _fail(self, request_id: str, reason: str) -> None:
         self.get_logger().error(f'{request_id or "request"} failed: {reason}')
-        self._status_pub.publish(string_msg(TaskStatus(
-            phase='failed', reason=reason, request_id=request_id, stamp=now_s(self))))
+        status = TaskStatus(phase='failed', reason=reason, request_id=request_id,
+                            stamp=now_s(self))
+        self._status_pub.publish(string_msg(status))
+        if request_id and request_id == self._requests.current:
+            self._failed[request_id] = status
+            while len(self._failed) > MAX_ANSWERS:
+                self._failed.pop(next(iter(self._failed)))
 
 
 def main(args=None):

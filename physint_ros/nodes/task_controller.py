@@ -22,6 +22,10 @@ world_M_ee · EMH · HMG · GMT, through the grasp-link estimate while the grasp
 is interacting (HMG* otherwise), as the control step uses it. Diagnostics:
 controller_base, plus the grasp link the task runs on.
 
+Requests (controller_base, core/requests.py): only a plan that answers the current request
+is executed; a preempt or a cancel holds the node (zero twist, no finger targets of its
+own) with the stopped plan's status `failed` "preempted by <id>" or "cancelled".
+
 A stale ee pose or grasp status gives a zero twist without stepping the core; a stale
 wrench or grasp link reaches the core as None (it holds still, and its own timeouts
 decide a failure). The twist's header stamp is the stamp of the wrench sample the step
