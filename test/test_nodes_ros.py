@@ -23,8 +23,8 @@ from physint_ros.core.kinematics import PANDA_READY
 from physint_ros.core.planner import plan as make_plan
 from physint_ros.core.episode import Episode
 from physint_ros.core.scenario import load_scenario, perturb_pose
-from physint_ros.nodes.common import (QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATE,
-                                      QOS_STATUS)
+from physint_ros.nodes.common import (QOS_COMMAND, QOS_LATCHED, QOS_REQUEST, QOS_SENSOR,
+                                      QOS_STATE, QOS_STATUS)
 from ros_helpers import cli_env, file_domain, Graph, Nodes
 
 DOMAIN = file_domain(1, 40)           # 1-40: servers and physint-topic
@@ -99,7 +99,7 @@ def test_models_and_believed_pose_arrive(graph, servers):
 def test_planner_answers_and_the_plan_is_latched_for_a_late_subscriber(graph, servers):
     status = Inbox(graph, String, '/physint/planner/status', QOS_STATUS,
                    lambda m: TaskStatus.from_json(m.data))
-    pub = graph.node.create_publisher(String, '/physint/task_request', QOS_STATUS)
+    pub = graph.node.create_publisher(String, '/physint/task_request', QOS_REQUEST)
     _request(graph, pub, TaskRequest(object='office_door', part='handle', action='turn',
                                      sense='-', request_id='latched-1'))
     assert graph.wait_for(lambda: any(s.request_id == 'latched-1' for s in status.items),
@@ -125,7 +125,7 @@ def test_malformed_request_is_answered_and_the_planner_keeps_serving(graph, serv
                    lambda m: TaskStatus.from_json(m.data))
     plans = Inbox(graph, String, '/physint/plan', QOS_LATCHED,
                   lambda m: PhysicalInteractionTask.from_json(m.data))
-    pub = graph.node.create_publisher(String, '/physint/task_request', QOS_STATUS)
+    pub = graph.node.create_publisher(String, '/physint/task_request', QOS_REQUEST)
     assert graph.wait_for(lambda: pub.get_subscription_count() >= 1, START_S)
     pub.publish(String(data='{"version": 1, "object": "office_door"'))       # broken JSON
     pub.publish(String(data=TaskRequest(object='office_door', part='hinge', action='turn',

@@ -18,7 +18,7 @@ from physint_ros.core.pick_place import is_pick_place, plan_pick_place, PickPlac
     PickPlaceSelectionError
 from physint_ros.core.scenario import load_scenario
 from physint_ros.core.se3 import se3_from_xyz_rpy
-from physint_ros.nodes.common import QOS_LATCHED, QOS_STATUS
+from physint_ros.nodes.common import QOS_LATCHED, QOS_REQUEST, QOS_STATUS
 from ros_helpers import Graph, Nodes
 
 DOMAIN = 98                       # apart from the other files' ranges (1-97, 100-230)
@@ -140,7 +140,7 @@ def test_planner_node_answers_pick_place_with_a_latched_plan(graph, servers):
     graph.node.create_subscription(
         String, '/physint/planner/status',
         lambda m: statuses.append(TaskStatus.from_json(m.data)), QOS_STATUS)
-    pub = graph.node.create_publisher(String, '/physint/task_request', QOS_STATUS)
+    pub = graph.node.create_publisher(String, '/physint/task_request', QOS_REQUEST)
     assert graph.wait_for(lambda: pub.get_subscription_count() >= 1, START_S)
 
     def answer(request_id, timeout=PLAN_S):

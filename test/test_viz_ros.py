@@ -16,7 +16,7 @@ from physint_msgs_py.convert import pose_stamped_msg
 from physint_msgs_py.records import ObjectModels, PhysicalInteractionTask, TaskRequest
 from physint_ros.core.object_model import object_model_from_dict
 from physint_ros.core.se3 import se3_from_xyz_rpy
-from physint_ros.nodes.common import QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATUS
+from physint_ros.nodes.common import QOS_COMMAND, QOS_LATCHED, QOS_REQUEST, QOS_SENSOR
 from physint_ros.nodes.viz import QOS_DIAGNOSTICS, QOS_MARKERS
 from physint_ros.viz import markers
 from ros_helpers import file_domain, Graph, Nodes
@@ -67,7 +67,7 @@ def _ns(graph, prefix):
 
 
 def test_planner_markers_show_the_believed_boxes_and_the_plan_frames(graph):
-    pub = graph.node.create_publisher(String, '/physint/task_request', QOS_STATUS)
+    pub = graph.node.create_publisher(String, '/physint/task_request', QOS_REQUEST)
     assert graph.wait_for(lambda: pub.get_subscription_count() >= 1 and graph.models, START_S)
     pub.publish(String(data=TaskRequest(object='office_door', part='handle', action='turn',
                                         sense='-', request_id='viz-1').to_json()))

@@ -1,6 +1,10 @@
 """physint-run's monitor: the orchestrator's own rclpy node on the run's domain.
 
-It publishes the requests (`task_request`, or `task_spec` for a hand-written plan),
+It publishes the requests (`task_request`, or `task_spec` for a hand-written plan; both
+reliable and transient-local, QOS_REQUEST, so a request sent before the planner matched is
+not lost; a re-send keeps the request id, which the planner and the controllers recognise:
+nothing is planned or restarted) and, on an interrupt or a timeout, `task_cancel` for the
+current request (the controllers hold still before the graph is torn down),
 subscribes to what the nodes publish and keeps it: the latched object models, the plan,
 the planner / task / grasp status of the current request, the emulator's status, and the
 ground truth (`sim/object_joints`, `sim/objects/<name>/pose`, `ee_pose` with a lift goal),
@@ -82,14 +86,16 @@ class Monitor:
         from sensor_msgs.msg import JointState
         from std_msgs.msg import String
 
-        from physint_ros.nodes.common import (QOS_LATCHED, QOS_SENSOR, QOS_STATUS, topic)
+        from physint_ros.nodes.common import (QOS_LATCHED, QOS_REQUEST, QOS_SENSOR,
+                                              QOS_STATUS, topic)
 
         rclpy.init(args=[], domain_id=self.domain_id,
                    signal_handler_options=SignalHandlerOptions.NO)
         node = rclpy.create_node('physint_run', start_parameter_services=False)
         self.node = node
-        self.request_pub = node.create_publisher(String, topic('task_request'), QOS_STATUS)
-        self.spec_pub = node.create_publisher(String, topic('task_spec'), QOS_STATUS)
+        self.request_pub = node.create_publisher(String, topic('task_request'), QOS_REQUEST)
+        self.spec_pub = node.create_publisher(String, topic('task_spec'), QOS_REQUEST)
+        self.cancel_pub = node.create_publisher(String, topic('task_cancel'), QOS_REQUEST)
         node.create_subscription(String, topic('objects/models'), self._on_models, QOS_LATCHED)
         node.create_subscription(String, topic('plan'), self._on_plan, QOS_LATCHED)
         node.create_subscription(String, topic('planner/status'), self._on_planner_status,
@@ -183,6 +189,27 @@ class Monitor:
         else:
             self.request_pub.publish(String(data=step.to_json()))
             log(f'sent request {request_id}: {step.object}/{step.part} {step.action}')
+
+    def resend(self, step) -> None:
+        """Publish the current step again, same request id (idempotent: a request the
+        planner has already planned, or that a controller runs, is not planned nor
+        restarted again)."""
+        from physint_msgs_py.records import PhysicalInteractionTask
+        from std_msgs.msg import String
+        pub = self.spec_pub if isinstance(step, PhysicalInteractionTask) else self.request_pub
+        pub.publish(String(data=step.to_json()))
+        log(f'sent {self.request_id} again (same id)')
+
+    def cancel(self, reason: str) -> None:
+        """`task_cancel` of the current request: the controllers hold still, keep the finger
+        targets and report it failed, "cancelled: <reason>"."""
+        from physint_msgs_py.records import TaskCancel
+        from std_msgs.msg import String
+        if not self.request_id or self.node is None:
+            return
+        self.cancel_pub.publish(String(data=TaskCancel(request_id=self.request_id,
+                                                       reason=reason).to_json()))
+        log(f'cancelled {self.request_id}: {reason}')
 
     def sim_elapsed(self) -> float:
         """Simulated s the emulator stamped while measuring."""

@@ -14,8 +14,12 @@
    models received, the emulator and the grasp controller publishing, the planner
    subscribed to the request topics (task_request, task_spec) and both controllers to
    the plan;
-4. sends the scenario's request(s) (or publishes its hand-written plan), follows
-   `task/status` and `grasp/status`, measures on ground truth and on the wrench stream;
+4. sends the scenario's request(s) (or publishes its hand-written plan), one request id
+   per step (`<scenario>-<pid>-<step>`; a request re-sent when no plan came keeps its id,
+   so it is never planned nor executed twice), follows `task/status` and `grasp/status`,
+   measures on ground truth and on the wrench stream; on Ctrl-C or a timeout it cancels
+   the current request (`task_cancel`: the controllers hold the arm still) and waits up to
+   CANCEL_WAIT_S for both controllers to report it before the graph is torn down;
    By default the graph runs on the emulator's clock: the emulator publishes /clock at
    500 Hz and stamps with simulation time, the two controllers run with use_sim_time, so
    their timers tick once per control period and staleness is judged in simulation
@@ -69,7 +73,8 @@ from physint_ros.core.episode import Episode
 from physint_ros.core.scenario import load_scenario, Scenario, ScenarioError
 from physint_ros.dds import localhost_env
 
-REPLAN_AFTER_S = 3.0    # re-send a request that got no plan nor error
+REPLAN_AFTER_S = 3.0    # re-send a request (same id) that got no plan nor error
+CANCEL_WAIT_S = 1.0     # wall s to wait for the controllers to report a cancel
 
 
 def default_domain_id() -> int:
@@ -151,6 +156,8 @@ class Run:
                     phase, reason = self._follow(step, i, deadline)
                     if phase != 'done':
                         break
+                if reason == 'interrupted' or reason.startswith('timeout'):
+                    self._cancel(reason)
                 self.end_t = mon.now()
                 self.episode.end(mon.sim_t if mon.sim_t is not None else 0.0, phase, reason)
                 if not self.interrupted:
@@ -185,7 +192,7 @@ class Run:
                 return 'failed', f'planning failed: {mon.planner_error}'
             if mon.plan is None and time.monotonic() - sent > REPLAN_AFTER_S:
                 log('no plan yet: sending the request again')
-                mon.send(step, request_id)
+                mon.resend(step)
                 sent = time.monotonic()
             emu = mon.emulator_status or {}
             if emu.get('stopped'):
@@ -206,6 +213,20 @@ class Run:
                 clock = 'wall' if self.args.wall_clock or sim_elapsed <= self.timeout \
                     else 'simulated'
                 return 'failed', f'timeout after {self.timeout:g} s {clock} (phase {phase})'
+
+    def _cancel(self, reason: str) -> None:
+        """Cancel the current request and wait (CANCEL_WAIT_S, wall) until both controllers
+        report it stopped, so the arm holds still before the children are stopped."""
+        mon = self.monitor
+        mon.cancel(reason)
+        guard = time.monotonic() + CANCEL_WAIT_S
+
+        def stopped(status) -> bool:
+            return status is not None and status.phase == 'failed' and \
+                status.reason.startswith('cancelled')
+        while time.monotonic() < guard and not (stopped(mon.task_status) and
+                                               stopped(mon.grasp_status)):
+            mon.spin(0.05)
 
     def _settle(self) -> None:
         """Keep measuring until the episode has settled on the graph's clock (an overshoot
