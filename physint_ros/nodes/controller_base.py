@@ -234,8 +234,10 @@ class ControllerNode(Node):
 
     def _ignore(self, decision: requests.Decision) -> None:
         self._ignored += 1
-        log = self.get_logger()
-        (log.info if decision.verdict == requests.DUPLICATE else log.warning)(decision.reason)
+        if decision.verdict == requests.DUPLICATE:     # (rclpy: one severity per call site)
+            self.get_logger().info(decision.reason)
+        else:
+            self.get_logger().warning(decision.reason)
 
     def _running(self) -> bool:
         """A plan is latched, not held and its task has not ended."""
