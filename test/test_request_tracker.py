@@ -1,6 +1,8 @@
 """core.requests.RequestTracker (issue 11): which request a node serves, without ROS."""
 import pytest
 
+from physint_msgs_py.records import TaskCancel
+from physint_msgs_py.strict import RecordError
 from physint_ros.core import requests as rq
 from physint_ros.core.requests import RequestTracker
 
@@ -125,3 +127,10 @@ def test_the_history_is_bounded():
     assert tracker.on_request('c').verdict == rq.STALE
     with pytest.raises(ValueError, match='history'):
         RequestTracker(history=0)
+
+
+def test_a_cancel_record_names_a_request():
+    cancel = TaskCancel.from_json(TaskCancel(request_id='a', reason='stop').to_json())
+    assert (cancel.request_id, cancel.reason) == ('a', 'stop')
+    with pytest.raises(RecordError, match='TaskCancel.request_id'):
+        TaskCancel.from_json('{"version": 1, "request_id": ""}')

@@ -24,6 +24,7 @@ from std_msgs.msg import String
 from physint_msgs_py.convert import pose_stamped_msg, wrench_stamped_msg
 from physint_msgs_py.records import (PhysicalInteractionTask, TaskCancel, TaskRequest,
                                      TaskStatus)
+from physint_ros.core.kinematics import ARM_JOINTS, PANDA_READY
 from physint_ros.core.se3 import se3_from_xyz_rpy
 from physint_ros.nodes.common import QOS_LATCHED, QOS_REQUEST, QOS_SENSOR, QOS_STATUS
 from physint_ros.nodes.viz import QOS_DIAGNOSTICS
@@ -89,11 +90,15 @@ def world(tmp_path_factory):
     g.diagnostics = Inbox(g, DiagnosticArray, '/diagnostics', QOS_DIAGNOSTICS)
     ee_pub = g.node.create_publisher(PoseStamped, '/physint/ee_pose', QOS_SENSOR)
     wrench_pub = g.node.create_publisher(WrenchStamped, '/physint/ft/wrench', QOS_SENSOR)
+    arm_pub = g.node.create_publisher(JointState, '/physint/arm/joint_states', QOS_SENSOR)
+    g.arm_q = None                       # arm joints to play (None: silent)
 
     def feed():
         t = time.time()
         ee_pub.publish(pose_stamped_msg(WORLD_M_EE, 'world', t))
         wrench_pub.publish(wrench_stamped_msg(np.zeros(6), 'ft_sensor', t))
+        if g.arm_q is not None:
+            arm_pub.publish(JointState(name=list(ARM_JOINTS), position=list(g.arm_q)))
     g.node.create_timer(0.01, feed)
     yield g
     g.close()
@@ -201,11 +206,21 @@ def test_a_resent_request_and_an_identical_plan_do_not_restart_the_task(world):
 
 
 def test_a_new_request_preempts_the_running_task(world):
+    """The controllers hold and report the first request preempted; the planner plans the
+    second from where the arm is (arm/joint_states); the controllers run the new plan."""
     _planner(world)
     first = _send(world, 'pre-1')
     _reaching(world, 'pre-1', first)
+    q_now = np.array(PANDA_READY, dtype=float) + [0.05, -0.03, 0.0, 0.04, 0.0, -0.02, 0.0]
+    world.arm_q = q_now                  # the arm has moved on the way
+    world.spin_for(0.3)
     second = _send(world, 'pre-2')
-    assert world.wait_for(lambda: _plans(world, 'pre-2'), WAIT_S)
+    assert world.wait_for(lambda: _plans(world, 'pre-2'), WAIT_S), \
+        [(s.request_id, s.phase, s.reason) for s in world.planner_status.values(second)]
+    plan = PhysicalInteractionTask.from_json(_plans(world, 'pre-2')[0])
+    assert np.allclose(plan.reach_path[0], q_now)
+    assert np.allclose(PhysicalInteractionTask.from_json(_plans(world, 'pre-1')[0])
+                       .reach_path[0], PANDA_READY)
     for inbox in (world.grasp_status, world.task_status):
         assert world.wait_for(lambda: _has(inbox, 'pre-1', 'failed', "preempted by 'pre-2'",
                                            since=second), WAIT_S), \
