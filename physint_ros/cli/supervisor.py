@@ -149,10 +149,12 @@ class Supervisor:
         names = set(node.get_node_names())
         missing += [f'node {n}' for n in NODES if n not in names]
         missing += monitor.streams_missing()
-        if monitor.request_pub.get_subscription_count() < 1:
-            missing.append('planner on task_request')
-        if monitor.spec_pub.get_subscription_count() < 1:
-            missing.append('planner on task_spec')
+        # the request topics are transient-local (a request is not lost before the planner
+        # matches), but the run's clock starts with the request: wait for the planner
+        for name in ('task_request', 'task_spec'):
+            subs = {i.node_name for i in node.get_subscriptions_info_by_topic(f'/physint/{name}')}
+            if 'interaction_planner' not in subs:
+                missing.append(f'planner on {name}')
         plan_subs = {i.node_name for i in node.get_subscriptions_info_by_topic('/physint/plan')}
         missing += [f'{n} on plan' for n in ('grasp_controller', 'task_controller')
                     if n not in plan_subs]
