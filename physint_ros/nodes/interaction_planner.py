@@ -221,8 +221,11 @@ class InteractionPlanner(Node):
             self.get_logger().info(decision.reason + (': failed again' if answer else
                                                       ': the latched plan stands'))
             return False
-        self._fail(request_id, decision.reason if decision.verdict != requests.CANCELLED
-                   else 'cancelled')
+        # stale or cancelled: answered `failed` under its id (the sender hears it is ignored)
+        reason = decision.reason if decision.verdict != requests.CANCELLED else 'cancelled'
+        self.get_logger().warning(f'{request_id}: {reason}')
+        self._status_pub.publish(string_msg(TaskStatus(
+            phase='failed', reason=reason, request_id=request_id, stamp=now_s(self))))
         return False
 
     def _on_cancel(self, msg: String) -> None:
