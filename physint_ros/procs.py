@@ -1,6 +1,9 @@
 """Child processes of the orchestrator: each node in its own session and process group,
 output to a log file, stopped with SIGINT, then SIGTERM, then SIGKILL, each with a
-deadline, so that nothing outlives the run (physint-run, the benchmark, the tests).
+deadline, so that nothing outlives the run (physint-run, the benchmark, the tests). A
+child still running when its SIGINT deadline passes is sent SIGUSR1 first: a node dumps
+its threads' stacks into its log (faulthandler), so a hang at teardown reports where it
+hangs.
 
 No ROS here: the caller builds the command lines and the environment
 (physint_ros.dds.localhost_env).
@@ -25,6 +28,7 @@ class Child:
     log_path: Path
     popen: subprocess.Popen
     started: float = field(default_factory=time.monotonic)
+    stacks_dumped: bool = False       # SIGUSR1 sent at a stop (its stacks are in the log)
 
     @property
     def pid(self) -> int:
@@ -47,6 +51,14 @@ class Child:
         except OSError:
             return ''
         return '\n'.join(text.splitlines()[-lines:])
+
+    def signal(self, sig: int) -> bool:
+        """Send `sig` to the child process itself; False when it is gone."""
+        try:
+            os.kill(self.pid, sig)
+            return True
+        except (ProcessLookupError, PermissionError):
+            return False
 
     def signal_group(self, sig: int) -> bool:
         """Send `sig` to the child's whole process group; False when it is gone."""
@@ -96,6 +108,29 @@ def _wait_all(children: Sequence[Child], deadline: float) -> None:
         time.sleep(0.02)
 
 
+#: s a child gets to write its stacks after SIGUSR1
+DUMP_WAIT_S = 0.5
+
+
+def dump_stacks(children: Sequence[Child]) -> None:
+    """SIGUSR1 to each live child: a physint node (nodes.common.run_node registers
+    faulthandler on it) writes every thread's Python stack to its log; then a short wait.
+    Only sent to a child that has run long enough to have registered the handler (the
+    default action of SIGUSR1 is to terminate)."""
+    sent = False
+    for child in children:
+        if child.alive() and time.monotonic() - child.started > STACK_HANDLER_AFTER_S:
+            sent = child.signal(signal.SIGUSR1) or sent
+            child.stacks_dumped = True
+    if sent:
+        time.sleep(DUMP_WAIT_S)
+
+
+#: a child older than this has imported its node module and registered its SIGUSR1
+#: handler (run_node does it first, before rclpy.init)
+STACK_HANDLER_AFTER_S = 5.0
+
+
 def stop_all(children: Sequence[Child], int_timeout: float = 5.0, term_timeout: float = 3.0,
              kill_timeout: float = 2.0) -> dict[str, str]:
     """Stop every child's process group: SIGINT (the nodes' clean shutdown), then SIGTERM
@@ -108,6 +143,8 @@ def stop_all(children: Sequence[Child], int_timeout: float = 5.0, term_timeout: 
         pending = [c for c in children if c.alive() or group_members(c.pgid)]
         if not pending:
             break
+        if sig is not signal.SIGINT:
+            dump_stacks(pending)            # before escalating: where is it stuck?
         for child in pending:
             child.signal_group(sig)
             sent[child.name] = sig.name

@@ -31,6 +31,9 @@ mujoco_emulator:
     # safety: external wrench on the hand beyond these stops the arm (status says why)
     safety_force_cap: 80.0            # N
     safety_torque_cap: 12.0           # N m
+    # contact force on the arm links (link1-link7, unseen by the wrist F/T) from anything
+    # else, summed over contacts, beyond which the arm stops (normal runs: below 1 N)
+    arm_contact_cap_N: 25.0           # N
     # sensor noise (white, seeded numpy Generator)
     ft_force_noise: 0.05              # N std
     ft_torque_noise: 0.002            # N m std

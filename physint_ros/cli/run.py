@@ -180,7 +180,7 @@ class Run:
                 return 'failed', 'interrupted'
             dead = self.supervisor.dead_child()
             if dead is not None:
-                return 'failed', f'{dead.name} exited with status {dead.returncode}'
+                return 'failed', self.supervisor.death(dead, 'during the task')
             if mon.planner_error is not None:
                 return 'failed', f'planning failed: {mon.planner_error}'
             if mon.plan is None and time.monotonic() - sent > REPLAN_AFTER_S:

@@ -32,6 +32,12 @@ SIM_CLOCK_HZ = 500.0    # /clock rate on simulation time: one tick per control p
 SIM_CLOCK_NODES = ('mujoco_emulator', 'grasp_controller', 'task_controller')
 
 
+#: s the whole stop may take (SIGINT 5 + dump 0.5 + SIGTERM 3 + dump 0.5 + SIGKILL 2 + reap)
+#: before the orchestrator dumps its own stacks
+STOP_WATCHDOG_S = 20.0
+STACK_TAIL_LINES = 80
+
+
 def log(text: str) -> None:
     print(f'[physint-run] {text}', file=sys.stderr, flush=True)
 
@@ -129,9 +135,39 @@ class Supervisor:
     def dead_child(self) -> procs.Child | None:
         return next((c for c in self.children if not c.alive()), None)
 
+    @staticmethod
+    def death(child: procs.Child, when: str = '') -> str:
+        """'<node> died (killed by SIGKILL, exit status -9) <when>' or '<node> exited with
+        status N <when>': which process, how, for the run's reason."""
+        code = child.returncode
+        if code is not None and code < 0:
+            try:
+                how = f'killed by {signal.Signals(-code).name}'
+            except ValueError:
+                how = f'killed by signal {-code}'
+            text = f'{child.name} died ({how}, exit status {code})'
+        else:
+            text = f'{child.name} exited with status {code}'
+        return f'{text} {when}'.rstrip()
+
     def stop(self) -> dict[str, str]:
-        """Stop every child; {name: how it ended}."""
-        return procs.stop_all(self.children)
+        """Stop every child; {name: how it ended}. A child that did not end on SIGINT had
+        its stacks dumped into its log (procs.dump_stacks): its log tail goes to stderr.
+        The orchestrator's own stacks go to stderr if stopping takes far longer than the
+        deadlines allow."""
+        import faulthandler
+        faulthandler.dump_traceback_later(STOP_WATCHDOG_S, exit=False)
+        try:
+            how = procs.stop_all(self.children)
+        finally:
+            faulthandler.cancel_dump_traceback_later()
+        for child in self.children:
+            ended = how.get(child.name, '')
+            if ended != 'exit 0' and (child.stacks_dumped or 'after' in ended or
+                                      ended == 'still running'):
+                log(f'{child.name} did not stop on SIGINT ({ended}); its log tail, with the '
+                    f'stacks it dumped on SIGUSR1:\n{child.log_tail(STACK_TAIL_LINES)}')
+        return how
 
     def log_tails(self, reason: str) -> None:
         """The log tail of every child that failed or that the reason names, to stderr."""
@@ -168,7 +204,7 @@ class Supervisor:
                 return 'interrupted while waiting for the graph'
             dead = self.dead_child()
             if dead is not None:
-                return f'{dead.name} exited with status {dead.returncode} during start-up'
+                return self.death(dead, 'during start-up')
             missing = self.graph_missing(monitor)
             if not missing:
                 log(f'graph ready after {monitor.now():.1f} s')

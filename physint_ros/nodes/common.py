@@ -209,6 +209,11 @@ def spin(node: Node, executor, stop: Callable[[], bool] = lambda: False) -> None
         executor.remove_node(node)
 
 
+#: seconds a node's teardown (destroy_node, rclpy shutdown) may take before it dumps its
+#: threads' stacks to its log (it goes on waiting: the orchestrator escalates)
+TEARDOWN_WATCHDOG_S = 3.0
+
+
 def run_node(node_class: Callable[[], Node], args: list[str] | None = None,
              executor: str = 'events') -> int:
     """The Jazzy main idiom for one node: localhost DDS defaults, init, spin until
@@ -222,6 +227,12 @@ def run_node(node_class: Callable[[], Node], args: list[str] | None = None,
     import signal
     from rclpy.signals import SignalHandlerOptions
 
+    import faulthandler
+
+    # a hang reports itself: SIGUSR1 (the orchestrator sends it to a child that did not
+    # stop on SIGINT) dumps every thread's Python stack to stderr, the node's log; a
+    # teardown longer than TEARDOWN_WATCHDOG_S dumps them without being asked
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     apply_localhost_defaults()
     rclpy.init(args=sys.argv if args is None else args,
                signal_handler_options=SignalHandlerOptions.NO)
@@ -245,9 +256,13 @@ def run_node(node_class: Callable[[], Node], args: list[str] | None = None,
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        faulthandler.dump_traceback_later(TEARDOWN_WATCHDOG_S, exit=False)
+        try:
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
+        finally:
+            faulthandler.cancel_dump_traceback_later()
     return 0
 
 
@@ -267,17 +282,70 @@ def stamp_s(msg) -> float:
     return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
 
 
-def joint_positions(msg) -> dict[str, float]:
-    """name -> position of a sensor_msgs/JointState; ValueError when the lengths differ or
-    a value is not finite."""
+def joint_positions(msg, known: Iterable[str] | None = None) -> dict[str, float]:
+    """name -> position of a sensor_msgs/JointState; ValueError when the lengths differ, a
+    value is not finite, a name repeats or (with `known`) a name is not known."""
     if len(msg.position) != len(msg.name):
         raise ValueError(f'JointState: {len(msg.name)} names but {len(msg.position)} '
                          f'positions')
     out = {str(n): float(p) for n, p in zip(msg.name, msg.position)}
+    if len(out) != len(msg.name):
+        raise ValueError(f'JointState: repeated names in {list(msg.name)}')
+    if known is not None:
+        unknown = sorted(set(out) - set(known))
+        if unknown:
+            raise ValueError(f'JointState: unknown joints {unknown}')
     bad = [n for n, p in out.items() if not math.isfinite(p)]
     if bad:
         raise ValueError(f'JointState: non-finite position of {", ".join(bad)}')
     return out
+
+
+#: a pose whose quaternion norm is further than this from 1 is rejected (not normalised:
+#: a sender that does not produce unit quaternions is broken, and its pose is a guess)
+UNIT_QUATERNION_TOL = 1e-3
+#: the wrist F/T sensor's range per axis (N, N m): an ATI Mini45 (SI-580-20) reads up to
+#: 580 N and 20 N m; a reading beyond it is a saturated or corrupt sample, not a force
+FT_FORCE_RANGE_N = 580.0
+FT_TORQUE_RANGE_NM = 20.0
+
+
+def check_frame(msg, expected: str | Sequence[str], what: str) -> None:
+    """ValueError unless the stamped message's header.frame_id is `expected` (or one of
+    them)."""
+    frame = msg.header.frame_id
+    allowed = (expected,) if isinstance(expected, str) else tuple(expected)
+    if frame not in allowed:
+        raise ValueError(f'{what}: frame_id {frame!r}, expected '
+                         f'{" or ".join(repr(a) for a in allowed)}')
+
+
+def checked_pose(msg, expected_frame: str, what: str):
+    """world_M_frame (pin.SE3) of a PoseStamped: ValueError on a wrong frame_id, a
+    non-finite value or a quaternion whose norm is not 1 (within UNIT_QUATERNION_TOL)."""
+    from physint_msgs_py.convert import se3_from_pose_msg
+    check_frame(msg, expected_frame, what)
+    q = msg.pose.orientation
+    norm = math.sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w)
+    if not math.isfinite(norm) or abs(norm - 1.0) > UNIT_QUATERNION_TOL:
+        raise ValueError(f'{what}: quaternion norm {norm:.6g}, expected 1 '
+                         f'(+/- {UNIT_QUATERNION_TOL:g})')
+    return se3_from_pose_msg(msg.pose)
+
+
+def checked_wrench(msg, expected_frame: str, what: str,
+                   force_range: float = FT_FORCE_RANGE_N,
+                   torque_range: float = FT_TORQUE_RANGE_NM):
+    """[f; m] of a WrenchStamped: ValueError on a wrong frame_id, NaN/inf, or a component
+    beyond the sensor's range (N, N m)."""
+    from physint_msgs_py.convert import wrench_from_msg
+    check_frame(msg, expected_frame, what)
+    w = wrench_from_msg(msg.wrench)
+    f, m = max(abs(float(v)) for v in w[:3]), max(abs(float(v)) for v in w[3:])
+    if f > force_range or m > torque_range:
+        raise ValueError(f'{what}: outside the sensor range ({f:.1f} N > {force_range:g} N '
+                         f'or {m:.2f} N m > {torque_range:g} N m per axis)')
+    return w
 
 
 def joint_state_msg(positions: dict[str, float], t: float, frame_id: str = ''):

@@ -37,10 +37,10 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from physint_msgs_py.convert import se3_from_pose_msg, twist_stamped_msg
+from physint_msgs_py.convert import twist_stamped_msg
 from physint_msgs_py.records import PhysicalInteractionTask, TaskStatus
 from physint_ros.core import pipeline
-from physint_ros.nodes.common import (check_startup_parameters, declare,
+from physint_ros.nodes.common import (check_startup_parameters, checked_pose, declare,
                                       decode_or_log, Latest, now_s, positive, posture_msg,
                                       QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATUS,
                                       robot_pose, stamp_s, string_msg, topic,
@@ -65,6 +65,28 @@ class Throttle:
         self.key, self.t = key, t
 
 
+class InputLoss:
+    """Since when each required input stream has been stale (s, node clock): the stream
+    that has been stale the longest, once that is `timeout` s, fails the task."""
+
+    def __init__(self):
+        self.since: dict[str, float] = {}
+
+    def update(self, t: float, stale) -> tuple[str, float] | None:
+        """The stale streams now; returns (stream, stale for s) of the longest stale one."""
+        stale = set(stale)
+        self.since = {k: v for k, v in self.since.items() if k in stale}
+        for k in stale:
+            self.since.setdefault(k, t)
+        if not self.since:
+            return None
+        name = min(self.since, key=self.since.get)
+        return name, t - self.since[name]
+
+    def reset(self) -> None:
+        self.since = {}
+
+
 class ControllerNode(Node):
     """A controller node: common parameters, plan latch, ee pose and wrench holders,
     twist / posture / status publishing and the control timer (module docstring)."""
@@ -85,6 +107,10 @@ class ControllerNode(Node):
                      rule=positive, minimum=0.0)
         self.declare('pose_timeout_s', 0.05, 'an ee pose older than this is stale (s)',
                      rule=positive, minimum=0.0)
+        self.declare('input_loss_timeout_s', 1.0, 'a required input stale for this long '
+                     'while the plan runs fails it with a reason naming the stream (s); the '
+                     'arm holds still from the moment the input is stale', rule=positive,
+                     minimum=0.0)
         self.declare('status_rate_hz', 10.0, f'{status_topic} republish rate (Hz); phase '
                      'changes are sent at once', rule=positive, minimum=0.1)
         self.declare('hand', 'barrett', hand_description, read_only=True)
@@ -101,6 +127,8 @@ class ControllerNode(Node):
         self._wrench = Latest()
         self._plan: PhysicalInteractionTask | None = None
         self._status_rate = Throttle('')
+        self._loss = InputLoss()
+        self._loss_plan = None
         # diagnostics: control steps, input arrivals, dropped (malformed) messages
         t0 = now_s(self)
         self._steps = diag.RateMeter(t0)
@@ -201,7 +229,7 @@ class ControllerNode(Node):
     def _on_ee_pose(self, msg: PoseStamped) -> None:
         self._ee_rate.tick()
         try:
-            self._ee.set(se3_from_pose_msg(msg.pose), now_s(self), stamp_s(msg))
+            self._ee.set(checked_pose(msg, 'world', 'ee_pose'), now_s(self), stamp_s(msg))
         except ValueError as err:
             self._drop('ee_pose', err)
 
@@ -270,6 +298,19 @@ class ControllerNode(Node):
     def _step(self, t: float) -> None:
         """One control step at node time `t` (a plan is latched)."""
         raise NotImplementedError
+
+    def _input_lost(self, t: float, stale) -> str | None:
+        """The failure reason when one of the `stale` streams (names) has been stale for
+        `input_loss_timeout_s`, else None (the streams' timeouts decide `stale`)."""
+        if self._loss_plan is not self._plan:       # a new plan starts with fresh counts
+            self._loss.reset()
+            self._loss_plan = self._plan
+        lost = self._loss.update(t, stale)
+        if lost is None or lost[1] < self._p['input_loss_timeout_s']:
+            return None
+        name, age = lost
+        return (f'input lost: {name} stale for {age:.2f} s (> input_loss_timeout_s '
+                f'{self._p["input_loss_timeout_s"]:g} s)')
 
     def _hold_still(self, t: float) -> None:
         """A zero twist (a stale input the core cannot run without)."""

@@ -29,8 +29,9 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import String
 
-from physint_msgs_py.convert import (pose_stamped_msg, se3_from_pose_msg, wrench_from_msg,
-                                     wrench_stamped_msg)
+import math
+
+from physint_msgs_py.convert import pose_stamped_msg, wrench_stamped_msg
 from physint_msgs_py.records import PhysicalInteractionTask, SENSOR_SETS, TaskStatus
 from physint_ros.core import pipeline
 from physint_ros.core.control.grasp_controller import GraspController, GraspInputs
@@ -38,7 +39,8 @@ from physint_ros.core.estimation.grasp_link import GraspLinkEstimator, GraspLink
 from physint_ros.core.hands import load_hand
 from physint_ros.core.kinematics import ArmKinematics
 from physint_ros.core.pad_frames import FINGERS, PadFrames
-from physint_ros.nodes.common import (joint_positions, joint_state_msg, Latest, now_s, one_of,
+from physint_ros.nodes.common import (checked_pose, checked_wrench, check_frame,
+                                      joint_positions, joint_state_msg, Latest, now_s, one_of,
                                       positive, QOS_COMMAND, QOS_SENSOR, QOS_STATE,
                                       QOS_STATUS, robot_base_se3, run_node, stamp_s,
                                       string_msg, tactile_from_image, topic)
@@ -70,6 +72,8 @@ class GraspControllerNode(ControllerNode):
                      rule=positive, minimum=0.0)
         self.declare('object_pose_timeout_s', 1.0, 'a believed object pose older than this '
                      'is stale (s)', rule=positive, minimum=0.0)
+        self.declare('status_timeout_s', 1.0, 'a task/status older than this while the '
+                     'grasp interacts is stale: hold still (s)', rule=positive, minimum=0.0)
         self.declare('hand_command_rate_hz', 10.0, 'hand/command republish rate (Hz); '
                      'changed targets are sent at once', rule=positive, minimum=0.1)
         self.declare('estimate_rate_hz', 100.0, 'grasp_link and grasp_link/estimate rate '
@@ -93,6 +97,7 @@ class GraspControllerNode(ControllerNode):
         self._tactile = {f: Latest() for f in FINGERS}
         self._object = Latest()
         self._task_status: TaskStatus | None = None
+        self._task_status_t = -math.inf           # when it arrived (s, node clock)
         # core objects of the current plan
         self._grasp: GraspController | None = None
         self._estimator: GraspLinkEstimator | None = None
@@ -179,7 +184,7 @@ class GraspControllerNode(ControllerNode):
         if world_M_ee is None:
             return
         try:
-            raw = wrench_from_msg(msg.wrench)
+            raw = checked_wrench(msg, 'ft_sensor', 'ft/wrench')
         except ValueError as err:
             self._drop('ft/wrench', err)
             return
@@ -189,7 +194,7 @@ class GraspControllerNode(ControllerNode):
         if self._ft.taring:
             return
         self._wrench.set(compensated, now_s(self), stamp)
-        out = wrench_stamped_msg(compensated, msg.header.frame_id or 'ft_sensor', stamp)
+        out = wrench_stamped_msg(compensated, 'ft_sensor', stamp)
         out.header.stamp = msg.header.stamp
         self._wrench_pub.publish(out)
 
@@ -201,13 +206,15 @@ class GraspControllerNode(ControllerNode):
 
     def _on_tactile(self, finger: str, msg: Image) -> None:
         try:
+            check_frame(msg, f'{finger}_pad', f'tactile/{finger}')
             self._tactile[finger].set(tactile_from_image(msg), now_s(self), stamp_s(msg))
         except ValueError as err:
             self._drop(f'tactile/{finger}', err)
 
     def _on_object_pose(self, msg: PoseStamped) -> None:
         try:
-            self._object.set(se3_from_pose_msg(msg.pose), now_s(self), stamp_s(msg))
+            self._object.set(checked_pose(msg, 'world', f'objects/{self._plan.object}/pose'),
+                             now_s(self), stamp_s(msg))
         except ValueError as err:
             self._drop(f'objects/{self._plan.object}/pose', err)
 
@@ -215,6 +222,7 @@ class GraspControllerNode(ControllerNode):
         status = self._status_of_plan(msg, 'task/status')
         if status is not None:
             self._task_status = status
+            self._task_status_t = now_s(self)
 
     def _on_task_fingers(self, msg: JointState) -> None:
         if self._plan is None or self._grasp_phase not in ('interacting', 'done'):
@@ -229,6 +237,23 @@ class GraspControllerNode(ControllerNode):
         p = self._p
         world_M_ee = self._ee.fresh(t, p['pose_timeout_s'])
         world_M_object = self._object.fresh(t, p['object_pose_timeout_s'])
+        if self._grasp_phase not in ('done', 'failed'):
+            stale = self._stale_inputs(t, world_M_ee, world_M_object)
+            lost = self._input_lost(t, stale)
+            if lost is not None:
+                self._grasp.abort(lost, t)
+                self._grasp_phase = 'failed'
+                self.get_logger().error(f'plan {self._plan.request_id!r}: {lost}')
+                self._hold_still(t)
+                self._publish_status(TaskStatus(phase='failed', reason=lost,
+                                                request_id=self._plan.request_id, stamp=t), t)
+                return
+            if 'task/status' in stale:      # the task controller is gone: do not move alone
+                self._hold_still(t)
+                self._publish_status(TaskStatus(
+                    phase=self._grasp_phase, reason='task/status stale: holding still',
+                    request_id=self._plan.request_id, stamp=t), t)
+                return
         if world_M_ee is None or world_M_object is None:
             what = 'ee_pose' if world_M_ee is None else f'objects/{self._plan.object}/pose'
             self._hold_still(t)
@@ -259,6 +284,24 @@ class GraspControllerNode(ControllerNode):
         self._publish_targets(self._task_fingers or out.finger_targets, t)
         self._publish_status(TaskStatus(phase=out.phase, reason=out.reason,
                                         request_id=self._plan.request_id, stamp=t), t)
+
+    def _stale_inputs(self, t: float, world_M_ee, world_M_object) -> list[str]:
+        """The required streams that are stale now, among those received before (module
+        docstring): ee_pose, the believed object pose and the raw wrench (as compensated)
+        in every active phase; the task controller's status once the grasp interacts."""
+        p = self._p
+        stale = []
+        if world_M_ee is None and self._ee.received > -math.inf:
+            stale.append('ee_pose')
+        if world_M_object is None and self._object.received > -math.inf:
+            stale.append(f'objects/{self._plan.object}/pose')
+        if self._wrench.fresh(t, p['wrench_timeout_s']) is None and \
+                self._wrench.received > -math.inf and not self._ft.taring:
+            stale.append('ft/wrench')
+        if self._grasp_phase == 'interacting' and self._task_status is not None and \
+                t - self._task_status_t > p['status_timeout_s']:
+            stale.append('task/status')
+        return stale
 
     # --- diagnostics -------------------------------------------------------------------------
     def _phase(self) -> tuple[str, str]:

@@ -167,6 +167,22 @@ class MujocoEmulatorNode(Node):
         p['safety_torque_cap'] = declare(self, 'safety_torque_cap', 12.0, 'external torque '
                                          'at the F/T sensor (N m) beyond which the arm stops',
                                          read_only=True, minimum=0.0)
+        p['arm_contact_cap_N'] = declare(self, 'arm_contact_cap_N', 25.0, 'contact force on '
+                                         'the arm links (link1-link7, unseen by the wrist '
+                                         'F/T) from anything else, summed over contacts (N), '
+                                         'beyond which the arm stops', read_only=True,
+                                         minimum=0.0)
+        p['max_twist_linear'] = declare(self, 'max_twist_linear', 1.7, 'a twist command '
+                                        'faster than this (m/s; the Panda\'s Cartesian '
+                                        'limit) is rejected', read_only=True, minimum=0.0)
+        p['max_twist_angular'] = declare(self, 'max_twist_angular', 2.5, 'a twist command '
+                                         'turning faster than this (rad/s; the Panda\'s '
+                                         'Cartesian limit) is rejected', read_only=True,
+                                         minimum=0.0)
+        p['fault_mute'] = declare(self, 'fault_mute', [''], 'fault injection: streams '
+                                  f'({", ".join(STREAMS)}) not published while named here, '
+                                  'as a sensor cable pulled out ([""]: none); settable at '
+                                  'run time')
         p['ft_force_noise'] = declare(self, 'ft_force_noise', 0.05, 'F/T force noise std (N)',
                                       read_only=True, minimum=0.0)
         p['ft_torque_noise'] = declare(self, 'ft_torque_noise', 0.002, 'F/T torque noise std '
@@ -189,14 +205,19 @@ class MujocoEmulatorNode(Node):
                                 read_only=True)
         rules = {f'rate_{s}': positive for s in STREAMS}
         rules.update({f'watchdog_{c}': positive for c in CHANNELS})
+        rules['fault_mute'] = _mute_rule
         rules.update({k: non_negative for k in ('safety_force_cap', 'safety_torque_cap',
+                                                'arm_contact_cap_N', 'max_twist_linear',
+                                                'max_twist_angular',
                                                 'ft_force_noise', 'ft_torque_noise',
                                                 'tactile_noise')})
         rules.update({'timestep': positive, 'control_period': positive,
                       'finger_speed': positive, 'diagnostics_rate_hz': positive})
         check_startup_parameters(self, rules)
         self.add_on_set_parameters_callback(lambda ps: validate_parameters(rules, ps))
+        self.add_post_set_parameters_callback(self._after_set)
         self._p = p
+        self._muted = _muted(p['fault_mute'])
 
         self.emulator = self._make_emulator(p)
         period = self.emulator.control_period
@@ -303,6 +324,13 @@ class MujocoEmulatorNode(Node):
         except ValueError as err:
             raise ValueError(f'{NODE_NAME}: {err}') from None
 
+    def _after_set(self, params) -> None:
+        for param in params:
+            if param.name == 'fault_mute':
+                self._muted = _muted(param.value)
+                self.get_logger().warning(
+                    f'fault injection: muted streams {sorted(self._muted) or "none"}')
+
     # --- commands (executor thread) ---------------------------------------------------------
     def _on_twist(self, channel: str, msg: TwistStamped) -> None:
         frame = msg.header.frame_id
@@ -313,6 +341,11 @@ class MujocoEmulatorNode(Node):
             return
         try:
             cmd = TwistCommand(twist_from_msg(msg.twist), frame, self.emulator.t)
+            v, w = float(np.linalg.norm(cmd.twist[:3])), float(np.linalg.norm(cmd.twist[3:]))
+            if v > self._p['max_twist_linear'] or w > self._p['max_twist_angular']:
+                raise CommandError(f'twist beyond the arm\'s limits ({v:.3g} m/s > '
+                                   f'{self._p["max_twist_linear"]:g} or {w:.3g} rad/s > '
+                                   f'{self._p["max_twist_angular"]:g})')
         except (ValueError, CommandError) as err:
             self.get_logger().warning(f'{channel}/twist dropped: {err}',
                                       throttle_duration_sec=1.0)
@@ -412,9 +445,13 @@ class MujocoEmulatorNode(Node):
         if not due:
             return
         for k in due:
-            self._stream_rate[k].tick()
             nxt = self._due[k] + self._period[k]
             self._due[k] = nxt if nxt > t else t + self._period[k]
+        muted = self._muted
+        if muted:                       # fault injection: the stream is silent
+            due = [k for k in due if k not in muted]
+        for k in due:
+            self._stream_rate[k].tick()
         stamp = self._stamp(t)
         msgs = self._msgs
         if 'clock' in due and self._clock_pub is not None:
@@ -453,7 +490,10 @@ class MujocoEmulatorNode(Node):
         wall = time.perf_counter() - st['wall0']
         rtf = (s.t - st['sim0']) / wall if wall > 0 else 0.0
         steps = max(st['steps'], 1)
+        emu = self.emulator
         status = {'t': round(s.t, 6), 'stopped': s.stopped, 'reason': s.stop_reason,
+                  'peak_arm_contact_N': round(emu.peak_arm_contact, 3),
+                  'muted': sorted(self._muted),
                   'active_channels': list(s.active_channels), 'real_time_factor': round(rtf, 4),
                   'target_real_time_factor': self._rtf,
                   'step_ms': round(1e3 * st['step_s'] / steps, 4),
@@ -495,6 +535,17 @@ class MujocoEmulatorNode(Node):
         if self._thread.is_alive() and threading.current_thread() is not self._thread:
             self._thread.join(timeout=2.0)
         super().destroy_node()
+
+
+def _muted(value) -> frozenset:
+    return frozenset(v for v in value if v)
+
+
+def _mute_rule(value) -> str | None:
+    unknown = sorted(set(_muted(value)) - set(STREAMS))
+    if unknown:
+        return f'unknown streams {unknown} (streams: {", ".join(STREAMS)})'
+    return None
 
 
 def main(args=None):

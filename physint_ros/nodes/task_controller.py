@@ -29,18 +29,19 @@ used (`now` when stale), for latency measurement.
 """
 from __future__ import annotations
 
+import math
+
 from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from physint_msgs_py.convert import wrench_from_msg
 from physint_msgs_py.records import GraspLinkEstimate, PhysicalInteractionTask, TaskStatus
 from physint_ros.core.control.task_controller import TaskController, TaskInputs
 from physint_ros.core.control.transport import TransportController
 from physint_ros.core.estimation.grasp_link import GraspLinkState
 from physint_ros.core import pipeline
 from physint_ros.core.hands import load_hand
-from physint_ros.nodes.common import (joint_state_msg, Latest, now_s, positive,
+from physint_ros.nodes.common import (checked_wrench, joint_state_msg, Latest, now_s, positive,
                                       QOS_COMMAND, QOS_SENSOR, QOS_STATUS, robot_base_se3,
                                       run_node, stamp_s, string_msg, topic)
 from physint_ros.nodes.controller_base import ControllerNode, Throttle
@@ -128,7 +129,8 @@ class TaskControllerNode(ControllerNode):
     def _on_wrench(self, msg: WrenchStamped) -> None:
         self._wrench_rate.tick()
         try:
-            self._wrench.set(wrench_from_msg(msg.wrench), now_s(self), stamp_s(msg))
+            self._wrench.set(checked_wrench(msg, 'ft_sensor', 'ft/wrench_compensated'),
+                             now_s(self), stamp_s(msg))
         except ValueError as err:
             self._drop('ft/wrench_compensated', err)
 
@@ -147,6 +149,18 @@ class TaskControllerNode(ControllerNode):
         p = self._p
         world_M_ee = self._ee.fresh(t, p['pose_timeout_s'])
         grasp_status = self._grasp_status.fresh(t, p['grasp_status_timeout_s'])
+        wrench = self._wrench.fresh(t, p['wrench_timeout_s'])
+        link = self._link.fresh(t, p['grasp_link_timeout_s']) \
+            if grasp_status is not None and grasp_status.phase == 'interacting' else None
+        if self._task.phase not in ('done', 'failed'):
+            lost = self._input_lost(t, self._stale_inputs(world_M_ee, grasp_status, wrench,
+                                                          link))
+            if lost is not None:
+                self._task.abort(lost, t)
+                self.get_logger().error(f'plan {self._plan.request_id!r}: {lost}')
+                self._hold_still(t)
+                self._publish_status(self._final_status(t), t)
+                return
         if world_M_ee is None or grasp_status is None:
             self._hold_still(t)
             if self._task.phase not in ('done', 'failed'):
@@ -157,9 +171,6 @@ class TaskControllerNode(ControllerNode):
             else:
                 self._publish_status(self._final_status(t), t)
             return
-        wrench = self._wrench.fresh(t, p['wrench_timeout_s'])
-        link = self._link.fresh(t, p['grasp_link_timeout_s']) \
-            if grasp_status.phase == 'interacting' else None
         out = self._task.step(TaskInputs(wrench, link, grasp_status.phase, world_M_ee), t)
         self._force_along_task = float(out.force_along_task)
         self._publish_motion(out, wrench, t)
@@ -168,7 +179,29 @@ class TaskControllerNode(ControllerNode):
         status.request_id = self._plan.request_id
         status.stamp = t
         status.travel = float(out.travel)
+        if status.phase == 'failed' and grasp_status.phase == 'failed' and \
+                grasp_status.reason and grasp_status.reason not in status.reason:
+            status.reason = f'{status.reason}: {grasp_status.reason}'
+            self._task.reason = status.reason
         self._publish_status(status, t)
+
+    def _stale_inputs(self, world_M_ee, grasp_status, wrench, link) -> list[str]:
+        """The required streams that are stale now, among those received before (a stream
+        never received holds the arm but does not fail the plan: its node may still be
+        starting): ee_pose and grasp/status always; while the task interacts, the
+        compensated wrench and the grasp-link estimate."""
+        stale = []
+        if world_M_ee is None and self._ee.received > -math.inf:
+            stale.append('ee_pose')
+        if grasp_status is None and self._grasp_status.received > -math.inf:
+            stale.append('grasp/status')
+        if self._task.phase == 'interacting':
+            if wrench is None and self._wrench.received > -math.inf:
+                stale.append('ft/wrench_compensated')
+            if link is None and self._link.received > -math.inf and \
+                    isinstance(self._task, TaskController):
+                stale.append('grasp_link/estimate')
+        return stale
 
     def _publish_fingers(self, targets: dict[str, float] | None, t: float) -> None:
         """The transport's release targets: at once when they change, else at the status

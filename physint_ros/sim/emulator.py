@@ -249,6 +249,9 @@ class Emulator:
         # arm links the wrist F/T cannot feel (link0 stands on the pedestal)
         self._arm_bodies = {scene.body_id(f'link{i}'): f'link{i}' for i in range(1, 8)}
         self._contact_force = np.zeros(6)
+        self._arm_contact_step = ('', '', 0.0)   # largest summed arm contact this period
+        self.peak_arm_contact = 0.0              # N, largest since the start (any substep)
+        self.peak_arm_contact_where = ''
         self._limited_since: float | None = None
         self._limited = ''
         self._posture_ref: tuple[np.ndarray, float] | None = None
@@ -463,9 +466,11 @@ class Emulator:
         ctrl[self._arm_vel_ctrl] = dq
         for hook in self.before_step:
             hook(self.model, data)
+        self._arm_contact_step = ('', '', 0.0)
         for k in range(self.n_substeps):
             ctrl[self._arm_pos_ctrl] = q_start + dq * ((k + 1) * self._dt)
             mujoco.mj_step(self.model, data)
+            self._watch_arm_contact()
         for hook in self.after_step:
             hook(self.model, data)
         self._q_des = q_end
@@ -519,10 +524,11 @@ class Emulator:
         elif not self._limited:
             self._limited_since = None
         if not reason:
-            link, other, force = self.arm_contact()
+            link, other, force = self._arm_contact_step
             if force > self.config.arm_contact_cap:
                 reason = (f'safety stop: arm link {link} pressed on {other} at {force:.1f} N '
-                          f'(cap {self.config.arm_contact_cap:.1f} N)')
+                          f'summed over its contacts (cap {self.config.arm_contact_cap:.1f} '
+                          f'N)')
         if reason:
             self._stopped = True
             self._stop_reason = f'{reason} at t = {s.t:.3f} s'
@@ -559,31 +565,51 @@ class Emulator:
         return ', '.join(kin.joint_names[j] for j in at)
 
     def arm_contact(self) -> tuple[str, str, float]:
-        """(arm link, what it touches, N) of the largest contact force on an arm link
-        (link1-link7) from the world: what the wrist sensor cannot see."""
+        """(arm link, what it touches, N): the contact force on the arm links (link1-link7,
+        what the wrist sensor cannot see) from anything else (the world, an object, the
+        hand), summed over every such contact of the current physics state
+        (mj_contactForce, normal and friction); the link and the thing named are those of
+        the largest single contact."""
         model, data = self.model, self.data
-        best = ('', '', 0.0)
         if data.ncon == 0:
-            return best
-        # only the contacts between exactly one arm link and something else can count
+            return ('', '', 0.0)
+        # only the contacts between exactly one arm link and something else count
         arm = self._is_arm_body[self._geom_body[data.contact.geom]]
-        for k in np.nonzero(arm[:, 0] != arm[:, 1])[0].tolist():
-            c = data.contact[k]
-            b1, b2 = int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])
-            link = self._arm_bodies.get(b1) or self._arm_bodies.get(b2)
-            if link is None or (b1 in self._arm_bodies and b2 in self._arm_bodies):
-                continue
+        ks = np.nonzero(arm[:, 0] != arm[:, 1])[0].tolist()
+        if not ks:
+            return ('', '', 0.0)
+        total, best, best_k = 0.0, 0.0, -1
+        for k in ks:
             mujoco.mj_contactForce(model, data, k, self._contact_force)
-            force = float(np.linalg.norm(self._contact_force[:3]))
-            if force > best[2]:
-                other = b2 if b1 in self._arm_bodies else b1
-                geom = c.geom2 if b1 in self._arm_bodies else c.geom1
-                name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, other) or \
-                    mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom) or 'the world'
-                if other == 0:
-                    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom) or 'world'
-                best = (link, name, force)
-        return best
+            force = _norm(self._contact_force[:3])
+            total += force
+            if force > best:
+                best, best_k = force, k
+        if best_k < 0:
+            return ('', '', 0.0)
+        c = data.contact[best_k]
+        b1, b2 = int(model.geom_bodyid[c.geom1]), int(model.geom_bodyid[c.geom2])
+        link = self._arm_bodies.get(b1) or self._arm_bodies.get(b2)
+        other = b2 if b1 in self._arm_bodies else b1
+        geom = c.geom2 if b1 in self._arm_bodies else c.geom1
+        if other == 0:
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom) or 'world'
+        else:
+            name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, other) or \
+                mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom) or 'the world'
+        return (link, name, total)
+
+    def _watch_arm_contact(self) -> None:
+        """After each physics substep: keep the control period's largest summed arm-link
+        contact (the safety check reads it at the end of the period)."""
+        if self.data.ncon == 0:
+            return
+        contact = self.arm_contact()
+        if contact[2] > self._arm_contact_step[2]:
+            self._arm_contact_step = contact
+        if contact[2] > self.peak_arm_contact:
+            self.peak_arm_contact = contact[2]
+            self.peak_arm_contact_where = f'{contact[0]} on {contact[1]}'
 
     # --- sensors --------------------------------------------------------------------------
     def hand_gravity_wrench(self, R_world_ft: np.ndarray) -> np.ndarray:

@@ -1,7 +1,7 @@
 """The emulator's parameters, from the file the mujoco_emulator node is started with.
 
 config/params/mujoco_emulator.yaml gives the physics (timestep, control period), the
-safety caps, the sensor noise, the finger servo speed, the twist watchdogs and the rate of
+safety caps (the wrist wrench's and the arm links' contact force), the sensor noise, the finger servo speed, the twist watchdogs and the rate of
 every published stream. The node builds its `EmulatorConfig` with `emulator_config`; the
 lockstep loop reads the same file, builds the same config, and delivers each sensor
 stream to the controllers at the node's publish rate (`stream_every`), so that in-process
@@ -32,6 +32,8 @@ def emulator_config(p: Mapping[str, Any], **overrides: Any) -> EmulatorConfig:
               watchdog={c: float(p[f'watchdog_{c}']) for c in CHANNELS},
               safety_force_cap=float(p['safety_force_cap']),
               safety_torque_cap=float(p['safety_torque_cap']),
+              arm_contact_cap=float(p.get('arm_contact_cap_N',
+                                          EmulatorConfig.arm_contact_cap)),
               ft_force_noise=float(p['ft_force_noise']),
               ft_torque_noise=float(p['ft_torque_noise']),
               tactile_noise=float(p['tactile_noise']), seed=int(p['seed']),

@@ -306,6 +306,12 @@ class GraspController:
             self._t_phase = t
         self.reason = reason
 
+    def abort(self, reason: str, t: float) -> None:
+        """Fail now with `reason` (an input lost for too long, seen by the node); the step
+        then commands zero."""
+        if self.phase not in ('done', 'failed'):
+            self._set_phase('failed', float(t), reason)
+
     def _set_stage(self, stage: str, t: float) -> None:
         if stage != self.stage:
             self.stage = stage

@@ -288,6 +288,11 @@ class TaskController:
         self.phase, self.reason = phase, reason
         return self._status(self.limiter.stop(t), t, f_task)
 
+    def abort(self, reason: str, t: float) -> TaskOutputs:
+        """Fail now with `reason` (an input lost for too long, seen by the node): zero
+        twist from here on."""
+        return self._finish('failed', reason, float(t), 0.0)
+
     TRAVEL_STEP_M = 0.001          # travel advances in steps of this chord (m) ...
     TRAVEL_STEP_RAD = 0.01         # ... or of this rotation (rad)
 

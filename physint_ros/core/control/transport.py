@@ -200,6 +200,10 @@ class TransportController:
         self.reason = reason
         return self._out(self.limiter.stop(t), t)
 
+    def abort(self, reason: str, t: float) -> TransportOutputs:
+        """Fail now with `reason` (an input lost for too long, seen by the node)."""
+        return self._fail(float(t), reason)
+
     # --- step ------------------------------------------------------------------------------
     def step(self, inputs: TaskInputs, t: float) -> TransportOutputs:
         """One control step at time t (s): the flange twist (ee axes) and the stage."""
