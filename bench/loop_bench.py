@@ -194,9 +194,10 @@ class Bench:
                 hand.header.stamp = stamp
                 pubs['hand'].publish(hand)
             if k[0] % 10 == 0:
-                for pub in pubs['tactile']:
+                for finger, pub in zip(('f1', 'f2', 'f3'), pubs['tactile']):
                     img = Image(height=8, width=5, encoding='32FC1', step=20, data=empty)
                     img.header.stamp = stamp
+                    img.header.frame_id = f'{finger}_pad'      # checked by the controller
                     pub.publish(img)
             if k[0] % 50 == 0:
                 obj = pose_stamped_msg(world_M_object, 'world', 0.0)

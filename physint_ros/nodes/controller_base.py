@@ -39,9 +39,10 @@ from std_msgs.msg import String
 
 from physint_msgs_py.convert import twist_stamped_msg
 from physint_msgs_py.records import PhysicalInteractionTask, TaskStatus
+from physint_msgs_py.strict import RecordError
 from physint_ros.core import pipeline
 from physint_ros.nodes.common import (check_startup_parameters, checked_pose, declare,
-                                      decode_or_log, Latest, now_s, positive, posture_msg,
+                                      Latest, record_from_msg, now_s, positive, posture_msg,
                                       QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATUS,
                                       robot_pose, stamp_s, string_msg, topic,
                                       validate_parameters, Validator)
@@ -236,14 +237,17 @@ class ControllerNode(Node):
     def _drop(self, what: str, err: Exception) -> None:
         """Log a malformed or rejected message (throttled) and count it for diagnostics."""
         self._drops.drop(what)
-        self.get_logger().error(f'ignoring {what}: {err}', throttle_duration_sec=1.0)
+        if self._drops.log_due(what, now_s(self)):     # throttled per topic, not overall
+            self.get_logger().error(f'ignoring {what}: {err} '
+                                    f'({self._drops.counts[what]} dropped in all)')
 
     def _decode(self, cls, msg: String, what: str):
-        """decode_or_log, counting a malformed record as dropped."""
-        record = decode_or_log(self, cls, msg, what)
-        if record is None:
-            self._drops.drop(what)
-        return record
+        """The record, or None when malformed (logged and counted as dropped)."""
+        try:
+            return record_from_msg(cls, msg)
+        except RecordError as err:
+            self._drop(what, ValueError(f'malformed record: {err}'))
+            return None
 
     def _status_of_plan(self, msg: String, what: str) -> TaskStatus | None:
         """The other controller's TaskStatus when it is about the current plan."""

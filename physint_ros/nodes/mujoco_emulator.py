@@ -335,9 +335,8 @@ class MujocoEmulatorNode(Node):
     def _on_twist(self, channel: str, msg: TwistStamped) -> None:
         frame = msg.header.frame_id
         if frame not in TWIST_FRAMES:
-            self.get_logger().warning(f'{channel}/twist: frame_id {frame!r} rejected (expected '
-                                      f'"ee" or "base")', throttle_duration_sec=1.0)
-            self._drops.drop(f'{channel}/twist')
+            self._drop(f'{channel}/twist', f'frame_id {frame!r} rejected (expected "ee" or '
+                       f'"base")')
             return
         try:
             cmd = TwistCommand(twist_from_msg(msg.twist), frame, self.emulator.t)
@@ -347,9 +346,7 @@ class MujocoEmulatorNode(Node):
                                    f'{self._p["max_twist_linear"]:g} or {w:.3g} rad/s > '
                                    f'{self._p["max_twist_angular"]:g})')
         except (ValueError, CommandError) as err:
-            self.get_logger().warning(f'{channel}/twist dropped: {err}',
-                                      throttle_duration_sec=1.0)
-            self._drops.drop(f'{channel}/twist')
+            self._drop(f'{channel}/twist', str(err))
             return
         with self._lock:
             self._pending.twists[channel] = cmd
@@ -359,35 +356,38 @@ class MujocoEmulatorNode(Node):
     def _on_hand(self, msg: JointState) -> None:
         names, positions = list(msg.name), list(msg.position)
         if len(names) != len(positions) or not names:
-            self.get_logger().warning(f'hand/command dropped: {len(names)} names for '
-                                      f'{len(positions)} positions', throttle_duration_sec=1.0)
-            self._drops.drop('hand/command')
+            self._drop('hand/command', f'{len(names)} names for {len(positions)} positions')
             return
         unknown = [n for n in names if n not in HAND_JOINTS]
         bad = [n for n, v in zip(names, positions) if not math.isfinite(v)]
-        if unknown or bad:
-            self.get_logger().warning(
-                'hand/command dropped: ' + (f'unknown joints {unknown} (known: '
-                                             f'{", ".join(HAND_JOINTS)})' if unknown else
-                                             f'non-finite targets for {bad}'),
-                throttle_duration_sec=1.0)
-            self._drops.drop('hand/command')
+        repeated = len(set(names)) != len(names)
+        if unknown or bad or repeated:
+            self._drop('hand/command', f'unknown joints {unknown} (known: '
+                                       f'{", ".join(HAND_JOINTS)})' if unknown else
+                       f'non-finite targets for {bad}' if bad else
+                       f'repeated joint names in {names}')
             return
         with self._lock:
             self._pending.hand.update({n: float(v) for n, v in zip(names, positions)})
 
     def _on_posture(self, msg: JointState) -> None:
         q = dict(zip(msg.name, msg.position))
-        if len(msg.name) != len(msg.position) or set(q) != set(ARM_JOINTS) or \
+        if len(msg.name) != len(msg.position) or len(q) != len(msg.name) or \
+                set(q) != set(ARM_JOINTS) or \
                 not all(math.isfinite(v) for v in q.values()):
-            self.get_logger().warning(f'arm/posture_reference dropped: expected finite '
-                                      f'positions for {", ".join(ARM_JOINTS)}, got '
-                                      f'{list(msg.name)}', throttle_duration_sec=1.0)
-            self._drops.drop('arm/posture_reference')
+            self._drop('arm/posture_reference', f'expected finite positions for '
+                                                f'{", ".join(ARM_JOINTS)}, got {list(msg.name)}')
             return
         with self._lock:
             self._pending.posture = [q[n] for n in ARM_JOINTS]
             self._pending.posture_t = self.emulator.t
+
+    def _drop(self, what: str, why: str) -> None:
+        """Count a rejected command and log it (at most once a second per topic)."""
+        self._drops.drop(what)
+        if self._drops.log_due(what, time.monotonic()):
+            self.get_logger().warning(f'{what} dropped: {why} ({self._drops.counts[what]} '
+                                      f'dropped in all)')
 
     def _on_reset(self, request, response):
         with self._lock:

@@ -136,6 +136,10 @@ class TaskControllerNode(ControllerNode):
 
     def _on_estimate(self, msg: String) -> None:
         record = self._decode(GraspLinkEstimate, msg, 'grasp_link/estimate')
+        if record is not None and not 0.0 <= record.quality <= 1.0:
+            self._drop('grasp_link/estimate', ValueError(
+                f'quality {record.quality!r} outside [0, 1]'))
+            return
         if record is not None:
             self._link.set(grasp_link_state(record), now_s(self), record.stamp)
 
@@ -199,7 +203,7 @@ class TaskControllerNode(ControllerNode):
             if wrench is None and self._wrench.received > -math.inf:
                 stale.append('ft/wrench_compensated')
             if link is None and self._link.received > -math.inf and \
-                    isinstance(self._task, TaskController):
+                    grasp_status is not None and isinstance(self._task, TaskController):
                 stale.append('grasp_link/estimate')
         return stale
 

@@ -69,9 +69,19 @@ class DropCounter:
     """Malformed or rejected messages by topic (cumulative) and whether any came since the
     last report."""
 
-    def __init__(self):
+    def __init__(self, log_every_s: float = 1.0):
         self.counts: dict[str, int] = {}
         self._reported = 0
+        self._log_every_s = log_every_s
+        self._logged: dict[str, float] = {}
+
+    def log_due(self, what: str, t: float) -> bool:
+        """Whether a drop on `what` at time `t` (s) should be logged: the first one, then
+        at most one per `log_every_s` per topic (garbage on one topic hides no other)."""
+        if t - self._logged.get(what, -math.inf) < self._log_every_s:
+            return False
+        self._logged[what] = t
+        return True
 
     def drop(self, what: str) -> None:
         self.counts[what] = self.counts.get(what, 0) + 1

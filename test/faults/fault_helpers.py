@@ -1,0 +1,262 @@
+"""Fault injection helpers shared by test/faults/ and bench/fault_bench.py: a probe node
+that plays the missing nodes of a partial graph (the emulator, a controller), garbage
+messages for every input topic, /diagnostics and parameter access, all through DDS with
+deadlines (ros_helpers.Graph).
+
+Nothing here sleeps without a deadline; every wait is `Graph.wait_for`.
+"""
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+import signal
+import sys
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
+import numpy as np
+import pinocchio as pin
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from sensor_msgs.msg import Image, JointState
+from std_msgs.msg import String
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))   # test/: ros_helpers
+
+from physint_msgs_py.convert import pose_stamped_msg, wrench_stamped_msg  # noqa: E402
+from physint_ros.nodes.viz import QOS_DIAGNOSTICS  # noqa: E402
+from ros_helpers import file_domain, Graph, node_processes  # noqa: E402, F401
+
+#: every test file of test/faults runs on one of these (the brief's range 50-58); the files
+#: of one pytest process run one after the other, so they share it
+DOMAIN = file_domain(50, 9)
+START_S = 40.0          # a node process is up (imports, discovery) within this
+SLACK_S = 0.3           # DDS delivery and the probe's own scheduling on 2 shared cores
+HAND_JOINTS = ('spread', 'f1_prox', 'f1_dist', 'f2_prox', 'f2_dist', 'f3_prox', 'f3_dist')
+FINGERS = ('f1', 'f2', 'f3')
+
+
+class Inbox:
+    """Messages of one topic in arrival order, with the probe's monotonic receipt time."""
+
+    def __init__(self, graph: Graph, msg_type, name: str, qos):
+        self.items: list = []
+        self.times: list[float] = []
+        self.sub = graph.node.create_subscription(msg_type, name, self._on, qos)
+
+    def _on(self, msg) -> None:
+        self.items.append(msg)
+        self.times.append(time.monotonic())
+
+    def since(self, t: float) -> list:
+        return [m for m, r in zip(self.items, self.times) if r >= t]
+
+
+def twist_values(msg: TwistStamped) -> list[float]:
+    v = msg.twist
+    return [v.linear.x, v.linear.y, v.linear.z, v.angular.x, v.angular.y, v.angular.z]
+
+
+def is_zero(msg: TwistStamped) -> bool:
+    return all(x == 0.0 for x in twist_values(msg))
+
+
+def first_zero_after(inbox: Inbox, t_cut: float) -> float | None:
+    """Seconds from `t_cut` (monotonic) to the start of the run of zero twists that every
+    twist received since belongs to (the arm stopped and stayed stopped); None when the
+    last twist received is not zero or none came after `t_cut`."""
+    items = [(r, m) for m, r in zip(inbox.items, inbox.times) if r >= t_cut]
+    if not items or not is_zero(items[-1][1]):
+        return None
+    k = len(items) - 1
+    while k > 0 and is_zero(items[k - 1][1]):
+        k -= 1
+    return items[k][0] - t_cut
+
+
+# --- /diagnostics -----------------------------------------------------------------------------
+class Diagnostics:
+    def __init__(self, graph: Graph):
+        self.arrays: list[DiagnosticArray] = []
+        graph.node.create_subscription(DiagnosticArray, '/diagnostics', self.arrays.append,
+                                       QOS_DIAGNOSTICS)
+
+    def latest(self, name: str) -> tuple[object, dict[str, str]]:
+        for array in reversed(self.arrays):
+            for status in array.status:
+                if status.name == name:
+                    return status, {kv.key: kv.value for kv in status.values}
+        return None, {}
+
+    def dropped(self, node: str) -> dict[str, int]:
+        """{topic: dropped count} of `<node>: dropped messages`."""
+        _, values = self.latest(f'{node}: dropped messages')
+        return {k[len('dropped '):]: int(v) for k, v in values.items()
+                if k.startswith('dropped ')}
+
+
+# --- parameters -------------------------------------------------------------------------------
+def parameter_value(value) -> ParameterValue:
+    if isinstance(value, bool):
+        return ParameterValue(type=ParameterType.PARAMETER_BOOL, bool_value=value)
+    if isinstance(value, int):
+        return ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=value)
+    if isinstance(value, float):
+        return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value)
+    if isinstance(value, str):
+        return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+    if isinstance(value, list) and all(isinstance(v, str) for v in value):
+        return ParameterValue(type=ParameterType.PARAMETER_STRING_ARRAY,
+                              string_array_value=value)
+    raise TypeError(f'parameter value {value!r}')
+
+
+def set_parameter(graph: Graph, node: str, name: str, value, timeout: float = 15.0):
+    """SetParameters on `/<node>/set_parameters`: the SetParametersResult."""
+    clients = graph.__dict__.setdefault('param_clients', {})
+    client = clients.get(node)
+    if client is None:
+        client = clients[node] = graph.node.create_client(SetParameters,
+                                                          f'/{node}/set_parameters')
+    if not client.wait_for_service(timeout_sec=START_S):
+        raise TimeoutError(f'/{node}/set_parameters not available')
+    future = client.call_async(SetParameters.Request(
+        parameters=[Parameter(name=name, value=parameter_value(value))]))
+    if not graph.wait_for(future.done, timeout):
+        raise TimeoutError(f'/{node}/set_parameters {name} did not answer')
+    return future.result().results[0]
+
+
+# --- what the missing nodes publish -----------------------------------------------------------
+def ee_pose_msg(world_M_ee: pin.SE3, t: float, frame: str = 'world') -> PoseStamped:
+    return pose_stamped_msg(world_M_ee, frame, t)
+
+
+def raw_wrench_msg(wrench, t: float, frame: str = 'ft_sensor') -> WrenchStamped:
+    return wrench_stamped_msg(np.asarray(wrench, dtype=float), frame, t)
+
+
+def tactile_msg(finger: str, pressure: np.ndarray | None = None,
+                frame: str | None = None) -> Image:
+    img = np.zeros((8, 5), dtype='<f4') if pressure is None else \
+        np.asarray(pressure, dtype='<f4')
+    msg = Image(height=img.shape[0], width=img.shape[1], encoding='32FC1', is_bigendian=0,
+                step=img.shape[1] * 4, data=img.tobytes())
+    msg.header.frame_id = f'{finger}_pad' if frame is None else frame
+    return msg
+
+
+def joint_state(names, positions) -> JointState:
+    msg = JointState()
+    msg.name = list(names)
+    msg.position = [float(v) for v in positions]
+    return msg
+
+
+def bad_pose(kind: str, frame: str = 'world') -> PoseStamped:
+    """A PoseStamped that every consumer must drop: `nan`, `quat` (norm 2), `zero_quat` or
+    `frame` (frame_id 'camera')."""
+    msg = PoseStamped()
+    msg.header.frame_id = 'camera' if kind == 'frame' else frame
+    msg.pose.position.x = math.nan if kind == 'nan' else 0.4
+    q = msg.pose.orientation
+    q.x, q.y, q.z, q.w = {'quat': (0.0, 0.0, 0.0, 2.0), 'zero_quat': (0.0, 0.0, 0.0, 0.0)
+                          }.get(kind, (0.0, 0.0, 0.0, 1.0))
+    return msg
+
+
+def bad_wrench(kind: str, frame: str = 'ft_sensor') -> WrenchStamped:
+    """A WrenchStamped to drop: `nan`, `inf`, `range` (1000 N: beyond the F/T's range) or
+    `frame` (frame_id 'world')."""
+    values = {'nan': [math.nan, 0, 0, 0, 0, 0], 'inf': [0, 0, 0, 0, math.inf, 0],
+              'range': [0, 0, 1000.0, 0, 0, 0]}.get(kind, [0.0] * 6)
+    msg = WrenchStamped()
+    msg.header.frame_id = 'world' if kind == 'frame' else frame
+    f, m = msg.wrench.force, msg.wrench.torque
+    f.x, f.y, f.z, m.x, m.y, m.z = (float(v) for v in values)
+    return msg
+
+
+def bad_tactile(kind: str, finger: str = 'f1') -> Image:
+    """An Image to drop: `size` (4x4), `encoding` (mono8), `nan`, `frame` ('f2_pad' on f1)."""
+    if kind == 'size':
+        return tactile_msg(finger, np.zeros((4, 4)))
+    if kind == 'nan':
+        return tactile_msg(finger, np.full((8, 5), np.nan))
+    if kind == 'frame':
+        return tactile_msg(finger, frame='camera')
+    msg = tactile_msg(finger)
+    msg.encoding = 'mono8'
+    return msg
+
+
+def bad_twist(kind: str) -> TwistStamped:
+    """A TwistStamped to drop: `nan`, `frame` ('camera'), `fast` (5 m/s)."""
+    msg = TwistStamped()
+    msg.header.frame_id = 'camera' if kind == 'frame' else 'ee'
+    msg.twist.linear.x = math.nan if kind == 'nan' else 5.0 if kind == 'fast' else 0.0
+    return msg
+
+
+def bad_joint_states(kind: str, names=HAND_JOINTS) -> JointState:
+    """A JointState to drop: `sizes` (7 names, 3 positions), `nan`, `repeat` (a name
+    twice)."""
+    msg = JointState()
+    if kind == 'sizes':
+        msg.name, msg.position = list(names), [0.0, 0.0, 0.0]
+    elif kind == 'nan':
+        msg.name, msg.position = list(names), [math.nan] * len(names)
+    else:
+        msg.name, msg.position = [names[0], names[0]], [0.0, 0.1]
+    return msg
+
+
+GARBAGE_JSON = ('{"version": 1, "phase": ', 'null', '[1, 2, 3]', '{"version": 999}',
+                'not json at all')
+
+
+def garbage_strings() -> list[String]:
+    return [String(data=text) for text in GARBAGE_JSON]
+
+
+# --- processes --------------------------------------------------------------------------------
+def kill_node(domain: int, node: str, sig: int = signal.SIGKILL) -> int:
+    """Send `sig` to the node process `physint_ros.nodes.<node>` on `domain`; its pid."""
+    for pid, cmdline in node_processes(domain):
+        if f'physint_ros.nodes.{node} ' in cmdline + ' ':
+            os.kill(pid, sig)
+            return pid
+    raise LookupError(f'no {node} process on domain {domain}')
+
+
+class Feeder:
+    """Streams played by the probe at their rates (Hz) from one timer: `streams[name] =
+    (publisher, rate_hz, make)` with `make(t)` the message at wall time t; `on` names the
+    streams being sent (take one out to silence it)."""
+
+    def __init__(self, graph: Graph, period_s: float = 0.005):
+        self.graph = graph
+        self.streams: dict[str, tuple] = {}
+        self.on: set[str] = set()
+        self.last: dict[str, float] = {}       # wall time of each stream's last message
+        self.last_mono: dict[str, float] = {}  # ... on the monotonic clock
+        self.timer = graph.node.create_timer(period_s, self._tick)
+
+    def add(self, name: str, publisher, rate_hz: float, make) -> None:
+        self.streams[name] = (publisher, rate_hz, make)
+        self.on.add(name)
+
+    def _tick(self) -> None:
+        t = time.time()
+        for name in list(self.on):
+            pub, rate, make = self.streams[name]
+            if t - self.last.get(name, -1e9) >= 1.0 / rate - 1e-4:
+                self.last[name] = t
+                self.last_mono[name] = time.monotonic()
+                pub.publish(make(t))
+
+    def cancel(self) -> None:
+        self.timer.cancel()
+        self.graph.node.destroy_timer(self.timer)

@@ -1,0 +1,196 @@
+"""Faults at the task controller, alone on a private domain (test/faults, domains 50-58):
+this process plays the emulator (ee pose) and the grasp controller (compensated wrench,
+grasp/status `interacting`, grasp-link estimate) through DDS.
+
+- every input topic gets garbage (malformed JSON, NaN / inf / out-of-range wrenches,
+  non-unit quaternions, wrong frame ids, an estimate with quality 5): each is dropped,
+  counted by topic on /diagnostics (`task_controller: dropped messages`), and the node
+  keeps commanding finite twists from the valid stream;
+- each required stream silenced in turn (compensated wrench, grasp-link estimate,
+  grasp/status, ee pose; the grasp controller or the emulator gone): the twist is zero
+  within the stream's timeout plus one period, the status says `<stream> stale` while
+  holding, then `failed` with a reason naming the stream after input_loss_timeout_s;
+  the next plan runs again (the node still serves);
+- parameters flipped out of range are rejected by the on-set callback with the reason.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
+import numpy as np
+import pinocchio as pin
+import pytest
+from std_msgs.msg import String
+
+from fault_helpers import (bad_pose, bad_wrench, Diagnostics, DOMAIN, ee_pose_msg, Feeder,
+                           first_zero_after, garbage_strings, Inbox, raw_wrench_msg,
+                           set_parameter, SLACK_S, START_S, twist_values)
+from physint_msgs_py.records import Frame, GraspLinkEstimate, TaskStatus
+from physint_ros.core.planner import plan as make_plan
+from physint_ros.core.scenario import load_scenario
+from physint_ros.nodes.common import (QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATUS)
+from ros_helpers import Graph, Nodes
+
+RATE_HZ = 200.0
+WRENCH_TIMEOUT_S, LINK_TIMEOUT_S, STATUS_TIMEOUT_S, POSE_TIMEOUT_S = 0.05, 0.1, 0.3, 0.05
+LOSS_S = 0.5
+WORLD_M_EE = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0, 0), np.array([0.4, 0.0, 1.0]))
+
+
+def door_plan(request_id: str):
+    scenario = load_scenario('door_handle_turn')
+    request = scenario.steps()[0]
+    request.request_id = request_id
+    return make_plan(scenario.object('office_door').model, request)
+
+
+@pytest.fixture(scope='module')
+def task(tmp_path_factory):
+    """The task controller and a probe playing its inputs (all on)."""
+    nodes = Nodes(DOMAIN, tmp_path_factory.mktemp('task_controller'))
+    nodes.start('task_controller', f'rate_hz:={RATE_HZ}', 'diagnostics_rate_hz:=4.0',
+                f'wrench_timeout_s:={WRENCH_TIMEOUT_S}', f'pose_timeout_s:={POSE_TIMEOUT_S}',
+                f'grasp_link_timeout_s:={LINK_TIMEOUT_S}',
+                f'grasp_status_timeout_s:={STATUS_TIMEOUT_S}',
+                f'input_loss_timeout_s:={LOSS_S}')
+    g = Graph(DOMAIN, 'task_fault_probe')
+    g.nodes = nodes
+    g.twists = Inbox(g, TwistStamped, '/physint/task/twist', QOS_COMMAND)
+    g.status = Inbox(g, String, '/physint/task/status', QOS_STATUS)
+    g.diag = Diagnostics(g)
+    g.plan_pub = g.node.create_publisher(String, '/physint/plan', QOS_LATCHED)
+    g.request_id = ''
+    pubs = {
+        'ee_pose': g.node.create_publisher(PoseStamped, '/physint/ee_pose', QOS_SENSOR),
+        'ft/wrench_compensated': g.node.create_publisher(
+            WrenchStamped, '/physint/ft/wrench_compensated', QOS_SENSOR),
+        'grasp/status': g.node.create_publisher(String, '/physint/grasp/status', QOS_STATUS),
+        'grasp_link/estimate': g.node.create_publisher(String, '/physint/grasp_link/estimate',
+                                                       QOS_COMMAND),
+        'plan': g.plan_pub,
+    }
+    g.pubs = pubs
+    estimate = GraspLinkEstimate(HMG=Frame.from_se3(pin.SE3.Identity()), quality=0.9,
+                                 sources=['tactile'], contact='aligned')
+    feed = Feeder(g)
+    feed.add('ee_pose', pubs['ee_pose'], 100.0, lambda t: ee_pose_msg(WORLD_M_EE, t))
+    feed.add('ft/wrench_compensated', pubs['ft/wrench_compensated'], 200.0,
+             lambda t: raw_wrench_msg(np.zeros(6), t))
+    feed.add('grasp/status', pubs['grasp/status'], 20.0, lambda t: String(data=TaskStatus(
+        phase='interacting', request_id=g.request_id, stamp=t).to_json()))
+    feed.add('grasp_link/estimate', pubs['grasp_link/estimate'], 100.0,
+             lambda t: String(data=GraspLinkEstimate(
+                 HMG=estimate.HMG, quality=estimate.quality, sources=estimate.sources,
+                 contact=estimate.contact, stamp=t).to_json()))
+    g.feed = feed
+    yield g
+    feed.cancel()
+    g.close()
+    how = nodes.stop()
+    assert all(v == 'exit 0' for v in how.values()), how
+
+
+def statuses(g, request_id: str) -> list[TaskStatus]:
+    out = []
+    for msg in g.status.items:
+        try:
+            s = TaskStatus.from_json(msg.data)
+        except ValueError:
+            continue
+        if s.request_id == request_id:
+            out.append(s)
+    return out
+
+
+def start_plan(g, request_id: str) -> None:
+    """Every stream on, a new plan, and wait until it interacts with a non-zero twist."""
+    g.feed.on = set(g.feed.streams)
+    g.request_id = request_id
+    assert g.wait_for(lambda: g.plan_pub.get_subscription_count() >= 1, START_S)
+    g.plan_pub.publish(String(data=door_plan(request_id).to_json()))
+    t0 = time.monotonic()
+    assert g.wait_for(lambda: any(s.phase == 'interacting' for s in statuses(g, request_id))
+                      and any(any(twist_values(m)) for m in g.twists.since(t0)), START_S), \
+        [(s.phase, s.reason) for s in statuses(g, request_id)[-3:]]
+
+
+def test_garbage_on_every_input_is_dropped_and_counted(task):
+    g = task
+    start_plan(g, 'garbage-1')
+    t0 = time.monotonic()
+    for _ in range(3):
+        for text in garbage_strings():
+            for name in ('grasp/status', 'grasp_link/estimate', 'plan'):
+                g.pubs[name].publish(text)
+        bad_quality = GraspLinkEstimate(HMG=Frame.from_se3(pin.SE3.Identity()), quality=5.0,
+                                        sources=[], stamp=time.time())
+        g.pubs['grasp_link/estimate'].publish(String(data=bad_quality.to_json()))
+        for kind in ('nan', 'inf', 'range', 'frame'):
+            g.pubs['ft/wrench_compensated'].publish(bad_wrench(kind))
+        for kind in ('nan', 'quat', 'zero_quat', 'frame'):
+            g.pubs['ee_pose'].publish(bad_pose(kind))
+        g.spin_for(0.05)
+    expected = {'grasp/status', 'grasp_link/estimate', 'plan', 'ft/wrench_compensated',
+                'ee_pose'}
+
+    # sensor streams are best effort and command topics keep the newest message only:
+    # part of a burst arrives (depth 20 for status, 1 for the estimate and the plan)
+    least = {'ee_pose': 6, 'ft/wrench_compensated': 6, 'grasp/status': 6,
+             'grasp_link/estimate': 1, 'plan': 1}
+
+    def counted():
+        dropped = g.diag.dropped('task_controller')
+        return all(dropped.get(k, 0) >= n for k, n in least.items())
+    assert g.wait_for(counted, 10.0), g.diag.dropped('task_controller')
+    # the plan kept running on the valid streams: finite twists, the same plan
+    later = g.twists.since(t0)
+    assert later and all(all(math.isfinite(v) for v in twist_values(m)) for m in later)
+    assert statuses(g, 'garbage-1')[-1].phase == 'interacting'
+    assert g.nodes.children[0].alive()
+    log = g.nodes.children[0].log_path.read_text()
+    for name in expected:           # one clear line per topic (throttled per topic)
+        assert f'ignoring {name}: ' in log, (name, log[-2000:])
+
+
+@pytest.mark.parametrize('stream, timeout_s', [
+    ('ft/wrench_compensated', WRENCH_TIMEOUT_S), ('grasp_link/estimate', LINK_TIMEOUT_S),
+    ('grasp/status', STATUS_TIMEOUT_S), ('ee_pose', POSE_TIMEOUT_S)])
+def test_a_silenced_stream_stops_the_arm_and_fails_the_plan_naming_it(task, stream, timeout_s):
+    g = task
+    request_id = f'silence-{stream.replace("/", "-")}'
+    start_plan(g, request_id)
+    g.feed.on.discard(stream)
+    t_cut = g.feed.last_mono[stream]        # the stream's last message
+    period = 1.0 / RATE_HZ
+    assert g.wait_for(lambda: first_zero_after(g.twists, t_cut) is not None and
+                      len(g.twists.since(t_cut)) > 10, 5.0), \
+        ([twist_values(m) for m in g.twists.since(t_cut)][-3:],
+         [(s.phase, s.reason) for s in statuses(g, request_id)[-3:]])
+    stop_s = first_zero_after(g.twists, t_cut)
+    assert stop_s <= timeout_s + period + SLACK_S, (stream, stop_s)
+
+    def failed():
+        return any(s.phase == 'failed' for s in statuses(g, request_id))
+    assert g.wait_for(failed, timeout_s + LOSS_S + 5.0), \
+        [(s.phase, s.reason) for s in statuses(g, request_id)[-3:]]
+    final = next(s for s in statuses(g, request_id) if s.phase == 'failed')
+    assert f'input lost: {stream} stale' in final.reason, final.reason
+    # held still while stale, failed after the loss timeout: zero twists from the stop on
+    assert all(not any(twist_values(m)) for m in g.twists.since(t_cut + stop_s))
+    assert g.wait_for(lambda: g.diag.latest('task_controller: phase')[1].get('phase')
+                      == 'failed', 5.0)
+
+
+def test_the_node_still_serves_a_new_plan_after_the_faults(task):
+    start_plan(task, 'after-faults')
+
+
+@pytest.mark.parametrize('name, value', [
+    ('rate_hz', -5.0), ('input_loss_timeout_s', 0.0), ('wrench_timeout_s', math.nan),
+    ('grasp_status_timeout_s', -1.0), ('status_rate_hz', 0.0)])
+def test_parameters_out_of_range_are_rejected_with_a_reason(task, name, value):
+    result = set_parameter(task, 'task_controller', name, value)
+    assert not result.successful
+    assert name in result.reason, result.reason
