@@ -76,8 +76,9 @@ def task(tmp_path_factory):
                                  sources=['tactile'], contact='aligned')
     feed = Feeder(g)
     feed.add('ee_pose', pubs['ee_pose'], 100.0, lambda t: ee_pose_msg(WORLD_M_EE, t))
+    g.wrench = np.zeros(6)
     feed.add('ft/wrench_compensated', pubs['ft/wrench_compensated'], 200.0,
-             lambda t: raw_wrench_msg(np.zeros(6), t))
+             lambda t: raw_wrench_msg(g.wrench, t))
     feed.add('grasp/status', pubs['grasp/status'], 20.0, lambda t: String(data=TaskStatus(
         phase='interacting', request_id=g.request_id, stamp=t).to_json()))
     feed.add('grasp_link/estimate', pubs['grasp_link/estimate'], 100.0,
@@ -107,6 +108,7 @@ def statuses(g, request_id: str) -> list[TaskStatus]:
 def start_plan(g, request_id: str) -> None:
     """Every stream on, a new plan, and wait until it interacts with a non-zero twist."""
     g.feed.on = set(g.feed.streams)
+    g.wrench = np.zeros(6)
     g.request_id = request_id
     assert g.wait_for(lambda: g.plan_pub.get_subscription_count() >= 1, START_S)
     g.plan_pub.publish(String(data=door_plan(request_id).to_json()))
@@ -181,6 +183,20 @@ def test_a_silenced_stream_stops_the_arm_and_fails_the_plan_naming_it(task, stre
     assert all(not any(twist_values(m)) for m in g.twists.since(t_cut + stop_s))
     assert g.wait_for(lambda: g.diag.latest('task_controller: phase')[1].get('phase')
                       == 'failed', 5.0)
+
+
+def test_a_force_beyond_the_task_safety_cap_ends_the_task_not_the_node(task):
+    """60 N on the hand: beyond the task's safety force (3 x the 15 N cap), within the
+    sensor's range: the task fails with the safety reason, the arm stops, the node lives."""
+    g = task
+    start_plan(g, 'over-cap')
+    t0 = time.monotonic()
+    g.wrench = np.array([0.0, 0.0, 60.0, 0.0, 0.0, 0.0])
+    assert g.wait_for(lambda: any(s.phase == 'failed' for s in statuses(g, 'over-cap')), 5.0)
+    final = next(s for s in statuses(g, 'over-cap') if s.phase == 'failed')
+    assert 'safety stop: |f| = 60.0 N > 45.0 N' in final.reason, final.reason
+    assert g.wait_for(lambda: (first_zero_after(g.twists, t0) or 0.0) > 0.0, 2.0)
+    assert g.nodes.children[0].alive()
 
 
 def test_the_node_still_serves_a_new_plan_after_the_faults(task):
