@@ -11,13 +11,19 @@ Owns three core objects (docs/control_api.md):
   (JointState targets) and `physint/grasp/status` (TaskStatus JSON),
 
 stepped by a timer at `rate_hz` (the estimate goes out at `estimate_rate_hz`: encoding the
-JSON record costs about as much as a control step) once a plan is latched on `physint/plan`. Inputs:
+JSON record costs about as much as a control step) once a plan is latched on
+`physint/plan`. Inputs:
 `ee_pose`, `hand/joint_states`, `tactile/<finger>`, the believed `objects/<name>/pose`
 and the task controller's `task/status`. Once the grasp is interacting, finger targets
 from the task controller on `task/hand_targets` (a pick_place transport releasing the
-part) replace the grasp controller's on `hand/command` until the next plan. A stale ee pose or object pose gives a zero
-twist; a stale wrench reaches the core as None (it holds still); malformed messages are
-logged and dropped.
+part) replace the grasp controller's on `hand/command` until the next plan. A stale ee
+pose or object pose gives a zero twist; a stale wrench reaches the core as None (it holds
+still); so does a stale task/status while interacting (the task controller is gone: the
+grasp does not move on alone). A required input stale for `input_loss_timeout_s` (ee pose,
+object pose, raw wrench; task/status once interacting; among those received for the plan)
+fails the plan with a reason naming the stream. Malformed messages (NaN, a wrench beyond
+the sensor's range, a non-unit quaternion, a wrong frame_id, mismatched joint arrays,
+malformed JSON) are dropped, logged once a second per topic and counted on /diagnostics.
 
 The twist's header stamp is the stamp of the newest wrench sample the step used (the
 sensor time it answers; `now` when the wrench is stale), so the sensor-to-command latency

@@ -23,8 +23,13 @@ is interacting (HMG* otherwise), as the control step uses it. Diagnostics:
 controller_base, plus the grasp link the task runs on.
 
 A stale ee pose or grasp status gives a zero twist without stepping the core; a stale
-wrench or grasp link reaches the core as None (it holds still, and its own timeouts
-decide a failure). The twist's header stamp is the stamp of the wrench sample the step
+wrench or grasp link reaches the core as None (it holds still). A required input stale for
+`input_loss_timeout_s` (ee pose, grasp/status; while interacting the compensated wrench
+and the grasp-link estimate; among those received for the plan) fails the plan with a
+reason naming the stream (`input lost: <stream> stale for ... s`). Malformed messages (NaN,
+a wrench beyond the sensor's range, a non-unit quaternion, a wrong frame_id, malformed
+JSON, an estimate's quality outside [0, 1]) are dropped, logged once a second per topic
+and counted on /diagnostics. The twist's header stamp is the stamp of the wrench sample the step
 used (`now` when stale), for latency measurement.
 """
 from __future__ import annotations

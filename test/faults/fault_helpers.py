@@ -26,8 +26,13 @@ from std_msgs.msg import String
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))   # test/: ros_helpers
 
 from physint_msgs_py.convert import pose_stamped_msg, wrench_stamped_msg  # noqa: E402
+from physint_msgs_py.records import Frame, GraspLinkEstimate, TaskStatus  # noqa: E402
+from physint_ros.core.planner import plan as make_plan  # noqa: E402
+from physint_ros.core.scenario import load_scenario  # noqa: E402
+from physint_ros.nodes.common import (QOS_COMMAND, QOS_LATCHED, QOS_SENSOR,  # noqa: E402
+                                      QOS_STATE, QOS_STATUS)
 from physint_ros.nodes.viz import QOS_DIAGNOSTICS  # noqa: E402
-from ros_helpers import file_domain, Graph, node_processes  # noqa: E402, F401
+from ros_helpers import file_domain, Graph, node_processes, Nodes  # noqa: E402, F401
 
 #: every test file of test/faults runs on one of these (the brief's range 50-58); the files
 #: of one pytest process run one after the other, so they share it
@@ -260,3 +265,147 @@ class Feeder:
     def cancel(self) -> None:
         self.timer.cancel()
         self.graph.node.destroy_timer(self.timer)
+
+
+# --- the controllers alone: probes playing the rest of the graph ------------------------------
+RATE_HZ = 200.0
+WRENCH_TIMEOUT_S, LINK_TIMEOUT_S, STATUS_TIMEOUT_S, POSE_TIMEOUT_S = 0.05, 0.1, 0.3, 0.05
+OBJECT_TIMEOUT_S = 0.3
+LOSS_S = 0.5
+WORLD_M_EE = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0, 0), np.array([0.4, 0.0, 1.0]))
+OBJECT_POSE = '/physint/objects/office_door/pose'
+
+
+def door_plan(request_id: str):
+    scenario = load_scenario('door_handle_turn')
+    request = scenario.steps()[0]
+    request.request_id = request_id
+    return make_plan(scenario.object('office_door').model, request)
+
+
+def statuses_of(g, request_id: str) -> list[TaskStatus]:
+    """The node's TaskStatus records about `request_id`, in arrival order."""
+    out = []
+    for msg in g.status.items:
+        try:
+            s = TaskStatus.from_json(msg.data)
+        except ValueError:
+            continue
+        if s.request_id == request_id:
+            out.append(s)
+    return out
+
+
+def start_door_plan(g, request_id: str, phase: str) -> None:
+    """Every stream on, a new door plan, and wait until the node is in `phase` with a
+    non-zero twist."""
+    g.feed.on = set(g.feed.streams)
+    g.wrench = np.zeros(6)
+    g.request_id = request_id
+    assert g.wait_for(lambda: g.plan_pub.get_subscription_count() >= 1, START_S)
+    g.plan_pub.publish(String(data=door_plan(request_id).to_json()))
+    t0 = time.monotonic()
+    assert g.wait_for(lambda: any(s.phase == phase for s in statuses_of(g, request_id))
+                      and any(any(twist_values(m)) for m in g.twists.since(t0)), START_S), \
+        [(s.phase, s.reason) for s in statuses_of(g, request_id)[-3:]]
+
+
+def close_probe(g) -> dict[str, str]:
+    """Stop the probe's feed and node, then the node processes: how each ended."""
+    g.feed.cancel()
+    g.close()
+    return g.nodes.stop()
+
+
+def task_probe(log_dir: Path, domain: int = DOMAIN) -> Graph:
+    """The task controller and a probe playing the emulator and the grasp controller:
+    ee pose, compensated wrench (`g.wrench`), grasp/status `interacting`, grasp-link
+    estimate (all on)."""
+    nodes = Nodes(domain, log_dir)
+    nodes.start('task_controller', f'rate_hz:={RATE_HZ}', 'diagnostics_rate_hz:=4.0',
+                f'wrench_timeout_s:={WRENCH_TIMEOUT_S}', f'pose_timeout_s:={POSE_TIMEOUT_S}',
+                f'grasp_link_timeout_s:={LINK_TIMEOUT_S}',
+                f'grasp_status_timeout_s:={STATUS_TIMEOUT_S}',
+                f'input_loss_timeout_s:={LOSS_S}')
+    g = Graph(domain, 'task_fault_probe')
+    g.nodes = nodes
+    g.twists = Inbox(g, TwistStamped, '/physint/task/twist', QOS_COMMAND)
+    g.status = Inbox(g, String, '/physint/task/status', QOS_STATUS)
+    g.diag = Diagnostics(g)
+    g.plan_pub = g.node.create_publisher(String, '/physint/plan', QOS_LATCHED)
+    g.request_id = ''
+    pubs = {
+        'ee_pose': g.node.create_publisher(PoseStamped, '/physint/ee_pose', QOS_SENSOR),
+        'ft/wrench_compensated': g.node.create_publisher(
+            WrenchStamped, '/physint/ft/wrench_compensated', QOS_SENSOR),
+        'grasp/status': g.node.create_publisher(String, '/physint/grasp/status', QOS_STATUS),
+        'grasp_link/estimate': g.node.create_publisher(String, '/physint/grasp_link/estimate',
+                                                       QOS_COMMAND),
+        'plan': g.plan_pub,
+    }
+    g.pubs = pubs
+    estimate = GraspLinkEstimate(HMG=Frame.from_se3(pin.SE3.Identity()), quality=0.9,
+                                 sources=['tactile'], contact='aligned')
+    feed = Feeder(g)
+    feed.add('ee_pose', pubs['ee_pose'], 100.0, lambda t: ee_pose_msg(WORLD_M_EE, t))
+    g.wrench = np.zeros(6)
+    feed.add('ft/wrench_compensated', pubs['ft/wrench_compensated'], 200.0,
+             lambda t: raw_wrench_msg(g.wrench, t))
+    feed.add('grasp/status', pubs['grasp/status'], 20.0, lambda t: String(data=TaskStatus(
+        phase='interacting', request_id=g.request_id, stamp=t).to_json()))
+    feed.add('grasp_link/estimate', pubs['grasp_link/estimate'], 100.0,
+             lambda t: String(data=GraspLinkEstimate(
+                 HMG=estimate.HMG, quality=estimate.quality, sources=estimate.sources,
+                 contact=estimate.contact, stamp=t).to_json()))
+    g.feed = feed
+    return g
+
+
+
+
+def grasp_probe(log_dir: Path, domain: int = DOMAIN) -> Graph:
+    """The grasp controller and a probe playing the emulator (ee pose, raw wrench, hand
+    joints, tactile pads), the object-model server and the task controller (all on)."""
+    nodes = Nodes(domain, log_dir)
+    nodes.start('grasp_controller', f'rate_hz:={RATE_HZ}', 'diagnostics_rate_hz:=4.0',
+                f'wrench_timeout_s:={WRENCH_TIMEOUT_S}', f'pose_timeout_s:={POSE_TIMEOUT_S}',
+                f'object_pose_timeout_s:={OBJECT_TIMEOUT_S}', f'input_loss_timeout_s:={LOSS_S}',
+                'tare_samples:=5')
+    g = Graph(domain, 'grasp_fault_probe')
+    g.nodes = nodes
+    g.twists = Inbox(g, TwistStamped, '/physint/grasp/twist', QOS_COMMAND)
+    g.status = Inbox(g, String, '/physint/grasp/status', QOS_STATUS)
+    g.diag = Diagnostics(g)
+    g.plan_pub = g.node.create_publisher(String, '/physint/plan', QOS_LATCHED)
+    g.request_id = ''
+    world_M_object = load_scenario('door_handle_turn').object('office_door').model \
+        .world_M_object()
+    node = g.node
+    pubs = {
+        'ee_pose': node.create_publisher(PoseStamped, '/physint/ee_pose', QOS_SENSOR),
+        'ft/wrench': node.create_publisher(WrenchStamped, '/physint/ft/wrench', QOS_SENSOR),
+        'hand/joint_states': node.create_publisher(JointState, '/physint/hand/joint_states',
+                                                   QOS_SENSOR),
+        'objects/office_door/pose': node.create_publisher(PoseStamped, OBJECT_POSE,
+                                                          QOS_STATE),
+        'task/status': node.create_publisher(String, '/physint/task/status', QOS_STATUS),
+        'task/hand_targets': node.create_publisher(JointState, '/physint/task/hand_targets',
+                                                   QOS_COMMAND),
+        'plan': g.plan_pub,
+        **{f'tactile/{f}': node.create_publisher(Image, f'/physint/tactile/{f}', QOS_SENSOR)
+           for f in FINGERS},
+    }
+    g.pubs = pubs
+    feed = Feeder(g)
+    feed.add('ee_pose', pubs['ee_pose'], 100.0, lambda t: ee_pose_msg(WORLD_M_EE, t))
+    feed.add('ft/wrench', pubs['ft/wrench'], 250.0, lambda t: raw_wrench_msg(np.zeros(6), t))
+    feed.add('hand/joint_states', pubs['hand/joint_states'], 100.0,
+             lambda t: joint_state(HAND_JOINTS, [0.0] * len(HAND_JOINTS)))
+    feed.add('objects/office_door/pose', pubs['objects/office_door/pose'], 20.0,
+             lambda t: pose_stamped_msg(world_M_object, 'world', t))
+    feed.add('task/status', pubs['task/status'], 10.0, lambda t: String(data=TaskStatus(
+        phase='reaching', request_id=g.request_id, stamp=t).to_json()))
+    for f in FINGERS:
+        feed.add(f'tactile/{f}', pubs[f'tactile/{f}'], 50.0, lambda t, f=f: tactile_msg(f))
+    g.feed = feed
+    return g

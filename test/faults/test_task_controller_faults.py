@@ -18,104 +18,31 @@ from __future__ import annotations
 import math
 import time
 
-from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
 import numpy as np
 import pinocchio as pin
 import pytest
 from std_msgs.msg import String
 
-from fault_helpers import (bad_pose, bad_wrench, Diagnostics, DOMAIN, ee_pose_msg, Feeder,
-                           first_zero_after, garbage_strings, Inbox, raw_wrench_msg,
-                           set_parameter, SLACK_S, START_S, twist_values)
-from physint_msgs_py.records import Frame, GraspLinkEstimate, TaskStatus
-from physint_ros.core.planner import plan as make_plan
-from physint_ros.core.scenario import load_scenario
-from physint_ros.nodes.common import (QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATUS)
-from ros_helpers import Graph, Nodes
-
-RATE_HZ = 200.0
-WRENCH_TIMEOUT_S, LINK_TIMEOUT_S, STATUS_TIMEOUT_S, POSE_TIMEOUT_S = 0.05, 0.1, 0.3, 0.05
-LOSS_S = 0.5
-WORLD_M_EE = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0, 0), np.array([0.4, 0.0, 1.0]))
-
-
-def door_plan(request_id: str):
-    scenario = load_scenario('door_handle_turn')
-    request = scenario.steps()[0]
-    request.request_id = request_id
-    return make_plan(scenario.object('office_door').model, request)
+from fault_helpers import (bad_pose, bad_wrench, close_probe, first_zero_after,
+                           garbage_strings, LINK_TIMEOUT_S, LOSS_S, POSE_TIMEOUT_S, RATE_HZ,
+                           set_parameter, SLACK_S, start_door_plan, STATUS_TIMEOUT_S,
+                           statuses_of, task_probe, twist_values, WRENCH_TIMEOUT_S)
+from physint_msgs_py.records import Frame, GraspLinkEstimate
 
 
 @pytest.fixture(scope='module')
 def task(tmp_path_factory):
     """The task controller and a probe playing its inputs (all on)."""
-    nodes = Nodes(DOMAIN, tmp_path_factory.mktemp('task_controller'))
-    nodes.start('task_controller', f'rate_hz:={RATE_HZ}', 'diagnostics_rate_hz:=4.0',
-                f'wrench_timeout_s:={WRENCH_TIMEOUT_S}', f'pose_timeout_s:={POSE_TIMEOUT_S}',
-                f'grasp_link_timeout_s:={LINK_TIMEOUT_S}',
-                f'grasp_status_timeout_s:={STATUS_TIMEOUT_S}',
-                f'input_loss_timeout_s:={LOSS_S}')
-    g = Graph(DOMAIN, 'task_fault_probe')
-    g.nodes = nodes
-    g.twists = Inbox(g, TwistStamped, '/physint/task/twist', QOS_COMMAND)
-    g.status = Inbox(g, String, '/physint/task/status', QOS_STATUS)
-    g.diag = Diagnostics(g)
-    g.plan_pub = g.node.create_publisher(String, '/physint/plan', QOS_LATCHED)
-    g.request_id = ''
-    pubs = {
-        'ee_pose': g.node.create_publisher(PoseStamped, '/physint/ee_pose', QOS_SENSOR),
-        'ft/wrench_compensated': g.node.create_publisher(
-            WrenchStamped, '/physint/ft/wrench_compensated', QOS_SENSOR),
-        'grasp/status': g.node.create_publisher(String, '/physint/grasp/status', QOS_STATUS),
-        'grasp_link/estimate': g.node.create_publisher(String, '/physint/grasp_link/estimate',
-                                                       QOS_COMMAND),
-        'plan': g.plan_pub,
-    }
-    g.pubs = pubs
-    estimate = GraspLinkEstimate(HMG=Frame.from_se3(pin.SE3.Identity()), quality=0.9,
-                                 sources=['tactile'], contact='aligned')
-    feed = Feeder(g)
-    feed.add('ee_pose', pubs['ee_pose'], 100.0, lambda t: ee_pose_msg(WORLD_M_EE, t))
-    g.wrench = np.zeros(6)
-    feed.add('ft/wrench_compensated', pubs['ft/wrench_compensated'], 200.0,
-             lambda t: raw_wrench_msg(g.wrench, t))
-    feed.add('grasp/status', pubs['grasp/status'], 20.0, lambda t: String(data=TaskStatus(
-        phase='interacting', request_id=g.request_id, stamp=t).to_json()))
-    feed.add('grasp_link/estimate', pubs['grasp_link/estimate'], 100.0,
-             lambda t: String(data=GraspLinkEstimate(
-                 HMG=estimate.HMG, quality=estimate.quality, sources=estimate.sources,
-                 contact=estimate.contact, stamp=t).to_json()))
-    g.feed = feed
+    g = task_probe(tmp_path_factory.mktemp('task_controller'))
     yield g
-    feed.cancel()
-    g.close()
-    how = nodes.stop()
+    how = close_probe(g)
     assert all(v == 'exit 0' for v in how.values()), how
-
-
-def statuses(g, request_id: str) -> list[TaskStatus]:
-    out = []
-    for msg in g.status.items:
-        try:
-            s = TaskStatus.from_json(msg.data)
-        except ValueError:
-            continue
-        if s.request_id == request_id:
-            out.append(s)
-    return out
+def statuses(g, request_id):
+    return statuses_of(g, request_id)
 
 
 def start_plan(g, request_id: str) -> None:
-    """Every stream on, a new plan, and wait until it interacts with a non-zero twist."""
-    g.feed.on = set(g.feed.streams)
-    g.wrench = np.zeros(6)
-    g.request_id = request_id
-    assert g.wait_for(lambda: g.plan_pub.get_subscription_count() >= 1, START_S)
-    g.plan_pub.publish(String(data=door_plan(request_id).to_json()))
-    t0 = time.monotonic()
-    assert g.wait_for(lambda: any(s.phase == 'interacting' for s in statuses(g, request_id))
-                      and any(any(twist_values(m)) for m in g.twists.since(t0)), START_S), \
-        [(s.phase, s.reason) for s in statuses(g, request_id)[-3:]]
+    start_door_plan(g, request_id, 'interacting')
 
 
 def test_garbage_on_every_input_is_dropped_and_counted(task):
