@@ -7,10 +7,12 @@ Nothing here sleeps without a deadline; every wait is `Graph.wait_for`.
 """
 from __future__ import annotations
 
+import json
 import math
 import os
 from pathlib import Path
 import signal
+import subprocess
 import sys
 import time
 
@@ -32,7 +34,7 @@ from physint_ros.core.scenario import load_scenario  # noqa: E402
 from physint_ros.nodes.common import (QOS_COMMAND, QOS_LATCHED, QOS_SENSOR,  # noqa: E402
                                       QOS_STATE, QOS_STATUS)
 from physint_ros.nodes.viz import QOS_DIAGNOSTICS  # noqa: E402
-from ros_helpers import file_domain, Graph, node_processes, Nodes  # noqa: E402, F401
+from ros_helpers import cli_env, file_domain, Graph, node_processes, Nodes  # noqa: E402, F401
 
 #: every test file of test/faults runs on one of these (the brief's range 50-58); the files
 #: of one pytest process run one after the other, so they share it
@@ -409,3 +411,69 @@ def grasp_probe(log_dir: Path, domain: int = DOMAIN) -> Graph:
         feed.add(f'tactile/{f}', pubs[f'tactile/{f}'], 50.0, lambda t, f=f: tactile_msg(f))
     g.feed = feed
     return g
+
+
+# --- the whole graph: physint-run with a fault ------------------------------------------------
+RTF = 0.5
+WATCHDOG_S = 0.05           # sim s (config/params/mujoco_emulator.yaml)
+SAFETY_CAP_N = 80.0
+INTERACT_DEADLINE_S = 150.0
+END_DEADLINE_S = 90.0
+
+
+def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN) -> dict:
+    """physint-run with `fault` injected 0.3 s (wall) into the interaction; what the probe
+    saw and the run's summary."""
+    out, err = open(tmp / 'stdout', 'w'), open(tmp / 'stderr', 'w')
+    cmd = [sys.executable, '-m', 'physint_ros.cli.run', 'door_handle_turn', '--rtf', str(RTF),
+           '--domain-id', str(domain), '--log-dir', str(tmp / 'logs'),
+           '--set', 'mujoco_emulator:rate_status:=100.0']
+    proc = subprocess.Popen(cmd, stdout=out, stderr=err, env=cli_env(domain))
+    g = Graph(domain, 'graph_fault_probe')
+    seen = {'grasp/status': Inbox(g, String, '/physint/grasp/status', QOS_STATUS),
+            'emulator/status': Inbox(g, String, '/physint/emulator/status', QOS_STATUS),
+            'grasp/twist': Inbox(g, TwistStamped, '/physint/grasp/twist', QOS_COMMAND),
+            'task/twist': Inbox(g, TwistStamped, '/physint/task/twist', QOS_COMMAND),
+            'ft/wrench': Inbox(g, WrenchStamped, '/physint/ft/wrench', QOS_SENSOR)}
+
+    def interacting():
+        for msg in seen['grasp/status'].items[-5:]:
+            try:
+                if TaskStatus.from_json(msg.data).phase == 'interacting':
+                    return True
+            except ValueError:
+                pass
+        return False
+    try:
+        assert g.wait_for(lambda: interacting() or proc.poll() is not None,
+                          INTERACT_DEADLINE_S), 'the hand never interacted'
+        assert proc.poll() is None, (tmp / 'stderr').read_text()[-3000:]
+        g.spin_for(0.3)
+        t_fault = time.monotonic()
+        if fault.startswith('kill '):
+            kill_node(domain, fault.split()[1])
+        elif fault == 'mute wrench':
+            result = set_parameter(g, 'mujoco_emulator', 'fault_mute', ['wrench'])
+            assert result.successful, result.reason
+        t_end = time.monotonic() + END_DEADLINE_S
+        while proc.poll() is None and time.monotonic() < t_end:
+            g.spin_for(0.1)
+        if proc.poll() is None:
+            proc.kill()
+            raise TimeoutError(f'physint-run did not end within {END_DEADLINE_S} s after '
+                               f'{fault}')
+    finally:
+        out.close()
+        err.close()
+        g.close()
+    lines = [ln for ln in (tmp / 'stdout').read_text().splitlines() if ln.strip()]
+    return {'summary': json.loads(lines[-1]), 'returncode': proc.returncode, 'seen': seen,
+            't_fault': t_fault, 'stderr': (tmp / 'stderr').read_text()}
+
+
+def channel_off_after(seen, channel: str, t: float) -> float | None:
+    """Wall s from `t` to the first emulator status without `channel` among the active."""
+    for msg, r in zip(seen['emulator/status'].items, seen['emulator/status'].times):
+        if r >= t and channel not in json.loads(msg.data)['active_channels']:
+            return r - t
+    return None
