@@ -15,8 +15,10 @@ domain; a second process plays what a node alone lacks):
    flange does not move);
 4. the whole graph (`physint-run door_handle_turn`, real-time factor 0.5): each of the
    four other nodes killed mid-interaction, and the F/T stream muted (the emulator's
-   fault_mute); detected = the dead node's channel, or both channels, no longer active
-   at the emulator (wall ms); peak = the raw wrist force after the fault;
+   fault_mute); detected (wall ms, from DDS publication timestamps): a dead controller's
+   channel no longer active at the emulator (its watchdog); a dead planner or object
+   server: the controllers' last twist (the orchestrator stopped the graph); the mute:
+   both controllers' twists zero for good; peak = the raw wrist force after the fault;
 5. in process: an elbow lifted into a shelf (the arm-link contact cap); detected = from
    the first touch to the latched stop (simulated ms); peak = the summed contact.
 
@@ -176,7 +178,14 @@ def graph_cases(tmp: Path, domain: int) -> None:
         killed = fault.split()[1] if fault.startswith('kill ') else None
         channels = {'grasp_controller': ['grasp'], 'task_controller': ['task']}.get(
             killed, ['grasp', 'task'])
-        offs = [fh.channel_off_after(seen, c, t) for c in channels]
+        if fault == 'mute wrench':      # both controllers hold: zero twists for good
+            offs = [fh.first_zero_after(seen[f'{c}/twist'], t) for c in channels]
+        elif killed in ('grasp_controller', 'task_controller'):     # the watchdog
+            offs = [fh.channel_off_after(seen, c, t) for c in channels]
+        else:       # the orchestrator stops the graph: the controllers' last twist
+            offs = [max((r for r in seen[f'{c}/twist'].times if r >= t), default=None)
+                    for c in channels]
+            offs = [None if o is None else o - t for o in offs]
         detected = None if any(o is None for o in offs) else 1e3 * max(offs)
         forces = [np.linalg.norm([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
                   for w, r in zip(seen['ft/wrench'].items, seen['ft/wrench'].times)

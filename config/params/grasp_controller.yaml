@@ -16,6 +16,8 @@ grasp_controller:
     pose_timeout_s: 0.05          # ee_pose stale after (s): zero twist
     tactile_timeout_s: 0.1
     object_pose_timeout_s: 1.0    # believed object pose stale after (s): zero twist
+    status_timeout_s: 1.0         # task/status stale after (s) while interacting: zero twist
+    input_loss_timeout_s: 1.0     # a required input stale this long fails the plan, naming it
     status_rate_hz: 10.0          # grasp/status republish rate; phase changes at once
     hand_command_rate_hz: 10.0    # hand/command republish rate; changes at once
     estimate_rate_hz: 100.0       # grasp_link and grasp_link/estimate rate (the lock at once)

@@ -31,6 +31,8 @@ mujoco_emulator:
     # safety: external wrench on the hand beyond these stops the arm (status says why)
     safety_force_cap: 80.0            # N
     safety_torque_cap: 12.0           # N m
+    max_twist_linear: 1.7             # m/s: a faster twist command is dropped (Panda limit)
+    max_twist_angular: 2.5            # rad/s: likewise
     # contact force on the arm links (link1-link7, unseen by the wrist F/T) from anything
     # else, summed over contacts, beyond which the arm stops (normal runs: below 1 N)
     arm_contact_cap_N: 25.0           # N
@@ -39,3 +41,5 @@ mujoco_emulator:
     ft_torque_noise: 0.002            # N m std
     tactile_noise: 0.0                # kPa std
     seed: 0
+    # fault injection (settable at run time): streams not published while named here
+    fault_mute: [""]                  # e.g. [wrench]: the F/T cable pulled out

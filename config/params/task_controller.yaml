@@ -9,6 +9,7 @@ task_controller:
     pose_timeout_s: 0.05          # ee_pose stale after (s): zero twist
     grasp_link_timeout_s: 0.1
     grasp_status_timeout_s: 1.0   # grasp/status stale after (s): zero twist
+    input_loss_timeout_s: 1.0     # a required input stale this long fails the plan, naming it
     status_rate_hz: 10.0          # task/status republish rate; phase changes at once
     hands_dir: ""                 # folder of hand configs ("": config/hands), as the planner's
     hand: barrett                 # F/T sensor pose when the plan's hand is `ideal`

@@ -46,16 +46,24 @@ FINGERS = ('f1', 'f2', 'f3')
 
 
 class Inbox:
-    """Messages of one topic in arrival order, with the probe's monotonic receipt time."""
+    """Messages of one topic in arrival order, with the probe's monotonic receipt time;
+    with `source_times`, `times` are the publishers' wall clock instead (the DDS source
+    timestamp, s since the epoch): a busy probe that lags behind the graph then still
+    measures when things happened."""
 
-    def __init__(self, graph: Graph, msg_type, name: str, qos):
+    def __init__(self, graph: Graph, msg_type, name: str, qos, source_times: bool = False):
         self.items: list = []
         self.times: list[float] = []
-        self.sub = graph.node.create_subscription(msg_type, name, self._on, qos)
+        self.sub = graph.node.create_subscription(
+            msg_type, name, self._on_info if source_times else self._on, qos)
 
     def _on(self, msg) -> None:
         self.items.append(msg)
         self.times.append(time.monotonic())
+
+    def _on_info(self, msg, info) -> None:
+        self.items.append(msg)
+        self.times.append(info['source_timestamp'] * 1e-9)
 
     def since(self, t: float) -> list:
         return [m for m, r in zip(self.items, self.times) if r >= t]
@@ -423,18 +431,24 @@ END_DEADLINE_S = 90.0
 
 def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN) -> dict:
     """physint-run with `fault` injected 0.3 s (wall) into the interaction; what the probe
-    saw and the run's summary."""
+    saw (publication times, wall clock) and the run's summary; `t_fault` is the wall time
+    of the injection."""
     out, err = open(tmp / 'stdout', 'w'), open(tmp / 'stderr', 'w')
     cmd = [sys.executable, '-m', 'physint_ros.cli.run', 'door_handle_turn', '--rtf', str(RTF),
            '--domain-id', str(domain), '--log-dir', str(tmp / 'logs'),
            '--set', 'mujoco_emulator:rate_status:=100.0']
     proc = subprocess.Popen(cmd, stdout=out, stderr=err, env=cli_env(domain))
     g = Graph(domain, 'graph_fault_probe')
+    # publication times (the probe lags behind five busy processes on 2 cores)
     seen = {'grasp/status': Inbox(g, String, '/physint/grasp/status', QOS_STATUS),
-            'emulator/status': Inbox(g, String, '/physint/emulator/status', QOS_STATUS),
-            'grasp/twist': Inbox(g, TwistStamped, '/physint/grasp/twist', QOS_COMMAND),
-            'task/twist': Inbox(g, TwistStamped, '/physint/task/twist', QOS_COMMAND),
-            'ft/wrench': Inbox(g, WrenchStamped, '/physint/ft/wrench', QOS_SENSOR)}
+            'emulator/status': Inbox(g, String, '/physint/emulator/status', QOS_STATUS,
+                                     source_times=True),
+            'grasp/twist': Inbox(g, TwistStamped, '/physint/grasp/twist', QOS_COMMAND,
+                                 source_times=True),
+            'task/twist': Inbox(g, TwistStamped, '/physint/task/twist', QOS_COMMAND,
+                                source_times=True),
+            'ft/wrench': Inbox(g, WrenchStamped, '/physint/ft/wrench', QOS_SENSOR,
+                               source_times=True)}
 
     def interacting():
         for msg in seen['grasp/status'].items[-5:]:
@@ -449,7 +463,7 @@ def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN) -> dict:
                           INTERACT_DEADLINE_S), 'the hand never interacted'
         assert proc.poll() is None, (tmp / 'stderr').read_text()[-3000:]
         g.spin_for(0.3)
-        t_fault = time.monotonic()
+        t_fault = time.time()               # wall: the clock of the source timestamps
         if fault.startswith('kill '):
             kill_node(domain, fault.split()[1])
         elif fault == 'mute wrench':
@@ -472,7 +486,8 @@ def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN) -> dict:
 
 
 def channel_off_after(seen, channel: str, t: float) -> float | None:
-    """Wall s from `t` to the first emulator status without `channel` among the active."""
+    """s from `t` to the first emulator status without `channel` among the active (on the
+    clock of the inbox: monotonic receipt, or wall publication with source_times)."""
     for msg, r in zip(seen['emulator/status'].items, seen['emulator/status'].times):
         if r >= t and channel not in json.loads(msg.data)['active_channels']:
             return r - t
