@@ -30,6 +30,17 @@ Publishes (sensor data QoS unless noted):
       messages` (rejected commands by topic; new ones since the last report: WARN)
 Service: physint/emulator/reset_safety (std_srvs/Trigger) releases a safety stop.
 
+Commands are checked before they are queued: a twist with NaN/inf, another frame_id or
+faster than max_twist_linear / max_twist_angular (the Panda's Cartesian limits), hand
+targets with mismatched sizes, NaN, unknown or repeated joints, a posture reference that
+is not the seven arm joints: dropped, logged once a second per topic, counted on
+/diagnostics. The safety stop latches on the external wrist wrench (safety_force_cap,
+safety_torque_cap) and on the arm links' contacts with anything else, summed over
+contacts at every physics step (arm_contact_cap_N: the wrist F/T cannot feel those).
+Fault injection: `fault_mute` (settable at run time) names streams that are not
+published while named (a pulled sensor cable; the emulator keeps stepping); the status
+JSON carries `muted` and `peak_arm_contact_N`.
+
 Stamps are simulation time when `sim_time` is true (and /clock is published), else the
 node's wall clock.
 """
