@@ -34,7 +34,8 @@ mujoco_emulator:
     max_twist_linear: 1.7             # m/s: a faster twist command is dropped (Panda limit)
     max_twist_angular: 2.5            # rad/s: likewise
     # contact force on the arm links (link1-link7, unseen by the wrist F/T) from anything
-    # else, summed over contacts, beyond which the arm stops (normal runs: below 1 N)
+    # else, summed over contacts, beyond which the arm stops (every scenario's normal run
+    # in lockstep, and +-5 deg / 2 cm draws of four: 0 N, no arm link ever touches)
     arm_contact_cap_N: 25.0           # N
     # sensor noise (white, seeded numpy Generator)
     ft_force_noise: 0.05              # N std
