@@ -108,10 +108,15 @@ class Supervisor:
 
     # signals: SIGINT / SIGTERM only set `interrupted`; the run then stops in order
     def catch_signals(self) -> None:
+        import faulthandler
+        # `kill -USR1 <physint-run>` prints where the orchestrator is (a hang reports itself)
+        faulthandler.register(signal.SIGUSR1, all_threads=True)
         self._old_handlers = {s: signal.signal(s, self._on_signal)
                               for s in (signal.SIGINT, signal.SIGTERM)}
 
     def restore_signals(self) -> None:
+        import faulthandler
+        faulthandler.unregister(signal.SIGUSR1)
         for s, handler in self._old_handlers.items():
             signal.signal(s, handler)
         self._old_handlers = {}
