@@ -31,8 +31,16 @@ mujoco_emulator:
     # safety: external wrench on the hand beyond these stops the arm (status says why)
     safety_force_cap: 80.0            # N
     safety_torque_cap: 12.0           # N m
+    max_twist_linear: 1.7             # m/s: a faster twist command is dropped (Panda limit)
+    max_twist_angular: 2.5            # rad/s: likewise
+    # contact force on the arm links (link1-link7, unseen by the wrist F/T) from anything
+    # else, summed over contacts, beyond which the arm stops (every scenario's normal run
+    # in lockstep, and +-5 deg / 2 cm draws of four: 0 N, no arm link ever touches)
+    arm_contact_cap_N: 25.0           # N
     # sensor noise (white, seeded numpy Generator)
     ft_force_noise: 0.05              # N std
     ft_torque_noise: 0.002            # N m std
     tactile_noise: 0.0                # kPa std
     seed: 0
+    # fault injection (settable at run time): streams not published while named here
+    fault_mute: [""]                  # e.g. [wrench]: the F/T cable pulled out

@@ -11,13 +11,19 @@ Owns three core objects (docs/control_api.md):
   (JointState targets) and `physint/grasp/status` (TaskStatus JSON),
 
 stepped by a timer at `rate_hz` (the estimate goes out at `estimate_rate_hz`: encoding the
-JSON record costs about as much as a control step) once a plan is latched on `physint/plan`. Inputs:
+JSON record costs about as much as a control step) once a plan is latched on
+`physint/plan`. Inputs:
 `ee_pose`, `hand/joint_states`, `tactile/<finger>`, the believed `objects/<name>/pose`
 and the task controller's `task/status`. Once the grasp is interacting, finger targets
 from the task controller on `task/hand_targets` (a pick_place transport releasing the
-part) replace the grasp controller's on `hand/command` until the next plan. A stale ee pose or object pose gives a zero
-twist; a stale wrench reaches the core as None (it holds still); malformed messages are
-logged and dropped.
+part) replace the grasp controller's on `hand/command` until the next plan. A stale ee
+pose or object pose gives a zero twist; a stale wrench reaches the core as None (it holds
+still); so does a stale task/status while interacting (the task controller is gone: the
+grasp does not move on alone). A required input stale for `input_loss_timeout_s` (ee pose,
+object pose, raw wrench; task/status once interacting; among those received for the plan)
+fails the plan with a reason naming the stream. Malformed messages (NaN, a wrench beyond
+the sensor's range, a non-unit quaternion, a wrong frame_id, mismatched joint arrays,
+malformed JSON) are dropped, logged once a second per topic and counted on /diagnostics.
 
 Requests (controller_base, core/requests.py): only a plan that answers the current request
 is executed; a preempt or a cancel holds the node (zero twist, the last finger targets
@@ -35,8 +41,9 @@ from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import Image, JointState
 from std_msgs.msg import String
 
-from physint_msgs_py.convert import (pose_stamped_msg, se3_from_pose_msg, wrench_from_msg,
-                                     wrench_stamped_msg)
+import math
+
+from physint_msgs_py.convert import pose_stamped_msg, wrench_stamped_msg
 from physint_msgs_py.records import PhysicalInteractionTask, SENSOR_SETS, TaskStatus
 from physint_ros.core import pipeline
 from physint_ros.core.control.grasp_controller import GraspController, GraspInputs
@@ -44,7 +51,8 @@ from physint_ros.core.estimation.grasp_link import GraspLinkEstimator, GraspLink
 from physint_ros.core.hands import load_hand
 from physint_ros.core.kinematics import ArmKinematics
 from physint_ros.core.pad_frames import FINGERS, PadFrames
-from physint_ros.nodes.common import (joint_positions, joint_state_msg, Latest, now_s, one_of,
+from physint_ros.nodes.common import (checked_pose, checked_wrench, check_frame,
+                                      joint_positions, joint_state_msg, Latest, now_s, one_of,
                                       positive, QOS_COMMAND, QOS_SENSOR, QOS_STATE,
                                       QOS_STATUS, robot_base_se3, run_node, stamp_s,
                                       string_msg, tactile_from_image, topic)
@@ -76,6 +84,8 @@ class GraspControllerNode(ControllerNode):
                      rule=positive, minimum=0.0)
         self.declare('object_pose_timeout_s', 1.0, 'a believed object pose older than this '
                      'is stale (s)', rule=positive, minimum=0.0)
+        self.declare('status_timeout_s', 1.0, 'a task/status older than this while the '
+                     'grasp interacts is stale: hold still (s)', rule=positive, minimum=0.0)
         self.declare('hand_command_rate_hz', 10.0, 'hand/command republish rate (Hz); '
                      'changed targets are sent at once', rule=positive, minimum=0.1)
         self.declare('estimate_rate_hz', 100.0, 'grasp_link and grasp_link/estimate rate '
@@ -99,6 +109,8 @@ class GraspControllerNode(ControllerNode):
         self._tactile = {f: Latest() for f in FINGERS}
         self._object = Latest()
         self._task_status: TaskStatus | None = None
+        self._task_status_t = -math.inf           # when it arrived (s, node clock)
+        self._raw_wrench_t = -math.inf            # the last raw ft/wrench accepted (s)
         # core objects of the current plan
         self._grasp: GraspController | None = None
         self._estimator: GraspLinkEstimator | None = None
@@ -189,17 +201,18 @@ class GraspControllerNode(ControllerNode):
         if world_M_ee is None:
             return
         try:
-            raw = wrench_from_msg(msg.wrench)
+            raw = checked_wrench(msg, 'ft_sensor', 'ft/wrench')
         except ValueError as err:
             self._drop('ft/wrench', err)
             return
+        self._raw_wrench_t = now_s(self)
         stamp = stamp_s(msg)
         world_R_sensor = (world_M_ee * self._ee_M_sensor).rotation
         compensated = self._ft.step(raw, world_R_sensor, stamp)
         if self._ft.taring:
             return
         self._wrench.set(compensated, now_s(self), stamp)
-        out = wrench_stamped_msg(compensated, msg.header.frame_id or 'ft_sensor', stamp)
+        out = wrench_stamped_msg(compensated, 'ft_sensor', stamp)
         out.header.stamp = msg.header.stamp
         self._wrench_pub.publish(out)
 
@@ -211,13 +224,15 @@ class GraspControllerNode(ControllerNode):
 
     def _on_tactile(self, finger: str, msg: Image) -> None:
         try:
+            check_frame(msg, f'{finger}_pad', f'tactile/{finger}')
             self._tactile[finger].set(tactile_from_image(msg), now_s(self), stamp_s(msg))
         except ValueError as err:
             self._drop(f'tactile/{finger}', err)
 
     def _on_object_pose(self, msg: PoseStamped) -> None:
         try:
-            self._object.set(se3_from_pose_msg(msg.pose), now_s(self), stamp_s(msg))
+            self._object.set(checked_pose(msg, 'world', f'objects/{self._plan.object}/pose'),
+                             now_s(self), stamp_s(msg))
         except ValueError as err:
             self._drop(f'objects/{self._plan.object}/pose', err)
 
@@ -225,6 +240,7 @@ class GraspControllerNode(ControllerNode):
         status = self._status_of_plan(msg, 'task/status')
         if status is not None:
             self._task_status = status
+            self._task_status_t = now_s(self)
 
     def _on_task_fingers(self, msg: JointState) -> None:
         if self._plan is None or self._held is not None or \
@@ -240,6 +256,23 @@ class GraspControllerNode(ControllerNode):
         p = self._p
         world_M_ee = self._ee.fresh(t, p['pose_timeout_s'])
         world_M_object = self._object.fresh(t, p['object_pose_timeout_s'])
+        if self._grasp_phase not in ('done', 'failed'):
+            stale = self._stale_inputs(t, world_M_ee, world_M_object)
+            lost = self._input_lost(t, stale)
+            if lost is not None:
+                self._grasp.abort(lost, t)
+                self._grasp_phase = 'failed'
+                self.get_logger().error(f'plan {self._plan.request_id!r}: {lost}')
+                self._hold_still(t)
+                self._publish_status(TaskStatus(phase='failed', reason=lost,
+                                                request_id=self._plan.request_id, stamp=t), t)
+                return
+            if 'task/status' in stale:      # the task controller is gone: do not move alone
+                self._hold_still(t)
+                self._publish_status(TaskStatus(
+                    phase=self._grasp_phase, reason='task/status stale: holding still',
+                    request_id=self._plan.request_id, stamp=t), t)
+                return
         if world_M_ee is None or world_M_object is None:
             what = 'ee_pose' if world_M_ee is None else f'objects/{self._plan.object}/pose'
             self._hold_still(t)
@@ -274,6 +307,26 @@ class GraspControllerNode(ControllerNode):
     def _held_step(self, t: float) -> None:
         """Held: the finger targets last sent, again (the hand opens nothing)."""
         self._publish_targets(self._targets_rate.key, t)
+
+    def _stale_inputs(self, t: float, world_M_ee, world_M_object) -> list[str]:
+        """The required streams that are stale now, among those received before (module
+        docstring): ee_pose, the believed object pose and the raw wrench (as compensated)
+        in every active phase; the task controller's status once the grasp interacts."""
+        p = self._p
+        stale = []
+        if world_M_ee is None and self._ee.received > -math.inf:
+            stale.append('ee_pose')
+        if world_M_object is None and self._object.received > -math.inf:
+            stale.append(f'objects/{self._plan.object}/pose')
+        raw_stale = t - self._raw_wrench_t > p['wrench_timeout_s']
+        if self._raw_wrench_t > -math.inf and (raw_stale or (
+                not self._ft.taring and self._wrench.fresh(t, p['wrench_timeout_s']) is None
+                and self._wrench.received > -math.inf)):
+            stale.append('ft/wrench')      # a tare cannot end without raw samples either
+        if self._grasp_phase == 'interacting' and self._task_status is not None and \
+                t - self._task_status_t > p['status_timeout_s']:
+            stale.append('task/status')
+        return stale
 
     # --- diagnostics -------------------------------------------------------------------------
     def _phase(self) -> tuple[str, str]:

@@ -1,0 +1,67 @@
+"""Faults in the whole graph: `physint-run door_handle_turn` (five node processes through
+DDS, test/faults' domain) with a fault injected once the hand interacts with the handle,
+watched by a probe on the same domain:
+
+- the grasp controller killed (SIGKILL): the emulator's grasp channel goes silent and
+  contributes zero within its watchdog, the task controller holds (its compensated wrench
+  and grasp link came from the dead node), physint-run reports which process died and how
+  and stops the other four cleanly;
+- the task controller killed: the same for the task channel;
+- the F/T stream silenced (the emulator's `fault_mute` parameter, set through its
+  parameter service: a sensor cable pulled out, the emulator keeps stepping): both
+  controllers hold at once and the run fails with a reason naming the wrench stream.
+
+In every case: no emulator safety stop, the raw wrist wrench stays below the safety cap,
+every process ends. One run per fault (about 40 s each at real-time factor 0.5).
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from fault_helpers import (channel_off_after, DOMAIN, first_zero_after, node_processes, RTF,
+                           run_with_fault, SAFETY_CAP_N, SLACK_S, WATCHDOG_S)
+
+def common_checks(run: dict) -> None:
+    summary, seen = run['summary'], run['seen']
+    assert run['returncode'] == 1 and not summary['success']
+    statuses = [json.loads(m.data) for m in seen['emulator/status'].items]
+    assert statuses and not any(s['stopped'] for s in statuses)
+    forces = [np.linalg.norm([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
+              for w in seen['ft/wrench'].items]
+    assert forces and max(forces) < SAFETY_CAP_N, max(forces)
+    assert node_processes(DOMAIN) == []
+
+
+@pytest.mark.parametrize('node, channel, other', [
+    ('grasp_controller', 'grasp', 'task'), ('task_controller', 'task', 'grasp')])
+def test_a_controller_killed_mid_task_is_reported_and_its_channel_stops(tmp_path, node,
+                                                                        channel, other):
+    run = run_with_fault(f'kill {node}', tmp_path)
+    summary, seen, t = run['summary'], run['seen'], run['t_fault']
+    common_checks(run)
+    assert summary['reason'] == \
+        f'{node} died (killed by SIGKILL, exit status -9) during the task', summary['reason']
+    assert summary['shutdown'][node] == 'killed by SIGKILL'
+    assert all(how == 'exit 0' for name, how in summary['shutdown'].items()
+               if name != node), summary['shutdown']
+    off = channel_off_after(seen, channel, t)
+    assert off is not None and off <= (WATCHDOG_S + 0.002) / RTF + SLACK_S, off
+    if node == 'grasp_controller':
+        # the task controller's wrench and grasp link came from the dead node: it holds
+        stop = first_zero_after(seen['task/twist'], t)
+        assert stop is not None and stop <= 0.1 / RTF + SLACK_S, stop
+
+
+def test_a_silenced_wrench_stream_stops_both_controllers_and_fails_naming_it(tmp_path):
+    run = run_with_fault('mute wrench', tmp_path)
+    summary, seen, t = run['summary'], run['seen'], run['t_fault']
+    common_checks(run)
+    assert 'input lost' in summary['reason'] and 'wrench' in summary['reason'], \
+        summary['reason']
+    for channel in ('grasp/twist', 'task/twist'):
+        stop = first_zero_after(seen[channel], t)
+        assert stop is not None and stop <= (0.05 + 0.002) / RTF + 2 * SLACK_S, (channel, stop)
+    assert all(how == 'exit 0' for how in summary['shutdown'].values()), summary['shutdown']
