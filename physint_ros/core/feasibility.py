@@ -506,9 +506,10 @@ class FeasibilityChecker:
         variants: dict[str, str] = {}
         best, first_problem = self._best_variant(plan, model, base_M_o, seeds, scene,
                                                  scene_all, variants, '')
+        closer = best is None and first_problem.startswith('pre-grasp') and \
+            self._grasp_reachable(plan, base_M_o, seeds)   # else no closer one can help
         for d in cfg.short_pregrasp_m:
-            if best is not None or not first_problem.startswith('pre-grasp') or \
-                    d >= plan.pregrasp_offset_m - 1e-9:
+            if best is not None or not closer or d >= plan.pregrasp_offset_m - 1e-9:
                 continue
             best, _ = self._best_variant(closer_pregrasp(plan, d), model, base_M_o, seeds,
                                          scene, scene_all, variants,
@@ -535,6 +536,18 @@ class FeasibilityChecker:
         result.plan = replace(variant, reach_path=[[float(v) for v in q] for q in path],
                               feasibility=result.summary())
         return result
+
+    def _grasp_reachable(self, plan: PhysicalInteractionTask, base_M_o: pin.SE3,
+                         seeds: Sequence[np.ndarray]) -> bool:
+        """Has the grasp pose itself (any rotation about the approach) an IK solution from
+        one of the seeds? (a cheap test before the closer pre-grasps: a part out of reach
+        is rejected at once.)"""
+        for angle in grasp_variants(plan.preshape):
+            variant = rotate_about_approach(plan, angle)
+            base_M_e = base_M_o * variant.grasp_frame.to_se3() * _g_M_e(variant)
+            if any(self.ik.solve(base_M_e, seed) is not None for seed in seeds):
+                return True
+        return False
 
     def _best_variant(self, plan: PhysicalInteractionTask, model: ObjectModel,
                       base_M_o: pin.SE3, seeds: Sequence[np.ndarray], scene: CollisionScene,
