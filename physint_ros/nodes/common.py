@@ -8,7 +8,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+import os
 import sys
+import threading
 from typing import Any, Callable, Generic, Iterable, Sequence, TypeVar
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -231,11 +233,24 @@ def spin(node: Node, executor, stop: Callable[[], bool] = lambda: False) -> None
             executor.spin_once(timeout_sec=0.1)
     finally:
         executor.remove_node(node)
+        # let go of every entity before destroy_node: the one recorded teardown hang sat
+        # in destroy_node (the type-description service's destroy) with the executor alive
+        executor.shutdown(timeout_sec=1.0)
 
 
 #: seconds a node's teardown (destroy_node, rclpy shutdown) may take before it dumps its
-#: threads' stacks to its log (it goes on waiting: the orchestrator escalates)
+#: threads' stacks to its log, and before it gives up on the teardown and exits (status 0,
+#: the work is done; a log line says so) rather than wait for the orchestrator's SIGKILL
 TEARDOWN_WATCHDOG_S = 3.0
+TEARDOWN_EXIT_S = 4.5
+
+
+def _teardown_hung() -> None:
+    """The teardown has not ended in TEARDOWN_EXIT_S (its stacks are in the log since
+    TEARDOWN_WATCHDOG_S): say so and end the process without it."""
+    print(f'teardown hung for {TEARDOWN_EXIT_S:g} s (stacks above): exiting without it',
+          file=sys.stderr, flush=True)
+    os._exit(0)
 
 
 def run_node(node_class: Callable[[], Node], args: list[str] | None = None,
@@ -281,11 +296,15 @@ def run_node(node_class: Callable[[], Node], args: list[str] | None = None,
         pass
     finally:
         faulthandler.dump_traceback_later(TEARDOWN_WATCHDOG_S, exit=False)
+        give_up = threading.Timer(TEARDOWN_EXIT_S, _teardown_hung)
+        give_up.daemon = True
+        give_up.start()
         try:
             if node is not None:
                 node.destroy_node()
             rclpy.try_shutdown()
         finally:
+            give_up.cancel()
             faulthandler.cancel_dump_traceback_later()
     return 0
 

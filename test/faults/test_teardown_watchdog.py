@@ -4,7 +4,10 @@
   SIGTERM: a child that registered faulthandler (every node does, in run_node) writes the
   stacks of all its threads into its log, so the log says where it was stuck;
 - run_node's own teardown watchdog: a node whose destroy_node hangs dumps its stacks after
-  TEARDOWN_WATCHDOG_S without being asked, and still ends on SIGTERM.
+  TEARDOWN_WATCHDOG_S without being asked, and exits (status 0, with a log line) after
+  TEARDOWN_EXIT_S rather than wait for the orchestrator's SIGKILL (seen once, 2026-12-21:
+  the object-model server stuck in rclpy's destroy_node, in the type-description service's
+  destroy).
 """
 from __future__ import annotations
 
@@ -15,7 +18,7 @@ import time
 from fault_helpers import DOMAIN
 from physint_ros import procs
 from physint_ros.dds import localhost_env
-from physint_ros.nodes.common import TEARDOWN_WATCHDOG_S
+from physint_ros.nodes.common import TEARDOWN_EXIT_S, TEARDOWN_WATCHDOG_S
 
 STUCK = '''
 import faulthandler, signal, time
@@ -80,6 +83,10 @@ def test_a_node_whose_teardown_hangs_dumps_its_own_stacks(tmp_path):
     assert _wait_for_text(child, 'hang_in_destroy_node', TEARDOWN_WATCHDOG_S + 5.0), \
         child.log_path.read_text()
     assert time.monotonic() - start >= TEARDOWN_WATCHDOG_S - 0.5
-    assert child.alive()                                   # it only reports, it goes on
-    how = procs.stop_all([child], int_timeout=0.2, term_timeout=3.0)
-    assert 'SIGTERM' in how['hanging_node'] or 'SIGKILL' in how['hanging_node'], how
+    assert child.alive()                                   # it reports first, then ...
+    # ... gives up on the teardown at TEARDOWN_EXIT_S and exits by itself, saying so
+    assert _wait_for_text(child, 'teardown hung', TEARDOWN_EXIT_S + 3.0), \
+        child.log_path.read_text()
+    how = procs.stop_all([child], int_timeout=3.0, term_timeout=3.0)
+    assert how['hanging_node'] == 'exit 0', how
+    assert time.monotonic() - start < TEARDOWN_EXIT_S + 3.0
