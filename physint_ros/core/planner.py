@@ -315,7 +315,8 @@ def _check_action(model: ObjectModel, request: TaskRequest, cls: str, hand: Hand
         return
     if action not in ALL_ACTIONS:
         raise PlanningError(f'{where}: unknown action (known actions: '
-                            f'{", ".join(ALL_ACTIONS + OBJECT_ACTIONS)}; part {request.part!r} is a {cls}, '
+                            f'{", ".join(ALL_ACTIONS + OBJECT_ACTIONS)}; '
+                            f'part {request.part!r} is a {cls}, '
                             f'which allows: {", ".join(ACTIONS[cls]) or "no actions"})')
     capable = [f'{n} ({c})' for n in model.part_names
                if action in ACTIONS[(c := classify(model, n, hand.thresholds))]]
