@@ -33,11 +33,17 @@ def _value(v):
             ParameterType.PARAMETER_STRING: lambda: v.string_value}.get(v.type, lambda: None)()
 
 
-def _call(graph: Graph, client, request):
+def _call(graph: Graph, client, request, attempts: int = 3):
+    """The service's answer. `service_is_ready` means the request path is matched, not
+    yet the response path: a request sent at once can lose its answer (once in a
+    clean-clone run, 2026-12-21), so a call not answered in 5 s is sent again."""
     assert graph.wait_for(client.service_is_ready, 30.0), client.srv_name
-    future = client.call_async(request)
-    assert graph.wait_for(future.done, 10.0), client.srv_name
-    return future.result()
+    for _ in range(attempts):
+        future = client.call_async(request)
+        if graph.wait_for(future.done, 5.0):
+            return future.result()
+        client.remove_pending_request(future)
+    raise AssertionError(f'{client.srv_name}: no answer to {attempts} calls of 5 s')
 
 
 def test_params_files_and_overrides(tmp_path: Path):
