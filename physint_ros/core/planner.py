@@ -237,6 +237,7 @@ def resolve_object_action(model: ObjectModel, request: TaskRequest,
     if moving is None:
         raise PlanningError(f'{where}: neither {above or request.part!r} nor any part above '
                             f'it has a moving joint: there is nothing to {request.action}')
+    point, axis = geo.joint_axis(model, moving.name)
     if cls in handles and request.part != moving.name:
         grasp = request.part
     else:
@@ -247,7 +248,6 @@ def resolve_object_action(model: ObjectModel, request: TaskRequest,
                              for c in model.children(moving.name)) or 'none'
             raise PlanningError(f'{where}: {moving.name!r} has no handle to grasp (its '
                                 f'children: {kids}); give an action on a part instead')
-        point, axis = geo.joint_axis(model, moving.name)
         if moving.joint.type == 'revolute':
             def lever(name: str) -> float:
                 d = geo.part_geometry(model, name).center - point
@@ -260,7 +260,6 @@ def resolve_object_action(model: ObjectModel, request: TaskRequest,
     if request.sense is not None or request.direction is not None or request.sense_unknown:
         return TaskRequest.from_dict(fields), f'{how}: the sense as requested'
     sign, why = None, ''
-    point, axis = geo.joint_axis(model, moving.name)
     support = geo.support_face(model, moving.name)
     if moving.joint.type == 'prismatic' and support is not None and \
             abs(float(axis @ support.normal)) >= math.sqrt(0.5):
