@@ -70,12 +70,12 @@ class Child:
 
 
 def start(name: str, argv: Sequence[str], env: Mapping[str, str], log_dir: Path,
-          cwd: str | os.PathLike | None = None) -> Child:
+          cwd: str | os.PathLike | None = None, log_name: str | None = None) -> Child:
     """Start `argv` in a new session (its own process group, no controlling terminal: a
     Ctrl-C in the terminal reaches only the orchestrator, which stops the children in
-    order) with stdout and stderr to `<log_dir>/<name>.log`."""
+    order) with stdout and stderr to `<log_dir>/<log_name or name>.log`."""
     log_dir.mkdir(parents=True, exist_ok=True)
-    log_path = log_dir / f'{name}.log'
+    log_path = log_dir / f'{log_name or name}.log'
     with open(log_path, 'wb') as log:
         popen = subprocess.Popen(list(argv), env=dict(env), stdout=log,
                                  stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,

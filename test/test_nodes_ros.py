@@ -127,15 +127,34 @@ def test_malformed_request_is_answered_and_the_planner_keeps_serving(graph, serv
                   lambda m: PhysicalInteractionTask.from_json(m.data))
     pub = graph.node.create_publisher(String, '/physint/task_request', QOS_REQUEST)
     assert graph.wait_for(lambda: pub.get_subscription_count() >= 1, START_S)
-    pub.publish(String(data='{"version": 1, "object": "office_door"'))       # broken JSON
-    pub.publish(String(data=TaskRequest(object='office_door', part='hinge', action='turn',
-                                        request_id='bad-part').to_json()))
-    pub.publish(String(data=TaskRequest(object='office_door', part='handle', action='turn',
-                                        sense='-', request_id='good-2').to_json()))
-    assert graph.wait_for(lambda: len(status.items) >= 3, START_S), status.items
+
+    def ask(data: str) -> None:
+        # one at a time: the request publisher keeps only the newest sample (QOS_REQUEST)
+        n = len(status.items)
+        pub.publish(String(data=data))
+        assert graph.wait_for(lambda: len(status.items) > n, START_S), data
+
+    ask('{"version": 1, "object": "office_door"')                            # broken JSON
+    future = json.loads(TaskRequest(object='office_door', part='handle', action='turn',
+                                    request_id='v99').to_json())
+    future['version'] = 99                                                   # wrong schema
+    ask(json.dumps(future))
+    for request_id, obj, part, action in (('bad-part', 'office_door', 'hinge', 'turn'),
+                                          ('bad-object', 'garage_door', 'handle', 'turn'),
+                                          ('bad-action', 'office_door', 'handle', 'lick')):
+        ask(TaskRequest(object=obj, part=part, action=action,
+                        request_id=request_id).to_json())
+    ask(TaskRequest(object='office_door', part='handle', action='turn', sense='-',
+                    request_id='good-2').to_json())
     by_id = {s.request_id: s for s in status.items}
-    assert by_id[''].phase == 'failed' and 'malformed task_request' in by_id[''].reason
+    malformed = [s for s in status.items if s.request_id == '']
+    assert len(malformed) == 2 and all(s.phase == 'failed' for s in malformed)
+    assert all('malformed task_request' in s.reason for s in malformed)
+    assert any('version: expected 1, got 99' in s.reason for s in malformed), malformed
     assert by_id['bad-part'].phase == 'failed' and "no part 'hinge'" in by_id['bad-part'].reason
+    assert by_id['bad-object'].phase == 'failed' and \
+        "unknown object 'garage_door'" in by_id['bad-object'].reason
+    assert by_id['bad-action'].phase == 'failed' and 'lick' in by_id['bad-action'].reason
     assert by_id['good-2'].phase == 'done'
     assert graph.wait_for(lambda: any(p.request_id == 'good-2' for p in plans.items), 10.0)
     planner = next(c for c in servers.children if c.name == 'interaction_planner')
@@ -279,6 +298,8 @@ def test_parameter_changes_are_validated(controllers):
     ('object_model_server', 'scenario:=no_such_scenario', "no scenarios file 'no_such_scenario'"),
     # rclpy raises its own exception for a value beyond a declared range: still one line
     ('task_controller', 'rate_hz:=0.5', 'rate_hz'),
+    # a control period that is no whole multiple of the physics timestep
+    ('mujoco_emulator', 'control_period:=0.0025', 'whole multiple of the physics timestep'),
 ])
 def test_a_bad_configuration_exits_with_status_2(tmp_path, node, param, message):
     """A configuration error is a one-line message naming it and exit status 2, not a

@@ -259,3 +259,46 @@ def test_force_reference_task_done_when_held():
         out = step(ctrl, [0, 0, 4.8, 0, 0, 0], t)
         t += 0.002
     assert out.status.phase == 'done' and 'force reference held' in out.status.reason
+
+
+def test_a_controller_joining_mid_interaction_resumes_the_travel_done():
+    """Restarted while the grasp controller holds the part (issue 11): the travel already
+    done is counted from the plan's task frame O·OMT, and the task goes on to the planned
+    travel; a controller that saw the grasp first starts from zero wherever the hand is."""
+    world_M_object = pin.SE3.Identity()            # make_plan: O is the world frame
+    plan = make_plan(travel=0.03, force_cap=15.0)
+    e_M_h = plan.hand_frame.to_se3()
+
+    def ee_at(depth=0.0, turn=0.0):
+        # T = H (identity grasp link and GMT): down `depth` along T's Z, turned about it
+        world_M_hand = plan.task_frame.to_se3() * pin.SE3(rot([0, 0, 1], np.degrees(turn)),
+                                                          np.array([0.0, 0.0, depth]))
+        return world_M_hand * e_M_h.inverse()
+
+    ctrl = TaskController(plan, EE_M_S, travel_margin=1.0)
+    w = sensor_wrench_from_hand_on_object_in_t(ctrl, [0, 0, 3.0, 0, 0, 0])
+    out = ctrl.step(TaskInputs(w, link(), 'interacting', ee_at(0.02), world_M_object), 0.01)
+    assert ctrl.resumed_from == pytest.approx(0.02, abs=1e-9)
+    assert out.travel == pytest.approx(0.02, abs=1e-9) and out.twist_ee[2] != 0.0
+    for k, depth in enumerate(np.arange(0.021, 0.035, 0.001)):
+        out = ctrl.step(TaskInputs(w, link(), 'interacting', ee_at(depth), world_M_object),
+                        0.02 + 0.01 * k)
+        if out.status.phase != 'interacting':
+            break
+    assert out.status.phase == 'done' and depth == pytest.approx(0.03, abs=1.5e-3)
+
+    fresh = TaskController(plan, EE_M_S)
+    fresh.step(TaskInputs(w, link(), 'grasping', ee_at(0.02), world_M_object), 0.0)
+    out = fresh.step(TaskInputs(w, link(), 'interacting', ee_at(0.02), world_M_object), 0.01)
+    assert fresh.resumed_from is None and out.travel == 0.0
+
+    turn = make_plan(v_ref=(0, 0, 0, 0, 0, 0.5), travel=0.6)
+    ctrl = TaskController(turn, EE_M_S)
+    w = sensor_wrench_from_hand_on_object_in_t(ctrl, [0, 0, 0, 0, 0, 0.2])
+    out = ctrl.step(TaskInputs(w, link(), 'interacting', ee_at(turn=0.25), world_M_object),
+                    0.0)
+    assert out.travel == pytest.approx(0.25, abs=1e-9)
+    ctrl = TaskController(turn, EE_M_S)
+    out = ctrl.step(TaskInputs(w, link(), 'interacting', ee_at(turn=-0.1), world_M_object),
+                    0.0)
+    assert out.travel == pytest.approx(-0.1, abs=1e-9)

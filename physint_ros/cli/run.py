@@ -3,7 +3,7 @@
     physint-run SCENARIO [--plot out.png] [--record out.mcap] [--domain-id N]
                 [--timeout S] [--startup-timeout S] [--log-dir DIR] [--set NODE:PARAM:=VALUE]
                 [--rotation-deg D] [--translation-m M] [--seed N] [--exact]
-                [--sensor-set ft|ft_tactile] [--rtf R] [--wall-clock]
+                [--sensor-set ft|ft_tactile] [--rtf R] [--wall-clock] [--respawn NODE]
 
 1. loads the scenario (a name in config/scenarios/ or a path) and checks it;
 2. starts the five nodes as separate processes (`python -m physint_ros.nodes.<name>
@@ -20,6 +20,12 @@
    measures on ground truth and on the wrench stream; on Ctrl-C or a timeout it cancels
    the current request (`task_cancel`: the controllers hold the arm still) and waits up to
    CANCEL_WAIT_S for both controllers to report it before the graph is torn down;
+   a node that dies during the task ends the run, unless `--respawn NODE` names it: it is
+   then started again (same command line; at most supervisor.RESPAWN_LIMIT times) and the
+   request re-sent with its id, so the task resumes from the current state (the grasp
+   controller holds the part while the task controller is gone, and a task controller
+   restarted mid-task counts the travel already done; a restarted planner or object-model
+   server changes nothing that runs);
    By default the graph runs on the emulator's clock: the emulator publishes /clock at
    500 Hz and stamps with simulation time, the two controllers run with use_sim_time, so
    their timers tick once per control period and staleness is judged in simulation
@@ -47,7 +53,7 @@ rates received here while the task ran, per second of the graph's clock: simulat
 seconds by default) and control_rates_hz, control_rates_wall_hz (per wall second); clock
 (sim or wall); emulator (real-time factor, step time, safety stop, lag); domain_id,
 log_dir, plot, record (path, messages, topics), shutdown (how each child ended),
-children (their pids).
+children (their pids), restarts (with --respawn: each restarted node's deaths).
 
 Modules: cli/supervisor.py (node command lines, the processes, signals, the graph check),
 cli/monitor.py (this process's rclpy node: requests out, status and ground truth in, the
@@ -68,7 +74,7 @@ import time
 
 from physint_ros.cli.monitor import Monitor
 from physint_ros.cli.plot import plot_profile
-from physint_ros.cli.supervisor import log, parse_sets, Supervisor
+from physint_ros.cli.supervisor import log, parse_sets, RESPAWNABLE, Supervisor
 from physint_ros.core.episode import Episode
 from physint_ros.core.scenario import load_scenario, Scenario, ScenarioError
 from physint_ros.dds import localhost_env
@@ -109,6 +115,9 @@ def _parser() -> argparse.ArgumentParser:
                    'file, 1.0); below 1 leaves the controllers more CPU per simulated second')
     p.add_argument('--wall-clock', action='store_true',
                    help='run the nodes on wall time instead of the emulator\'s /clock')
+    p.add_argument('--respawn', action='append', default=[], choices=RESPAWNABLE,
+                   metavar='NODE', help='restart this node if it dies during the task and '
+                   'send the request again (repeatable; any node but the emulator)')
     p.add_argument('--set', action='append', default=[], metavar='NODE:PARAM:=VALUE',
                    help='extra node parameter, e.g. grasp_controller:rate_hz:=1000')
     return p
@@ -187,7 +196,11 @@ class Run:
                 return 'failed', 'interrupted'
             dead = self.supervisor.dead_child()
             if dead is not None:
-                return 'failed', self.supervisor.death(dead, 'during the task')
+                death = self.supervisor.death(dead, 'during the task')
+                if not self.supervisor.respawn(dead, death):
+                    return 'failed', death
+                mon.resend(step)        # latched: the new node gets it when it matches
+                continue
             if mon.planner_error is not None:
                 return 'failed', f'planning failed: {mon.planner_error}'
             if mon.plan is None and time.monotonic() - sent > REPLAN_AFTER_S:
@@ -269,6 +282,7 @@ class Run:
             'record': None,
             'shutdown': shutdown,
             'children': {c.name: c.pid for c in self.supervisor.children},
+            'restarts': {k: v for k, v in self.supervisor.restarts.items() if v},
         }
         series = summary.pop('series')
         if self.args.plot:

@@ -3,7 +3,8 @@
 - the node command lines (`node_argv`: the params file, the scenario, the episode's draw,
   the clock; `parse_sets`: the --set overrides);
 - `Supervisor`: starts the nodes (physint_ros.procs, each in its own process group, with
-  the localhost DDS settings of the run's domain), reports a child that died, stops them
+  the localhost DDS settings of the run's domain), reports a child that died, restarts
+  it when the run allows (`--respawn NODE`, at most RESPAWN_LIMIT times), stops them
   all (SIGINT, SIGTERM, SIGKILL), turns SIGINT / SIGTERM of the orchestrator into a flag,
   and waits for the graph to be ready, asking the monitor (cli/monitor.py) what its node
   sees.
@@ -35,6 +36,9 @@ SIM_CLOCK_NODES = ('mujoco_emulator', 'grasp_controller', 'task_controller')
 #: s the whole stop may take (SIGINT 5 + dump 0.5 + SIGTERM 3 + dump 0.5 + SIGKILL 2 + reap)
 #: before the orchestrator dumps its own stacks
 STOP_WATCHDOG_S = 20.0
+RESPAWN_LIMIT = 3       # restarts of one node per run (a node that keeps dying fails it)
+#: nodes --respawn may restart: the emulator is the world, a new one starts it over
+RESPAWNABLE = NODES[1:]
 STACK_TAIL_LINES = 80
 
 
@@ -105,6 +109,8 @@ class Supervisor:
         self.children: list[procs.Child] = []
         self.interrupted = False
         self._old_handlers: dict = {}
+        self._env: dict[str, str] = {}
+        self.restarts: dict[str, list[str]] = {}     # node: how each of its deaths went
 
     # signals: SIGINT / SIGTERM only set `interrupted`; the run then stops in order
     def catch_signals(self) -> None:
@@ -130,6 +136,7 @@ class Supervisor:
         """Start the five nodes (NODES) on the run's domain, logs in `log_dir`."""
         env = localhost_env(dict(os.environ), self.domain_id)
         env['PYTHONUNBUFFERED'] = '1'
+        self._env = env
         extra = parse_sets(self.args.set)
         for name in NODES:
             argv = node_argv(name, self.scenario, self.args, extra)
@@ -139,6 +146,21 @@ class Supervisor:
 
     def dead_child(self) -> procs.Child | None:
         return next((c for c in self.children if not c.alive()), None)
+
+    def respawn(self, child: procs.Child, death: str) -> bool:
+        """Start the dead `child` again, the same command line, its log in
+        `<node>.restart<k>.log`, when `--respawn` names it and it has been restarted fewer
+        than RESPAWN_LIMIT times; True when it was."""
+        deaths = self.restarts.setdefault(child.name, [])
+        if child.name not in (getattr(self.args, 'respawn', None) or ()) or \
+                len(deaths) >= RESPAWN_LIMIT:
+            return False
+        deaths.append(death)
+        new = procs.start(child.name, child.argv, self._env, self.log_dir,
+                          log_name=f'{child.name}.restart{len(deaths)}')
+        self.children[self.children.index(child)] = new
+        log(f'{death}: restarted as pid {new.pid} ({len(deaths)} of {RESPAWN_LIMIT})')
+        return True
 
     @staticmethod
     def death(child: procs.Child, when: str = '') -> str:

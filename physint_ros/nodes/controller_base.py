@@ -59,8 +59,8 @@ from physint_ros.core import pipeline
 from physint_ros.core import requests
 from physint_ros.nodes.common import (check_startup_parameters, checked_pose, declare,
                                       Latest, now_s, positive, posture_msg, record_from_msg,
-                                      QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATUS,
-                                      robot_pose, stamp_s, string_msg, subscribe_requests,
+                                      QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATE,
+                                      QOS_STATUS, robot_pose, stamp_s, string_msg, subscribe_requests,
                                       topic, validate_parameters, Validator)
 from physint_ros.nodes.viz import diagnostic_array_msg, diagnostics_publisher
 from physint_ros.viz import diagnostics as diag
@@ -142,6 +142,8 @@ class ControllerNode(Node):
         # state of the common streams (converted values, receipt times on the node clock)
         self._ee = Latest()
         self._wrench = Latest()
+        self._object = Latest()                   # the plan's believed object pose
+        self._object_sub = None
         self._plan: PhysicalInteractionTask | None = None
         self._status_rate = Throttle('')
         # requests: which plan answers the current request (core/requests.py)
@@ -345,6 +347,22 @@ class ControllerNode(Node):
             self._ee.set(checked_pose(msg, 'world', 'ee_pose'), now_s(self), stamp_s(msg))
         except ValueError as err:
             self._drop('ee_pose', err)
+
+    def _follow_object(self, plan: PhysicalInteractionTask) -> None:
+        """Subscribe to the believed pose of `plan`'s object (`objects/<name>/pose`),
+        instead of the last plan's."""
+        if self._object_sub is not None:
+            self.destroy_subscription(self._object_sub)
+        self._object = Latest()
+        self._object_sub = self.create_subscription(
+            PoseStamped, topic(f'objects/{plan.object}/pose'), self._on_object_pose, QOS_STATE)
+
+    def _on_object_pose(self, msg: PoseStamped) -> None:
+        what = f'objects/{self._plan.object}/pose'
+        try:
+            self._object.set(checked_pose(msg, 'world', what), now_s(self), stamp_s(msg))
+        except ValueError as err:
+            self._drop(what, err)
 
     def _drop(self, what: str, err: Exception) -> None:
         """Log a malformed or rejected message (throttled) and count it for diagnostics."""

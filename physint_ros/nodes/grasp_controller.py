@@ -19,9 +19,10 @@ from the task controller on `task/hand_targets` (a pick_place transport releasin
 part) replace the grasp controller's on `hand/command` until the next plan. A stale ee
 pose or object pose gives a zero twist; a stale wrench reaches the core as None (it holds
 still); so does a stale task/status while interacting (the task controller is gone: the
-grasp does not move on alone). A required input stale for `input_loss_timeout_s` (ee pose,
-object pose, raw wrench; task/status once interacting; among those received for the plan)
-fails the plan with a reason naming the stream. Malformed messages (NaN, a wrench beyond
+grasp does not move on alone, and keeps holding the part for as long as it is gone, so
+that a restarted task controller resumes the task: core/control/task_controller.py). A
+required input stale for `input_loss_timeout_s` (ee pose, object pose, raw wrench; among
+those received for the plan) fails the plan with a reason naming the stream. Malformed messages (NaN, a wrench beyond
 the sensor's range, a non-unit quaternion, a wrong frame_id, mismatched joint arrays,
 malformed JSON) are dropped, logged once a second per topic and counted on /diagnostics.
 
@@ -51,11 +52,11 @@ from physint_ros.core.estimation.grasp_link import GraspLinkEstimator, GraspLink
 from physint_ros.core.hands import load_hand
 from physint_ros.core.kinematics import ArmKinematics
 from physint_ros.core.pad_frames import FINGERS, PadFrames
-from physint_ros.nodes.common import (checked_pose, checked_wrench, check_frame,
-                                      joint_positions, joint_state_msg, Latest, now_s, one_of,
-                                      positive, QOS_COMMAND, QOS_SENSOR, QOS_STATE,
-                                      QOS_STATUS, robot_base_se3, run_node, stamp_s,
-                                      string_msg, tactile_from_image, topic)
+from physint_ros.nodes.common import (checked_wrench, check_frame, joint_positions,
+                                      joint_state_msg, Latest, now_s, one_of, positive,
+                                      QOS_COMMAND, QOS_SENSOR, QOS_STATUS, robot_base_se3,
+                                      run_node, stamp_s, string_msg, tactile_from_image,
+                                      topic)
 from physint_ros.nodes.controller_base import ControllerNode, Throttle
 from physint_ros.viz import diagnostics as diag
 
@@ -107,7 +108,6 @@ class GraspControllerNode(ControllerNode):
         # state of the node's own streams (the ee pose and wrench are ControllerNode's)
         self._joints: dict[str, float] = {}
         self._tactile = {f: Latest() for f in FINGERS}
-        self._object = Latest()
         self._task_status: TaskStatus | None = None
         self._task_status_t = -math.inf           # when it arrived (s, node clock)
         self._raw_wrench_t = -math.inf            # the last raw ft/wrench accepted (s)
@@ -115,7 +115,6 @@ class GraspControllerNode(ControllerNode):
         self._grasp: GraspController | None = None
         self._estimator: GraspLinkEstimator | None = None
         self._grasp_phase = 'idle'
-        self._object_sub = None
         self._targets_rate = Throttle({})
         self._estimate_rate = Throttle(False)    # keyed by the estimate's `engaged`
         self._task_fingers: dict[str, float] | None = None   # the transport's release
@@ -186,11 +185,7 @@ class GraspControllerNode(ControllerNode):
         self._grasp_phase = 'idle'
         self._task_status = None
         self._task_fingers = None
-        if self._object_sub is not None:
-            self.destroy_subscription(self._object_sub)
-        self._object = Latest()
-        self._object_sub = self.create_subscription(
-            PoseStamped, topic(f'objects/{plan.object}/pose'), self._on_object_pose, QOS_STATE)
+        self._follow_object(plan)
         self.get_logger().info(f'plan {plan.request_id!r}: {plan.object}/{plan.part} '
                                f'{plan.action} with {plan.preshape} ({plan.hand_posture})')
 
@@ -229,13 +224,6 @@ class GraspControllerNode(ControllerNode):
         except ValueError as err:
             self._drop(f'tactile/{finger}', err)
 
-    def _on_object_pose(self, msg: PoseStamped) -> None:
-        try:
-            self._object.set(checked_pose(msg, 'world', f'objects/{self._plan.object}/pose'),
-                             now_s(self), stamp_s(msg))
-        except ValueError as err:
-            self._drop(f'objects/{self._plan.object}/pose', err)
-
     def _on_task_status(self, msg: String) -> None:
         status = self._status_of_plan(msg, 'task/status')
         if status is not None:
@@ -258,7 +246,7 @@ class GraspControllerNode(ControllerNode):
         world_M_object = self._object.fresh(t, p['object_pose_timeout_s'])
         if self._grasp_phase not in ('done', 'failed'):
             stale = self._stale_inputs(t, world_M_ee, world_M_object)
-            lost = self._input_lost(t, stale)
+            lost = self._input_lost(t, [s for s in stale if s != 'task/status'])
             if lost is not None:
                 self._grasp.abort(lost, t)
                 self._grasp_phase = 'failed'

@@ -22,6 +22,10 @@ world_M_ee · EMH · HMG · GMT, through the grasp-link estimate while the grasp
 is interacting (HMG* otherwise), as the control step uses it. Diagnostics:
 controller_base, plus the grasp link the task runs on.
 
+Resume: a task controller (re)started while the grasp controller interacts (it holds the
+part while task/status is gone) subscribes to the plan's believed `objects/<name>/pose`,
+waits for it, and the core counts the travel already done from O·OMT.
+
 Requests (controller_base, core/requests.py): only a plan that answers the current request
 is executed; a preempt or a cancel holds the node (zero twist, no finger targets of its
 own) with the stopped plan's status `failed` "preempted by <id>" or "cancelled".
@@ -126,6 +130,7 @@ class TaskControllerNode(ControllerNode):
         self._status_rate.key = ''          # the plan's first phase goes out at once
         self._fingers_rate = Throttle(None)
         self._force_along_task = 0.0
+        self._follow_object(plan)           # a resume counts the travel done from O·OMT
         what = f'transport along {len(task.waypoints)} waypoints' \
             if isinstance(task, TransportController) else f'travel {task.travel_goal}'
         self.get_logger().info(f'plan {plan.request_id!r}: {plan.object}/{plan.part} '
@@ -184,7 +189,20 @@ class TaskControllerNode(ControllerNode):
             else:
                 self._publish_status(self._final_status(t), t)
             return
-        out = self._task.step(TaskInputs(wrench, link, grasp_status.phase, world_M_ee), t)
+        if self._task.phase == 'idle' and grasp_status.phase == 'interacting' and \
+                self._object.value is None:          # a resume counts from O·OMT: wait
+            self._hold_still(t)
+            self._publish_status(TaskStatus(
+                phase='idle', reason='resuming: waiting for the believed object pose',
+                request_id=self._plan.request_id, stamp=t), t)
+            return
+        resumed = getattr(self._task, 'resumed_from', None)
+        out = self._task.step(TaskInputs(wrench, link, grasp_status.phase, world_M_ee,
+                                         self._object.value), t)
+        if resumed is None and getattr(self._task, 'resumed_from', None) is not None:
+            self.get_logger().info(
+                f'plan {self._plan.request_id!r}: resumed mid-task, travel already done '
+                f'{self._task.resumed_from:.3f} of {self._task.travel_goal}')
         self._force_along_task = float(out.force_along_task)
         self._publish_motion(out, wrench, t)
         self._publish_fingers(getattr(out, 'finger_targets', None), t)

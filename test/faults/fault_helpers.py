@@ -313,7 +313,14 @@ def start_door_plan(g, request_id: str, phase: str) -> None:
     g.wrench = np.zeros(6)
     g.request_id = request_id
     assert g.wait_for(lambda: g.plan_pub.get_subscription_count() >= 1, START_S)
+    if hasattr(g, 'grasp_phase'):       # the task probe plays the grasp controller:
+        g.grasp_phase = 'grasping'      # grasping first (a task controller that first
+    #                                     sees `interacting` resumes a task mid-way)
     g.plan_pub.publish(String(data=door_plan(request_id).to_json()))
+    if hasattr(g, 'grasp_phase'):
+        assert g.wait_for(lambda: any(s.phase == 'grasping'
+                                      for s in statuses_of(g, request_id)), START_S)
+        g.grasp_phase = 'interacting'
     t0 = time.monotonic()
     assert g.wait_for(lambda: any(s.phase == phase for s in statuses_of(g, request_id))
                       and any(any(twist_values(m)) for m in g.twists.since(t0)), START_S), \
@@ -329,8 +336,8 @@ def close_probe(g) -> dict[str, str]:
 
 def task_probe(log_dir: Path, domain: int = DOMAIN) -> Graph:
     """The task controller and a probe playing the emulator and the grasp controller:
-    ee pose, compensated wrench (`g.wrench`), grasp/status `interacting`, grasp-link
-    estimate (all on)."""
+    ee pose, compensated wrench (`g.wrench`), grasp/status (`g.grasp_phase`:
+    `start_door_plan` plays grasping, then interacting), grasp-link estimate (all on)."""
     nodes = Nodes(domain, log_dir)
     nodes.start('task_controller', f'rate_hz:={RATE_HZ}', 'diagnostics_rate_hz:=4.0',
                 f'wrench_timeout_s:={WRENCH_TIMEOUT_S}', f'pose_timeout_s:={POSE_TIMEOUT_S}',
@@ -361,8 +368,9 @@ def task_probe(log_dir: Path, domain: int = DOMAIN) -> Graph:
     g.wrench = np.zeros(6)
     feed.add('ft/wrench_compensated', pubs['ft/wrench_compensated'], 200.0,
              lambda t: raw_wrench_msg(g.wrench, t))
+    g.grasp_phase = 'interacting'
     feed.add('grasp/status', pubs['grasp/status'], 20.0, lambda t: String(data=TaskStatus(
-        phase='interacting', request_id=g.request_id, stamp=t).to_json()))
+        phase=g.grasp_phase, request_id=g.request_id, stamp=t).to_json()))
     feed.add('grasp_link/estimate', pubs['grasp_link/estimate'], 100.0,
              lambda t: String(data=GraspLinkEstimate(
                  HMG=estimate.HMG, quality=estimate.quality, sources=estimate.sources,
@@ -429,14 +437,15 @@ INTERACT_DEADLINE_S = 150.0
 END_DEADLINE_S = 90.0
 
 
-def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN) -> dict:
-    """physint-run with `fault` injected 0.3 s (wall) into the interaction; what the probe
-    saw (publication times, wall clock) and the run's summary; `t_fault` is the wall time
-    of the injection."""
+def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN, run_args=(),
+                   delay_s: float = 0.3) -> dict:
+    """physint-run (with `run_args`) with `fault` injected `delay_s` (wall) into the
+    interaction; what the probe saw (publication times, wall clock) and the run's summary;
+    `t_fault` is the wall time of the injection."""
     out, err = open(tmp / 'stdout', 'w'), open(tmp / 'stderr', 'w')
     cmd = [sys.executable, '-m', 'physint_ros.cli.run', 'door_handle_turn', '--rtf', str(RTF),
            '--domain-id', str(domain), '--log-dir', str(tmp / 'logs'),
-           '--set', 'mujoco_emulator:rate_status:=100.0']
+           '--set', 'mujoco_emulator:rate_status:=100.0', *run_args]
     proc = subprocess.Popen(cmd, stdout=out, stderr=err, env=cli_env(domain))
     g = Graph(domain, 'graph_fault_probe')
     # publication times (the probe lags behind five busy processes on 2 cores)
@@ -462,7 +471,7 @@ def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN) -> dict:
         assert g.wait_for(lambda: interacting() or proc.poll() is not None,
                           INTERACT_DEADLINE_S), 'the hand never interacted'
         assert proc.poll() is None, (tmp / 'stderr').read_text()[-3000:]
-        g.spin_for(0.3)
+        g.spin_for(delay_s)
         t_fault = time.time()               # wall: the clock of the source timestamps
         if fault.startswith('kill '):
             kill_node(domain, fault.split()[1])
@@ -491,4 +500,20 @@ def channel_off_after(seen, channel: str, t: float) -> float | None:
     for msg, r in zip(seen['emulator/status'].items, seen['emulator/status'].times):
         if r >= t and channel not in json.loads(msg.data)['active_channels']:
             return r - t
+    return None
+
+
+def channel_off_sim_after(seen, channel: str, t: float) -> float | None:
+    """Simulated s from the emulator's clock at wall time `t` (the newest status published
+    before it; the inbox must keep source times) to the first status without `channel`
+    among the active: the watchdog's delay on the graph's clock, which a CPU stall of the
+    emulator on 2 shared cores does not stretch as it stretches wall time."""
+    statuses = list(zip(seen['emulator/status'].items, seen['emulator/status'].times))
+    before = [json.loads(m.data)['t'] for m, r in statuses if r < t]
+    if not before:
+        return None
+    for msg, r in statuses:
+        status = json.loads(msg.data)
+        if r >= t and channel not in status['active_channels']:
+            return status['t'] - before[-1]
     return None

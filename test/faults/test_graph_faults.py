@@ -5,11 +5,16 @@ watched by a probe on the same domain:
 - the grasp controller killed (SIGKILL): the emulator's grasp channel goes silent and
   contributes zero within its watchdog, the task controller holds (its compensated wrench
   and grasp link came from the dead node), physint-run reports which process died and how
-  and stops the other four cleanly;
+  and stops the other four cleanly (the watchdog's delay measured on the emulator's
+  clock);
 - the task controller killed: the same for the task channel;
 - the F/T stream silenced (the emulator's `fault_mute` parameter, set through its
   parameter service: a sensor cable pulled out, the emulator keeps stepping): both
   controllers hold at once and the run fails with a reason naming the wrench stream.
+
+- the task controller killed and respawned (`physint-run --respawn task_controller`): the
+  grasp controller holds the handle while it is gone, the new task controller counts the
+  turn already done and finishes it, and the run succeeds on the handle's joint.
 
 In every case: no emulator safety stop, the raw wrist wrench stays below the safety cap,
 every process ends. One run per fault (about 40 s each at real-time factor 0.5).
@@ -21,12 +26,13 @@ import json
 import numpy as np
 import pytest
 
-from fault_helpers import (channel_off_after, DOMAIN, first_zero_after, node_processes, RTF,
-                           run_with_fault, SAFETY_CAP_N, SLACK_S, WATCHDOG_S)
+from fault_helpers import (channel_off_sim_after, DOMAIN, first_zero_after, node_processes,
+                           RTF, run_with_fault, SAFETY_CAP_N, SLACK_S, WATCHDOG_S)
 
-def common_checks(run: dict) -> None:
+def common_checks(run: dict, returncode: int = 1) -> None:
     summary, seen = run['summary'], run['seen']
-    assert run['returncode'] == 1 and not summary['success']
+    assert run['returncode'] == returncode and summary['success'] == (returncode == 0), \
+        summary['reason']
     statuses = [json.loads(m.data) for m in seen['emulator/status'].items]
     assert statuses and not any(s['stopped'] for s in statuses)
     forces = [np.linalg.norm([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
@@ -47,8 +53,9 @@ def test_a_controller_killed_mid_task_is_reported_and_its_channel_stops(tmp_path
     assert summary['shutdown'][node] == 'killed by SIGKILL'
     assert all(how == 'exit 0' for name, how in summary['shutdown'].items()
                if name != node), summary['shutdown']
-    off = channel_off_after(seen, channel, t)
-    assert off is not None and off <= (WATCHDOG_S + 0.002) / RTF + SLACK_S, off
+    # on the emulator's clock: the watchdog, a control period, and the probe's slack
+    off = channel_off_sim_after(seen, channel, t)
+    assert off is not None and off <= WATCHDOG_S + 0.002 + SLACK_S * RTF, off
     if node == 'grasp_controller':
         # the task controller's wrench and grasp link came from the dead node: it holds
         stop = first_zero_after(seen['task/twist'], t)
@@ -65,3 +72,26 @@ def test_a_silenced_wrench_stream_stops_both_controllers_and_fails_naming_it(tmp
         stop = first_zero_after(seen[channel], t)
         assert stop is not None and stop <= (0.05 + 0.002) / RTF + 2 * SLACK_S, (channel, stop)
     assert all(how == 'exit 0' for how in summary['shutdown'].values()), summary['shutdown']
+
+
+def test_a_respawned_task_controller_resumes_the_turn_from_where_it_was(tmp_path):
+    """Killed mid-turn, restarted by physint-run with the request re-sent: the hand never
+    lets go (no new reach, no release before the end), the restarted controller finds
+    the turn partly done and the handle ends turned (the scenario's ground-truth judge)."""
+    run = run_with_fault('kill task_controller', tmp_path,
+                         run_args=('--respawn', 'task_controller'), delay_s=2.5)
+    summary, seen, t = run['summary'], run['seen'], run['t_fault']
+    common_checks(run, returncode=0)
+    assert summary['restarts'] == {'task_controller': [
+        'task_controller died (killed by SIGKILL, exit status -9) during the task']}
+    assert all(how == 'exit 0' for how in summary['shutdown'].values()), summary['shutdown']
+    phases = [json.loads(m.data)['phase'] for m in seen['grasp/status'].since(0.0)]
+    first = phases.index('interacting')
+    assert set(phases[first:]) <= {'interacting', 'done'}, phases[first:]
+    log = (tmp_path / 'logs' / 'task_controller.restart1.log').read_text()
+    resumed = [ln for ln in log.splitlines() if 'resumed mid-task' in ln]
+    assert resumed, log[-2000:]
+    # the lever's grasp frame travels an arc of about 41 mm (a translational task), a
+    # quarter or more of it done before the kill, 2.5 s (wall) into the interaction
+    done, goal = map(float, resumed[0].split('travel already done ')[1].split(' of '))
+    assert 0.25 * goal < done < goal, resumed[0]

@@ -21,6 +21,12 @@ Phases: idle, reaching, grasping (mirroring the grasp controller), interacting, 
 (force cap reached along the task direction, or the planned travel done, or on a
 force-reference task the reference held past most of the travel), failed
 (timeout, lost contact, safety stop, grasp failure). A stale wrench gives a zero twist.
+
+Resume (issue 11): a controller whose first grasp phase seen is already `interacting` (it
+was restarted, or started late, while the grasp controller held the part) counts the
+travel already done from the plan's start, the task frame at O·OMT (the believed object
+pose, when the inputs carry it) to the live one, and goes on to the planned travel instead
+of doing it again.
 """
 from __future__ import annotations
 
@@ -42,6 +48,7 @@ class TaskInputs:
     grasp_link: GraspLinkState | None
     grasp_phase: str                        # from the grasp controller
     world_M_ee: pin.SE3
+    world_M_object: pin.SE3 | None = None   # believed O (only a resume uses it)
 
 
 @dataclass
@@ -191,6 +198,8 @@ class TaskController:
         self._low_since: float | None = None
         self._held_since: float | None = None
         self._last_world_M_task: pin.SE3 | None = None
+        self._first_grasp_phase: str | None = None
+        self.resumed_from: float | None = None   # travel found done on a resume
         self.last_wrench_t = np.zeros(6)     # f (hand on object) in T, last step
 
     # -- frames ------------------------------------------------------------------------
@@ -321,6 +330,18 @@ class TaskController:
                 self.travel += float(np.copysign(size, float(step @ d_w)))
                 self._last_world_M_task = world_M_task
 
+    def travel_since_plan(self, world_M_object: pin.SE3, world_M_task: pin.SE3) -> float:
+        """Travel from the plan's task frame (world_M_object · OMT, where T was when the
+        task started) to `world_M_task`, along the task direction: the rotation about it
+        (angular) or the displacement along it (otherwise; a chord, so an arc is counted
+        short by 1 - sin(θ)/θ)."""
+        start = world_M_object * self.plan.task_frame.to_se3()
+        d_w = np.array(start.rotation) @ self.dir_t
+        if self.kind == 'angular':
+            w = pin.log3(np.array(world_M_task.rotation) @ np.array(start.rotation).T)
+            return float(w @ d_w)
+        return float(np.array(world_M_task.translation - start.translation) @ d_w)
+
     def _relieve(self, inputs: TaskInputs, t: float) -> TaskOutputs:
         """Done: come to rest at the braking limit (`a_brake`: an instant stop of a sliding
         hand jolts the wrist sensor with the hand's inertia), except that a force above
@@ -374,6 +395,8 @@ class TaskController:
             return self._relieve(inputs, t)
         if self.phase == 'failed':
             return self._status(self.limiter.stop(t), t, 0.0)
+        if self._first_grasp_phase is None:
+            self._first_grasp_phase = inputs.grasp_phase
         if inputs.grasp_phase == 'failed':
             return self._finish('failed', 'grasp controller failed', t, 0.0)
         if inputs.grasp_phase in ('idle', 'reaching', 'grasping'):
@@ -396,6 +419,10 @@ class TaskController:
             return self._status(self.limiter.stop(t), t, 0.0)
         world_M_hand = inputs.world_M_ee * self.ee_M_hand
         world_M_task = world_M_hand * hMg * self.gMt
+        if self._last_world_M_task is None and self.kind != 'none' and \
+                self._first_grasp_phase == 'interacting' and inputs.world_M_object is not None:
+            self.travel = self.resumed_from = \
+                self.travel_since_plan(inputs.world_M_object, world_M_task)
         self._update_travel(world_M_hand, world_M_task)
         if inputs.wrench_hand is None:
             self.reason = 'wrench stale: holding still'
