@@ -20,10 +20,14 @@ domain; a second process plays what a node alone lacks):
    server: the controllers' last twist (the orchestrator stopped the graph); the mute:
    both controllers' twists zero for good; peak = the raw wrist force after the fault;
 5. in process: an elbow lifted into a shelf (the arm-link contact cap); detected = from
-   the first touch to the latched stop (simulated ms); peak = the summed contact.
+   the first touch to the latched stop (simulated ms); peak = the summed contact;
+6. restart and resume (`physint-run --respawn NODE`): each node that may be respawned
+   (supervisor.RESPAWNABLE) killed 2.5 s (wall) into the interaction and restarted, the request re-sent; resumed = the
+   run succeeds on the handle's joint (ground truth), with its final angle.
 
 Prints a table (fault, detected in ms, peak force, outcome) and, last, one JSON line:
-{"cases": N, "undetected": U, "over_cap": C, "dead_nodes": D, "max_stop_ms": M}, where a
+{"cases": N, "undetected": U, "over_cap": C, "dead_nodes": D, "max_stop_ms": M,
+"respawns": R, "resumed": K}, where a
 case is over the cap when the raw wrist force exceeded the emulator's safety cap (80 N),
 a node is dead when a process other than the killed one did not end with exit 0, and
 max_stop_ms is the largest detection time of the cases that stop the arm.
@@ -199,6 +203,36 @@ def graph_cases(tmp: Path, domain: int) -> None:
              over_cap=peak > fh.SAFETY_CAP_N, dead=dead)
 
 
+RESPAWNS: list[dict] = []
+
+
+def respawn_cases(tmp: Path, domain: int) -> None:
+    from physint_ros.cli.supervisor import RESPAWNABLE
+    for node in RESPAWNABLE:
+        run_dir = tmp / f'respawn_{node}'
+        run_dir.mkdir(parents=True)
+        try:
+            run = fh.run_with_fault(f'kill {node}', run_dir, domain,
+                                    run_args=('--respawn', node), delay_s=2.5)
+        except (AssertionError, TimeoutError) as err:
+            RESPAWNS.append({'node': node, 'resumed': False, 'over_cap': False})
+            print(f'{"respawn: " + node:52s} {"-":>8s} {0.0:8.1f}  BENCH ERROR: {err}')
+            continue
+        summary, seen, t = run['summary'], run['seen'], run['t_fault']
+        forces = [np.linalg.norm([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
+                  for w, r in zip(seen['ft/wrench'].items, seen['ft/wrench'].times)
+                  if r >= t]
+        peak = max(forces) if forces else 0.0
+        ok = bool(summary['success']) and run['returncode'] == 0
+        RESPAWNS.append({'node': node, 'resumed': ok, 'over_cap': peak > fh.SAFETY_CAP_N,
+                         'travel': summary.get('object_travel_final')})
+        outcome = (f'resumed: success, handle at {summary["object_travel_final"]:.2f} rad'
+                   if ok else f'NOT resumed: {summary["reason"]}')
+        restarts = len(summary.get('restarts', {}).get(node, []))
+        print(f'{"respawn: " + node:52s} {"-":>8s} {peak:8.1f}  {outcome[:80]} '
+              f'({restarts} restart)', flush=True)
+
+
 def arm_contact_case() -> None:
     from physint_ros.sim.emulator import Commands, Emulator, EmulatorConfig, TwistCommand
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent / 'test' / 'faults'))
@@ -231,13 +265,16 @@ def main(argv=None) -> int:
     emulator_cases(tmp, args.domain_id)
     if not args.skip_graph:
         graph_cases(tmp, args.domain_id)
+        respawn_cases(tmp, args.domain_id)
     stops = [c['detected_ms'] for c in CASES if c['stop'] and c['detected_ms'] is not None]
     print(json.dumps({
         'cases': len(CASES),
         'undetected': sum(c['detected_ms'] is None or 'NOT' in c['outcome'] for c in CASES),
-        'over_cap': int(sum(c['over_cap'] for c in CASES)),
+        'over_cap': int(sum(c['over_cap'] for c in CASES + RESPAWNS)),
         'dead_nodes': int(sum(c['dead'] for c in CASES)),
-        'max_stop_ms': round(max(stops), 1) if stops else None}), flush=True)
+        'max_stop_ms': round(max(stops), 1) if stops else None,
+        'respawns': len(RESPAWNS), 'resumed': sum(r['resumed'] for r in RESPAWNS)}),
+        flush=True)
     return 0
 
 

@@ -266,6 +266,10 @@ class Monitor:
         status = self._decode_status(msg)
         if status is not None and status.request_id == self.request_id and \
                 status.phase == 'failed':
+            if self.plan is not None:   # a re-plan (a restarted planner, the request
+                #                         re-sent): the controllers run the first plan on
+                log(f'planner: {status.reason} (the plan received runs on)')
+                return
             self.planner_error = status.reason
 
     def _on_task_status(self, msg) -> None:

@@ -25,7 +25,9 @@
    request re-sent with its id, so the task resumes from the current state (the grasp
    controller holds the part while the task controller is gone, and a task controller
    restarted mid-task counts the travel already done; a restarted planner or object-model
-   server changes nothing that runs);
+   server changes nothing that runs: a re-plan of the re-sent request that fails is
+   logged, the plan received runs on). The grasp controller and the emulator are not
+   respawned (supervisor.RESPAWNABLE: their state dies with them);
    By default the graph runs on the emulator's clock: the emulator publishes /clock at
    500 Hz and stamps with simulation time, the two controllers run with use_sim_time, so
    their timers tick once per control period and staleness is judged in simulation
@@ -117,7 +119,8 @@ def _parser() -> argparse.ArgumentParser:
                    help='run the nodes on wall time instead of the emulator\'s /clock')
     p.add_argument('--respawn', action='append', default=[], choices=RESPAWNABLE,
                    metavar='NODE', help='restart this node if it dies during the task and '
-                   'send the request again (repeatable; any node but the emulator)')
+                   'send the request again (repeatable; the object-model server, the planner '
+                   'or the task controller)')
     p.add_argument('--set', action='append', default=[], metavar='NODE:PARAM:=VALUE',
                    help='extra node parameter, e.g. grasp_controller:rate_hz:=1000')
     return p

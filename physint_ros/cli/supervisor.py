@@ -37,8 +37,10 @@ SIM_CLOCK_NODES = ('mujoco_emulator', 'grasp_controller', 'task_controller')
 #: before the orchestrator dumps its own stacks
 STOP_WATCHDOG_S = 20.0
 RESPAWN_LIMIT = 3       # restarts of one node per run (a node that keeps dying fails it)
-#: nodes --respawn may restart: the emulator is the world, a new one starts it over
-RESPAWNABLE = NODES[1:]
+#: nodes --respawn may restart: not the emulator (the world: a new one starts it over) nor
+#: the grasp controller (its F/T tare and grasp state die with it; a new one reaches for
+#: the part again from the hand that holds it, measured: the reach times out)
+RESPAWNABLE = ('object_model_server', 'interaction_planner', 'task_controller')
 STACK_TAIL_LINES = 80
 
 
