@@ -4,6 +4,7 @@ controller nodes on stale inputs, parameter validation, physint-topic list/echo/
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import sys
 import time
@@ -46,7 +47,8 @@ def servers(tmp_path_factory):
     nodes.start('object_model_server', 'scenario:=door_handle_turn',
                 'rotation_error_deg:=5.0', 'translation_error_m:=0.02', 'seed:=3')
     # the scenario's arm base (0.7 m): the planner's whole-task check approves the plan
-    nodes.start('interaction_planner', 'robot_base:=[0.0, 0.0, 0.7, 0.0, 0.0, 0.0]')
+    nodes.start('interaction_planner', 'robot_base:=[0.0, 0.0, 0.7, 0.0, 0.0, 0.0]',
+                'diagnostics_rate_hz:=4.0')
     yield nodes
     how = nodes.stop()
     assert all(v == 'exit 0' for v in how.values()), how
@@ -160,6 +162,41 @@ def test_malformed_request_is_answered_and_the_planner_keeps_serving(graph, serv
     planner = next(c for c in servers.children if c.name == 'interaction_planner')
     assert planner.alive()
     assert 'malformed task_request' in planner.log_path.read_text()
+
+
+def test_the_planner_drops_and_counts_bad_sensor_input(graph, servers):
+    """NaN arm joints and a non-unit believed pose are dropped and counted on
+    /diagnostics with the malformed requests of the test before; the planner still plans
+    (the next test's request)."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from sensor_msgs.msg import JointState
+    from physint_ros.core.kinematics import ARM_JOINTS
+    from physint_ros.nodes.viz import QOS_DIAGNOSTICS
+    arrays = Inbox(graph, DiagnosticArray, '/diagnostics', QOS_DIAGNOSTICS)
+    arm = graph.node.create_publisher(JointState, '/physint/arm/joint_states', QOS_SENSOR)
+    pose = graph.node.create_publisher(PoseStamped, '/physint/objects/office_door/pose',
+                                       QOS_STATE)
+    bad_pose = PoseStamped()
+    bad_pose.header.frame_id = 'world'
+    bad_pose.pose.orientation.w = 2.0                       # not a unit quaternion
+    assert graph.wait_for(lambda: arm.get_subscription_count() >= 1 and
+                          pose.get_subscription_count() >= 1, START_S)
+    for _ in range(3):
+        arm.publish(JointState(name=list(ARM_JOINTS), position=[math.nan] * 7))
+        pose.publish(bad_pose)
+        graph.spin_for(0.1)
+
+    def dropped() -> dict[str, int]:
+        for array in reversed(arrays.items):
+            for st in array.status:
+                if st.name == 'interaction_planner: dropped messages':
+                    return {kv.key: int(kv.value) for kv in st.values
+                            if kv.key.startswith('dropped ')}
+        return {}
+    assert graph.wait_for(lambda: dropped().get('dropped arm/joint_states', 0) >= 1 and
+                          dropped().get('dropped objects/office_door/pose', 0) >= 1, 10.0), \
+        dropped()
+    assert dropped().get('dropped task_request', 0) >= 2, dropped()   # the previous test's
 
 
 def test_waiting_for_a_topic_nobody_publishes_times_out(graph, servers):

@@ -38,6 +38,11 @@ latched, frame `world`): the part boxes of every model at its believed pose (the
 of `objects/models` are placed there; the plan's part in orange) and the triads of the
 last plan's grasp, task, hand and pre-grasp frames with its task direction; sent when the
 models or the plan change and again at `markers_rate_hz` (0: only on change).
+
+Bad input on every topic (malformed JSON or a wrong schema version on the request topics
+and `objects/models`, NaN or mismatched arrays on `arm/joint_states`, a NaN, non-unit or
+wrong-frame `objects/<name>/pose`) is dropped, logged once a second per topic and counted
+on /diagnostics at `diagnostics_rate_hz`: `interaction_planner: dropped messages`.
 """
 from __future__ import annotations
 
@@ -50,7 +55,6 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from physint_msgs_py.convert import se3_from_pose_msg
 from physint_msgs_py.records import (ObjectModels, PhysicalInteractionTask, TaskCancel,
                                      TaskRequest, TaskStatus)
 from physint_msgs_py.strict import RecordError
@@ -61,13 +65,15 @@ from physint_ros.core.kinematics import ARM_JOINTS, PANDA_READY
 from physint_ros.core.pick_place import is_pick_place, plan_pick_place, PickPlaceParams
 from physint_ros.core.planner import PLANNERS, plan_alternatives, PlannerParams, PlanningError
 from physint_ros.core import requests
-from physint_ros.nodes.common import (arm_joints, check_startup_parameters, declare,
-                                      non_negative, now_s, one_of, positive, QOS_LATCHED,
-                                      joint_positions, QOS_SENSOR, QOS_STATE, QOS_STATUS,
-                                      robot_base_se3, robot_pose,
-                                      run_node, string_msg, subscribe_requests, topic,
+from physint_ros.nodes.common import (arm_joints, check_startup_parameters, checked_pose,
+                                      declare, non_negative, now_s, one_of, positive,
+                                      QOS_LATCHED, joint_positions, QOS_SENSOR, QOS_STATE,
+                                      QOS_STATUS, robot_base_se3, robot_pose, run_node,
+                                      string_msg, subscribe_requests, topic,
                                       validate_parameters)
-from physint_ros.nodes.viz import marker_array_msg, marker_publisher
+from physint_ros.nodes.viz import (diagnostic_array_msg, diagnostics_publisher,
+                                   marker_array_msg, marker_publisher)
+from physint_ros.viz import diagnostics as diag
 from physint_ros.viz import markers
 
 NODE_NAME = 'interaction_planner'
@@ -102,8 +108,10 @@ class InteractionPlanner(Node):
         declare(self, 'selection_seed', 0, 'seed of the grasp selection (IK seeds, RRT)')
         declare(self, 'markers_rate_hz', 1.0, 'republish rate of physint/markers (Hz); 0: '
                 'only when the models or the plan change', minimum=0.0, read_only=True)
+        declare(self, 'diagnostics_rate_hz', 1.0, '/diagnostics publish rate (Hz)',
+                minimum=0.01, maximum=100.0, read_only=True)
         self._rules = {'planner': one_of(*PLANNERS), 'force_cap_N': positive,
-                       'markers_rate_hz': non_negative,
+                       'markers_rate_hz': non_negative, 'diagnostics_rate_hz': positive,
                        'linear_speed': positive, 'angular_speed': positive,
                        'pregrasp_offset_m': non_negative, 'robot_base': robot_pose,
                        'robot_joints': arm_joints}
@@ -133,6 +141,10 @@ class InteractionPlanner(Node):
         self._arm_t = -math.inf
         self.create_subscription(JointState, topic('arm/joint_states'), self._on_arm,
                                  QOS_SENSOR)
+        self._drops = diag.DropCounter()
+        self._diagnostics_pub = diagnostics_publisher(self)
+        self.create_timer(1.0 / self.get_parameter('diagnostics_rate_hz').value,
+                          self._publish_diagnostics)
         self.get_logger().info('waiting for object models and task requests')
 
     def _params(self) -> PlannerParams:
@@ -142,13 +154,30 @@ class InteractionPlanner(Node):
             force_cap_N=self.get_parameter('force_cap_N').value,
             pregrasp_offset_m=self.get_parameter('pregrasp_offset_m').value)
 
+    # --- bad input and /diagnostics ---------------------------------------------------------
+    def _drop(self, what: str, err: Exception) -> None:
+        """Log a malformed message (once a second per topic) and count it."""
+        self._drops.drop(what)
+        if self._drops.log_due(what, now_s(self)):
+            self.get_logger().error(f'ignoring {what}: {err} '
+                                    f'({self._drops.counts[what]} dropped in all)')
+
+    def _publish_diagnostics(self) -> None:
+        requests_status = diag.Status(f'{NODE_NAME}: requests', diag.OK, 'serving',
+                                      values=diag.values(
+                                          current_request=self._requests.current or '',
+                                          last_plan=self._plan.request_id if self._plan
+                                          else '', models=len(self._models)))
+        self._diagnostics_pub.publish(diagnostic_array_msg(
+            [diag.drops_status(f'{NODE_NAME}: dropped messages', self._drops),
+             requests_status], self.get_clock().now().to_msg()))
+
     # --- callbacks ---------------------------------------------------------------------------
     def _on_arm(self, msg: JointState) -> None:
         try:
             q = joint_positions(msg)
         except ValueError as err:
-            self.get_logger().warning(f'ignoring malformed arm/joint_states: {err}',
-                                      throttle_duration_sec=5.0)
+            self._drop('arm/joint_states', err)
             return
         if set(ARM_JOINTS) <= set(q):
             self._arm_q = [q[n] for n in ARM_JOINTS]
@@ -170,7 +199,7 @@ class InteractionPlanner(Node):
                 model = object_model_from_dict(data, source or 'objects/models')
                 models[model.name] = model
         except (RecordError, ObjectModelError) as err:
-            self.get_logger().error(f'ignoring malformed objects/models: {err}')
+            self._drop('objects/models', err)
             return
         self._models = models
         for name in models:
@@ -185,12 +214,17 @@ class InteractionPlanner(Node):
             self._serve(pending)
 
     def _on_pose(self, name: str, msg: PoseStamped) -> None:
-        self._poses[name] = se3_from_pose_msg(msg.pose)
+        what = f'objects/{name}/pose'
+        try:
+            self._poses[name] = checked_pose(msg, 'world', what)
+        except ValueError as err:
+            self._drop(what, err)
 
     def _on_request(self, msg: String) -> None:
         try:
             request = TaskRequest.from_json(msg.data)
         except RecordError as err:
+            self._drops.drop('task_request')
             self._fail('', f'malformed task_request: {err}')
             return
         if not self._accept(request.request_id):
@@ -232,7 +266,7 @@ class InteractionPlanner(Node):
         try:
             cancel = TaskCancel.from_json(msg.data)
         except RecordError as err:
-            self.get_logger().error(f'ignoring malformed task_cancel: {err}')
+            self._drop('task_cancel', ValueError(f'malformed record: {err}'))
             return
         decision = self._requests.on_cancel(cancel.request_id)
         if decision.verdict != requests.CANCEL:
@@ -247,6 +281,7 @@ class InteractionPlanner(Node):
         try:
             task = PhysicalInteractionTask.from_json(msg.data)
         except RecordError as err:
+            self._drops.drop('task_spec')
             self._fail('', f'malformed task_spec: {err}')
             return
         if not self._accept(task.request_id):

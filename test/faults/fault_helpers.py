@@ -438,9 +438,10 @@ END_DEADLINE_S = 90.0
 
 
 def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN, run_args=(),
-                   delay_s: float = 0.3) -> dict:
+                   delay_s: float = 0.3, phase: str = 'interacting') -> dict:
     """physint-run (with `run_args`) with `fault` injected `delay_s` (wall) into the
-    interaction; what the probe saw (publication times, wall clock) and the run's summary;
+    grasp controller's `phase` (interacting: the hand on the part; reaching: the plan is
+    out and the arm moves); what the probe saw (publication times, wall clock) and the run's summary;
     `t_fault` is the wall time of the injection."""
     out, err = open(tmp / 'stdout', 'w'), open(tmp / 'stderr', 'w')
     cmd = [sys.executable, '-m', 'physint_ros.cli.run', 'door_handle_turn', '--rtf', str(RTF),
@@ -462,7 +463,7 @@ def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN, run_args=(),
     def interacting():
         for msg in seen['grasp/status'].items[-5:]:
             try:
-                if TaskStatus.from_json(msg.data).phase == 'interacting':
+                if TaskStatus.from_json(msg.data).phase == phase:
                     return True
             except ValueError:
                 pass

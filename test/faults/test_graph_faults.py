@@ -8,6 +8,8 @@ watched by a probe on the same domain:
   and stops the other four cleanly (the watchdog's delay measured on the emulator's
   clock);
 - the task controller killed: the same for the task channel;
+- the planner or the object-model server killed while the arm reaches (the plan is out):
+  physint-run reports it and stops the rest; nothing moves beyond the cap meanwhile;
 - the F/T stream silenced (the emulator's `fault_mute` parameter, set through its
   parameter service: a sensor cable pulled out, the emulator keeps stepping): both
   controllers hold at once and the run fails with a reason naming the wrench stream.
@@ -17,7 +19,7 @@ watched by a probe on the same domain:
   turn already done and finishes it, and the run succeeds on the handle's joint.
 
 In every case: no emulator safety stop, the raw wrist wrench stays below the safety cap,
-every process ends. One run per fault (about 40 s each at real-time factor 0.5).
+every process ends. One run per fault (25-40 s each at real-time factor 0.5).
 """
 from __future__ import annotations
 
@@ -60,6 +62,19 @@ def test_a_controller_killed_mid_task_is_reported_and_its_channel_stops(tmp_path
         # the task controller's wrench and grasp link came from the dead node: it holds
         stop = first_zero_after(seen['task/twist'], t)
         assert stop is not None and stop <= 0.1 / RTF + SLACK_S, stop
+
+
+@pytest.mark.parametrize('node', ['interaction_planner', 'object_model_server'])
+def test_a_server_killed_while_the_arm_reaches_is_reported_and_the_rest_stop(tmp_path,
+                                                                             node):
+    run = run_with_fault(f'kill {node}', tmp_path, phase='reaching')
+    summary = run['summary']
+    common_checks(run)
+    assert summary['reason'] == \
+        f'{node} died (killed by SIGKILL, exit status -9) during the task', summary['reason']
+    assert summary['shutdown'][node] == 'killed by SIGKILL'
+    assert all(how == 'exit 0' for name, how in summary['shutdown'].items()
+               if name != node), summary['shutdown']
 
 
 def test_a_silenced_wrench_stream_stops_both_controllers_and_fails_naming_it(tmp_path):
