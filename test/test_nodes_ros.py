@@ -199,6 +199,19 @@ def test_the_planner_drops_and_counts_bad_sensor_input(graph, servers):
     assert dropped().get('dropped task_request', 0) >= 2, dropped()   # the previous test's
 
 
+def test_planner_parameter_changes_out_of_range_are_rejected_with_a_reason(graph, servers):
+    client = graph.node.create_client(SetParameters, '/interaction_planner/set_parameters')
+    assert client.wait_for_service(timeout_sec=START_S)
+    for name, value in (('force_cap_N', -1.0), ('linear_speed', 0.0),
+                        ('pregrasp_offset_m', -0.1)):
+        future = client.call_async(SetParameters.Request(parameters=[Parameter(
+            name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                            double_value=value))]))
+        assert graph.wait_for(future.done, 10.0)
+        result = future.result().results[0]
+        assert not result.successful and name in result.reason, (name, result.reason)
+
+
 def test_waiting_for_a_topic_nobody_publishes_times_out(graph, servers):
     nothing = Inbox(graph, String, '/physint/nobody_publishes_this', QOS_STATUS)
     start = time.monotonic()
