@@ -357,6 +357,51 @@ def test_fingers_closing_on_air_search_along_the_opening_axis(barrett):
     assert np.linalg.norm(hMg.translation[:2]) < 0.004
 
 
+class OneSidedHand(OffsetPartHand):
+    """A part between two fingers but off their centre: f1 meets it (and pushes it) while
+    f2 closes on air, unless the hand frame closes within 5 mm of it (both touch)."""
+
+    def follow(self, targets, dt):
+        near = abs(self.world_M_hand.translation[0] - self.part_x) < 0.005
+        self.blocked = {'f1': True, 'f2': near}
+        for name, q_cmd in targets.items():
+            q = self.joints.get(name, 0.0)
+            q += np.clip(q_cmd - q, -2.0 * dt, 2.0 * dt)
+            if name in ('f1_prox', 'f2_prox') and self.blocked[name[:2]]:
+                q = min(q, 1.0)
+            self.joints[name] = q
+
+    def tactile(self):
+        pads = super().tactile()
+        blocked = getattr(self, 'blocked', {})
+        for f in ('f1', 'f2'):
+            on = blocked.get(f, False) and self.joints.get(f'{f}_prox', 0.0) >= 1.0 - 1e-3
+            pads[f][:] = 30.0 if on else 0.0
+        return pads
+
+
+def test_a_pinch_with_one_finger_on_air_searches_after_opening(barrett):
+    """Two fingers closing (a pinch): one stopped by the part, the other closed on air, so
+    the part sits off the pinch's centre and would slip out (measured on
+    sliding_door_unknown_sense). It is no grasp: the hand opens while holding still (the
+    squeeze is no collision), backs off and searches along X_G; the part 8 mm off is
+    pinched at the second step."""
+    barrett['postures']['hook_power']['contact'] = 'enclose'
+    plan = make_plan()
+    x_g = plan.grasp_frame.to_se3().rotation[:, 0]
+    ctrl = GraspController(plan, barrett)
+    hand = OneSidedHand(plan, start_pose(), part_dx=0.008 * x_g[0], surface_z=0.9)
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('interacting', 'failed'))
+    out = log[-1][1]
+    assert out.phase == 'interacting', out.reason
+    searches = [o.reason for _, o, _ in log if o.reason.startswith('contact search: a pinch')]
+    assert searches and 'f1: contact' in searches[0] and 'f2: closed' in searches[0], searches
+    opening = [(o, h) for _, o, h in log if o.reason == 'contact search: opening the hand']
+    assert opening and all(not np.any(o.twist_ee) for o, _ in opening)
+    assert hand.world_M_hand.translation[0] == pytest.approx(hand.part_x, abs=0.005)
+    assert set(ctrl.finger_states.values()) <= {'contact', 'stalled'}, ctrl.finger_states
+
+
 def test_a_search_that_never_finds_the_part_fails_with_the_offsets(barrett):
     barrett['postures']['hook_power']['contact'] = 'enclose'
     plan = make_plan()

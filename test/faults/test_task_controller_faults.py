@@ -1,6 +1,6 @@
 """Faults at the task controller, alone on a private domain (test/faults, domains 50-58):
 this process plays the emulator (ee pose) and the grasp controller (compensated wrench,
-grasp/status `interacting`, grasp-link estimate) through DDS.
+grasp/status `grasping`, then `interacting`, grasp-link estimate) through DDS.
 
 - every input topic gets garbage (malformed JSON, NaN / inf / out-of-range wrenches,
   non-unit quaternions, wrong frame ids, an estimate with quality 5): each is dropped,

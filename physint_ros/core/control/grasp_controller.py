@@ -215,6 +215,7 @@ class GraspController:
         self._o_M_g0 = self.o_M_g               # the planned G (the hook search moves G)
         self._search_k = 0
         self._search_via: list[pin.SE3] = []
+        self._opening_since: float | None = None   # a search waits for the hand to open
         self.o_M_p = plan.pregrasp_frame.to_se3()
         self.Sc = np.asarray(plan.Sc, dtype=float)
         self.preshape = {k: float(v) for k, v in plan.hand_joint_targets.items()}
@@ -392,6 +393,23 @@ class GraspController:
         return (self.needs_finger_contact and bool(self._fingers)
                 and all(f.state == 'closed' for f in self._fingers.values()))
 
+    HAND_OPEN_TOL_RAD = 0.1
+
+    def _hand_open(self, joints: dict[str, float]) -> bool:
+        """Every finger joint within HAND_OPEN_TOL_RAD of its preshape target (joints
+        not reported count as open)."""
+        return all(abs(joints.get(k, v) - v) <= self.HAND_OPEN_TOL_RAD
+                   for k, v in self.preshape.items())
+
+    def _pinch_off_centre(self) -> bool:
+        """A two-finger pinch (an enclosing posture that closes two opposing fingers, the
+        tip pinch) with one finger closed on air: the other pushes the part alone, so the
+        part sits off the closing axis's centre and slips out as soon as the task pulls
+        (measured: sliding_door_unknown_sense, f1 closed, f2 stalled, lost contact)."""
+        states = [f.state for f in self._fingers.values()]
+        return (self.needs_finger_contact and len(states) == 2 and 'closed' in states
+                and any(s != 'closed' for s in states))
+
     @property
     def finger_states(self) -> dict[str, str]:
         return {k: f.state for k, f in self._fingers.items()}
@@ -450,6 +468,9 @@ class GraspController:
                     if self._closed_on_air():
                         return self._search_next(world_M_hand, self._axis, t, hMg_model,
                                                  f'every finger closed on air ({states})')
+                    if self._pinch_off_centre():
+                        return self._search_next(world_M_hand, self._axis, t, hMg_model,
+                                                 f'a pinch finger closed on air ({states})')
                     self._set_phase('interacting', t, f'grasped ({states})' if states
                                     else 'grasped')
                     self._set_stage('holding', t)
@@ -482,6 +503,15 @@ class GraspController:
         if t - self._t_phase > prm['reach_timeout_s']:
             self._set_phase('failed', t, f'reach timeout after {prm["reach_timeout_s"]} s')
             return self._out(None, t, hMg_model)
+        if self.stage == 'retreat' and self._opening_since is not None:
+            # a search from a squeeze (a pinch off centre): open first, then back off, so
+            # the hand neither drags the part nor reads the squeeze as a collision
+            if not self._hand_open(inputs.hand_joints) and \
+                    t - self._opening_since <= prm['search_leg_timeout_s']:
+                self._collision_since = None
+                self.reason = 'contact search: opening the hand'
+                return self._out(np.zeros(6), t, hMg_model)
+            self._opening_since, self._t_stage = None, t
         if force <= prm['reach_collision_force_N']:
             self._collision_since = None
         elif self._collision_since is None:
@@ -671,6 +701,8 @@ class GraspController:
         self._search_via = [back * pin.SE3(np.eye(3), moved)]
         self._touch_since = None
         self._targets = dict(self.preshape)          # open again
+        self._opening_since = t if any(f.state != 'closed' for f in self._fingers.values()) \
+            else None                                # a finger held by the part: wait
         self._fingers = {}
         self._set_phase('reaching', t)
         self._set_stage('retreat', t)
