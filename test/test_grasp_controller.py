@@ -332,20 +332,26 @@ class OffsetPartHand(KinematicHand):
         super().follow(targets, dt)
 
 
-def test_fingers_closing_on_air_search_along_the_opening_axis(barrett):
-    """An enclosing grasp that closes on air missed the part sideways: the controller opens,
-    backs off along the approach axis, moves the believed G along X_G by -8, +8, -16,
-    +16 mm, ... and approaches again; it grasps the part where it is (+16 mm along X_G) and
-    keeps that G for the task (the model grasp link says the hand is on the part)."""
+def grasp_offset_part(barrett, hand_cls, dx: float):
+    """An enclosing grasp (hook_power made `enclose`) of a part `dx` along X_G from where
+    it is believed, run until it interacts (asserted): (plan, X_G, ctrl, hand, log)."""
     barrett['postures']['hook_power']['contact'] = 'enclose'
     plan = make_plan()
     x_g = plan.grasp_frame.to_se3().rotation[:, 0]
     assert abs(x_g[0]) == pytest.approx(1.0)       # X_G along world x in make_plan
     ctrl = GraspController(plan, barrett)
-    hand = OffsetPartHand(plan, start_pose(), part_dx=0.016 * x_g[0], surface_z=0.9)
+    hand = hand_cls(plan, start_pose(), part_dx=dx * x_g[0], surface_z=0.9)
     log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('interacting', 'failed'))
-    out = log[-1][1]
-    assert out.phase == 'interacting', out.reason
+    assert log[-1][1].phase == 'interacting', log[-1][1].reason
+    return plan, x_g, ctrl, hand, log
+
+
+def test_fingers_closing_on_air_search_along_the_opening_axis(barrett):
+    """An enclosing grasp that closes on air missed the part sideways: the controller opens,
+    backs off along the approach axis, moves the believed G along X_G by -8, +8, -16,
+    +16 mm, ... and approaches again; it grasps the part where it is (+16 mm along X_G) and
+    keeps that G for the task (the model grasp link says the hand is on the part)."""
+    plan, x_g, ctrl, hand, log = grasp_offset_part(barrett, OffsetPartHand, 0.016)
     reasons = [o.reason for _, o, _ in log if o.reason.startswith('contact search')]
     assert [r.rsplit('; ', 1)[1] for r in reasons] == [
         f'G {d} mm along X_G' for d in ('-8', '+8', '-16', '+16')]
@@ -386,14 +392,7 @@ def test_a_pinch_with_one_finger_on_air_searches_after_opening(barrett):
     sliding_door_unknown_sense). It is no grasp: the hand opens while holding still (the
     squeeze is no collision), backs off and searches along X_G; the part 8 mm off is
     pinched at the second step."""
-    barrett['postures']['hook_power']['contact'] = 'enclose'
-    plan = make_plan()
-    x_g = plan.grasp_frame.to_se3().rotation[:, 0]
-    ctrl = GraspController(plan, barrett)
-    hand = OneSidedHand(plan, start_pose(), part_dx=0.008 * x_g[0], surface_z=0.9)
-    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('interacting', 'failed'))
-    out = log[-1][1]
-    assert out.phase == 'interacting', out.reason
+    _, _, ctrl, hand, log = grasp_offset_part(barrett, OneSidedHand, 0.008)
     searches = [o.reason for _, o, _ in log if o.reason.startswith('contact search: a pinch')]
     assert searches and 'f1: contact' in searches[0] and 'f2: closed' in searches[0], searches
     opening = [(o, h) for _, o, h in log if o.reason == 'contact search: opening the hand']

@@ -7,16 +7,15 @@ watched by a probe on the same domain:
   and grasp link came from the dead node), physint-run reports which process died and how
   and stops the other four cleanly (the watchdog's delay measured on the emulator's
   clock);
-- the task controller killed: the same for the task channel;
 - the planner or the object-model server killed while the arm reaches (the plan is out):
   physint-run reports it and stops the rest; nothing moves beyond the cap meanwhile;
 - the F/T stream silenced (the emulator's `fault_mute` parameter, set through its
   parameter service: a sensor cable pulled out, the emulator keeps stepping): both
-  controllers hold at once and the run fails with a reason naming the wrench stream.
-
+  controllers hold at once and the run fails with a reason naming the wrench stream;
 - the task controller killed and respawned (`physint-run --respawn task_controller`): the
   grasp controller holds the handle while it is gone, the new task controller counts the
-  turn already done and finishes it, and the run succeeds on the handle's joint.
+  turn already done and finishes it, and the run succeeds on the handle's joint (its
+  channel stopped within the watchdog meanwhile, as the grasp controller's).
 
 In every case: no emulator safety stop, the raw wrist wrench stays below the safety cap,
 every process ends. One run per fault (25-40 s each at real-time factor 0.5).
@@ -43,31 +42,8 @@ def common_checks(run: dict, returncode: int = 1) -> None:
     assert node_processes(DOMAIN) == []
 
 
-@pytest.mark.parametrize('node, channel, other', [
-    ('grasp_controller', 'grasp', 'task'), ('task_controller', 'task', 'grasp')])
-def test_a_controller_killed_mid_task_is_reported_and_its_channel_stops(tmp_path, node,
-                                                                        channel, other):
-    run = run_with_fault(f'kill {node}', tmp_path)
-    summary, seen, t = run['summary'], run['seen'], run['t_fault']
-    common_checks(run)
-    assert summary['reason'] == \
-        f'{node} died (killed by SIGKILL, exit status -9) during the task', summary['reason']
-    assert summary['shutdown'][node] == 'killed by SIGKILL'
-    assert all(how == 'exit 0' for name, how in summary['shutdown'].items()
-               if name != node), summary['shutdown']
-    # on the emulator's clock: the watchdog, a control period, and the probe's slack
-    off = channel_off_sim_after(seen, channel, t)
-    assert off is not None and off <= WATCHDOG_S + 0.002 + SLACK_S * RTF, off
-    if node == 'grasp_controller':
-        # the task controller's wrench and grasp link came from the dead node: it holds
-        stop = first_zero_after(seen['task/twist'], t)
-        assert stop is not None and stop <= 0.1 / RTF + SLACK_S, stop
-
-
-@pytest.mark.parametrize('node', ['interaction_planner', 'object_model_server'])
-def test_a_server_killed_while_the_arm_reaches_is_reported_and_the_rest_stop(tmp_path,
-                                                                             node):
-    run = run_with_fault(f'kill {node}', tmp_path, phase='reaching')
+def death_checks(run: dict, node: str) -> None:
+    """`node` died by SIGKILL: the run failed naming it, the other four ended with exit 0."""
     summary = run['summary']
     common_checks(run)
     assert summary['reason'] == \
@@ -75,6 +51,26 @@ def test_a_server_killed_while_the_arm_reaches_is_reported_and_the_rest_stop(tmp
     assert summary['shutdown'][node] == 'killed by SIGKILL'
     assert all(how == 'exit 0' for name, how in summary['shutdown'].items()
                if name != node), summary['shutdown']
+
+
+def test_a_controller_killed_mid_task_is_reported_and_its_channel_stops(tmp_path):
+    # the task controller's kill runs with --respawn (the last test): its channel stops
+    # there too, and the report and stop of the rest are physint-run's same path
+    run = run_with_fault('kill grasp_controller', tmp_path)
+    death_checks(run, 'grasp_controller')
+    seen, t = run['seen'], run['t_fault']
+    # on the emulator's clock: the watchdog, a control period, and the probe's slack
+    off = channel_off_sim_after(seen, 'grasp', t)
+    assert off is not None and off <= WATCHDOG_S + 0.002 + SLACK_S * RTF, off
+    # the task controller's wrench and grasp link came from the dead node: it holds
+    stop = first_zero_after(seen['task/twist'], t)
+    assert stop is not None and stop <= 0.1 / RTF + SLACK_S, stop
+
+
+@pytest.mark.parametrize('node', ['interaction_planner', 'object_model_server'])
+def test_a_server_killed_while_the_arm_reaches_is_reported_and_the_rest_stop(tmp_path,
+                                                                             node):
+    death_checks(run_with_fault(f'kill {node}', tmp_path, phase='reaching'), node)
 
 
 def test_a_silenced_wrench_stream_stops_both_controllers_and_fails_naming_it(tmp_path):
@@ -100,6 +96,9 @@ def test_a_respawned_task_controller_resumes_the_turn_from_where_it_was(tmp_path
     assert summary['restarts'] == {'task_controller': [
         'task_controller died (killed by SIGKILL, exit status -9) during the task']}
     assert all(how == 'exit 0' for how in summary['shutdown'].values()), summary['shutdown']
+    # the dead task controller's channel stops within its watchdog (emulator's clock)
+    off = channel_off_sim_after(seen, 'task', t)
+    assert off is not None and off <= WATCHDOG_S + 0.002 + SLACK_S * RTF, off
     phases = [json.loads(m.data)['phase'] for m in seen['grasp/status'].since(0.0)]
     first = phases.index('interacting')
     assert set(phases[first:]) <= {'interacting', 'done'}, phases[first:]
