@@ -504,17 +504,38 @@ def channel_off_after(seen, channel: str, t: float) -> float | None:
     return None
 
 
+def sim_time_at(seen, t: float) -> float | None:
+    """The emulator's clock (simulated s) at wall time `t`: the `t` of the newest
+    emulator/status published before it (the inbox keeps source times)."""
+    before = [json.loads(m.data)['t'] for m, r in
+              zip(seen['emulator/status'].items, seen['emulator/status'].times) if r < t]
+    return before[-1] if before else None
+
+
 def channel_off_sim_after(seen, channel: str, t: float) -> float | None:
-    """Simulated s from the emulator's clock at wall time `t` (the newest status published
-    before it; the inbox must keep source times) to the first status without `channel`
-    among the active: the watchdog's delay on the graph's clock, which a CPU stall of the
-    emulator on 2 shared cores does not stretch as it stretches wall time."""
-    statuses = list(zip(seen['emulator/status'].items, seen['emulator/status'].times))
-    before = [json.loads(m.data)['t'] for m, r in statuses if r < t]
-    if not before:
+    """Simulated s from the emulator's clock at wall time `t` to the first status without
+    `channel` among the active: the watchdog's delay on the graph's clock, which a CPU
+    stall of the emulator on 2 shared cores does not stretch as it stretches wall time."""
+    t0 = sim_time_at(seen, t)
+    if t0 is None:
         return None
-    for msg, r in statuses:
+    for msg, r in zip(seen['emulator/status'].items, seen['emulator/status'].times):
         status = json.loads(msg.data)
         if r >= t and channel not in status['active_channels']:
-            return status['t'] - before[-1]
+            return status['t'] - t0
     return None
+
+
+def first_zero_sim_after(seen, key: str, t: float) -> float | None:
+    """`first_zero_after` on the graph's clock: simulated s from the emulator's clock at
+    wall time `t` to the header stamp of the first twist of the final run of zero twists
+    in `seen[key]` (a controller stamps a held step with its sim-time `now`)."""
+    inbox, t0 = seen[key], sim_time_at(seen, t)
+    items = [m for m, r in zip(inbox.items, inbox.times) if r >= t]
+    if t0 is None or not items or not is_zero(items[-1]):
+        return None
+    k = len(items) - 1
+    while k > 0 and is_zero(items[k - 1]):
+        k -= 1
+    stamp = items[k].header.stamp
+    return stamp.sec + 1e-9 * stamp.nanosec - t0

@@ -27,8 +27,9 @@ import json
 import numpy as np
 import pytest
 
-from fault_helpers import (channel_off_sim_after, DOMAIN, first_zero_after, node_processes,
-                           RTF, run_with_fault, SAFETY_CAP_N, SLACK_S, WATCHDOG_S)
+from fault_helpers import (channel_off_sim_after, DOMAIN, first_zero_sim_after,
+                           node_processes, RTF, run_with_fault, SAFETY_CAP_N, SLACK_S,
+                           WATCHDOG_S)
 
 def common_checks(run: dict, returncode: int = 1) -> None:
     summary, seen = run['summary'], run['seen']
@@ -63,8 +64,9 @@ def test_a_controller_killed_mid_task_is_reported_and_its_channel_stops(tmp_path
     off = channel_off_sim_after(seen, 'grasp', t)
     assert off is not None and off <= WATCHDOG_S + 0.002 + SLACK_S * RTF, off
     # the task controller's wrench and grasp link came from the dead node: it holds
-    stop = first_zero_after(seen['task/twist'], t)
-    assert stop is not None and stop <= 0.1 / RTF + SLACK_S, stop
+    # (simulated s, the graph's clock, as every delay here)
+    stop = first_zero_sim_after(seen, 'task/twist', t)
+    assert stop is not None and stop <= 0.1 + SLACK_S * RTF, stop
 
 
 @pytest.mark.parametrize('node', ['interaction_planner', 'object_model_server'])
@@ -80,8 +82,8 @@ def test_a_silenced_wrench_stream_stops_both_controllers_and_fails_naming_it(tmp
     assert 'input lost' in summary['reason'] and 'wrench' in summary['reason'], \
         summary['reason']
     for channel in ('grasp/twist', 'task/twist'):
-        stop = first_zero_after(seen[channel], t)
-        assert stop is not None and stop <= (0.05 + 0.002) / RTF + 2 * SLACK_S, (channel, stop)
+        stop = first_zero_sim_after(seen, channel, t)
+        assert stop is not None and stop <= 0.05 + 0.002 + 2 * SLACK_S * RTF, (channel, stop)
     assert all(how == 'exit 0' for how in summary['shutdown'].values()), summary['shutdown']
 
 
