@@ -12,7 +12,7 @@ from std_msgs.msg import String
 
 from physint_ros import procs
 from physint_ros.cli.monitor import rate_hz
-from physint_ros.cli.supervisor import node_argv, parse_sets
+from physint_ros.cli.supervisor import node_argv, parse_sets, RESPAWN_LIMIT, Supervisor
 from physint_ros.core.episode import Episode
 from physint_ros.core.scenario import (ForceCapCriterion, load_scenario, success_checks,
                                        SuccessCriterion)
@@ -59,6 +59,32 @@ def test_stop_all_escalates_and_reaps_the_whole_group(tmp_path):
     for child in children:
         assert not child.alive()
         assert procs.group_members(child.pgid) == []
+
+
+def test_respawn_restarts_only_the_named_node_and_at_most_its_limit(tmp_path):
+    """--respawn NODE: a dead child named there is started again with its command line
+    (a log of its own per restart), RESPAWN_LIMIT times at most; another node is not."""
+    from types import SimpleNamespace
+    sup = Supervisor(load_scenario('door_handle_turn'),
+                     SimpleNamespace(respawn=['task_controller'], set=[]), DOMAIN, tmp_path)
+    sup._env = dict(os.environ)
+    argv = [sys.executable, '-c', 'print("up", flush=True)']
+    sup.children = [procs.start('task_controller', argv, sup._env, tmp_path),
+                    procs.start('grasp_controller', argv, sup._env, tmp_path)]
+    for k in range(1, RESPAWN_LIMIT + 2):
+        dead = sup.children[0]
+        dead.popen.wait(timeout=20)
+        restarted = sup.respawn(dead, f'death {k}')
+        assert restarted == (k <= RESPAWN_LIMIT)
+        if restarted:
+            assert sup.children[0] is not dead and sup.children[0].argv == argv
+            assert sup.children[0].log_path.name == f'task_controller.restart{k}.log'
+    assert sup.restarts['task_controller'] == [f'death {k}' for k in
+                                               range(1, RESPAWN_LIMIT + 1)]
+    other = sup.children[1]
+    other.popen.wait(timeout=20)
+    assert not sup.respawn(other, 'death') and sup.children[1] is other
+    _wait_up(sup.children[0])
 
 
 def test_node_command_lines_carry_the_scenario_and_the_params_files():
