@@ -195,8 +195,9 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(own)
     bounds = args.bounds or [(5.0, 0.02), (10.0, 0.04)]
     figures = args.out.with_suffix('')
+    commit = git_commit()     # before the runs: their own figures and trials.json are tracked
     runs = [(b, run_bench(bench_args, *b, figures / bounds_tag(*b))) for b in bounds]
-    args.out.write_text(render(runs, args.out, argv, args.note, machine(), git_commit()))
+    args.out.write_text(render(runs, args.out, argv, args.note, machine(), commit))
     print(f'wrote {args.out}')
     return 0
 
