@@ -22,8 +22,9 @@ domain; a second process plays what a node alone lacks):
 5. in process: an elbow lifted into a shelf (the arm-link contact cap); detected = from
    the first touch to the latched stop (simulated ms); peak = the summed contact;
 6. restart and resume (`physint-run --respawn NODE`): each node that may be respawned
-   (supervisor.RESPAWNABLE) killed 2.5 s (wall) into the interaction and restarted, the request re-sent; resumed = the
-   run succeeds on the handle's joint (ground truth), with its final angle.
+   (supervisor.RESPAWNABLE) killed 2.5 s (wall) into the interaction and restarted, the
+   request re-sent; resumed = the run succeeds on the handle's joint (ground truth), with
+   its final angle.
 
 Prints a table (fault, detected in ms, peak force, outcome) and, last, one JSON line:
 {"cases": N, "undetected": U, "over_cap": C, "dead_nodes": D, "max_stop_ms": M,
@@ -168,6 +169,13 @@ def emulator_cases(tmp: Path, domain: int) -> None:
     CASES[-1]['dead'] += sum(v != 'exit 0' for v in how.values())
 
 
+def raw_peak_after(seen, t: float) -> float:
+    """The largest raw wrist force (N) published at or after wall time `t`."""
+    forces = [np.linalg.norm([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
+              for w, r in zip(seen['ft/wrench'].items, seen['ft/wrench'].times) if r >= t]
+    return max(forces) if forces else 0.0
+
+
 def graph_cases(tmp: Path, domain: int) -> None:
     for fault in ('kill grasp_controller', 'kill task_controller',
                   'kill interaction_planner', 'kill object_model_server', 'mute wrench'):
@@ -191,10 +199,7 @@ def graph_cases(tmp: Path, domain: int) -> None:
                     for c in channels]
             offs = [None if o is None else o - t for o in offs]
         detected = None if any(o is None for o in offs) else 1e3 * max(offs)
-        forces = [np.linalg.norm([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
-                  for w, r in zip(seen['ft/wrench'].items, seen['ft/wrench'].times)
-                  if r >= t]
-        peak = max(forces) if forces else 0.0
+        peak = raw_peak_after(seen, t)
         stopped = any(json.loads(m.data)['stopped'] for m in seen['emulator/status'].items)
         dead = sum(how != 'exit 0' for name, how in summary['shutdown'].items()
                    if name != killed)
@@ -219,10 +224,7 @@ def respawn_cases(tmp: Path, domain: int) -> None:
             print(f'{"respawn: " + node:52s} {"-":>8s} {0.0:8.1f}  BENCH ERROR: {err}')
             continue
         summary, seen, t = run['summary'], run['seen'], run['t_fault']
-        forces = [np.linalg.norm([w.wrench.force.x, w.wrench.force.y, w.wrench.force.z])
-                  for w, r in zip(seen['ft/wrench'].items, seen['ft/wrench'].times)
-                  if r >= t]
-        peak = max(forces) if forces else 0.0
+        peak = raw_peak_after(seen, t)
         ok = bool(summary['success']) and run['returncode'] == 0
         RESPAWNS.append({'node': node, 'resumed': ok, 'over_cap': peak > fh.SAFETY_CAP_N,
                          'travel': summary.get('object_travel_final')})

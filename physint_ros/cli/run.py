@@ -285,7 +285,7 @@ class Run:
             'record': None,
             'shutdown': shutdown,
             'children': {c.name: c.pid for c in self.supervisor.children},
-            'restarts': {k: v for k, v in self.supervisor.restarts.items() if v},
+            'restarts': dict(self.supervisor.restarts),
         }
         series = summary.pop('series')
         if self.args.plot:

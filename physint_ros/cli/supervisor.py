@@ -153,11 +153,12 @@ class Supervisor:
         """Start the dead `child` again, the same command line, its log in
         `<node>.restart<k>.log`, when `--respawn` names it and it has been restarted fewer
         than RESPAWN_LIMIT times; True when it was."""
-        deaths = self.restarts.setdefault(child.name, [])
+        deaths = self.restarts.get(child.name, [])
         if child.name not in (getattr(self.args, 'respawn', None) or ()) or \
                 len(deaths) >= RESPAWN_LIMIT:
             return False
         deaths.append(death)
+        self.restarts[child.name] = deaths
         new = procs.start(child.name, child.argv, self._env, self.log_dir,
                           log_name=f'{child.name}.restart{len(deaths)}')
         self.children[self.children.index(child)] = new

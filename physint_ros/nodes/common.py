@@ -363,6 +363,14 @@ def check_frame(msg, expected: str | Sequence[str], what: str) -> None:
                          f'{" or ".join(repr(a) for a in allowed)}')
 
 
+def log_drop(node: Node, drops, what: str, err: Exception) -> None:
+    """Count a malformed or rejected message on `what` in `drops` (viz.diagnostics
+    DropCounter, published on /diagnostics) and log it, at most once a second per topic."""
+    drops.drop(what)
+    if drops.log_due(what, now_s(node)):
+        node.get_logger().error(f'ignoring {what}: {err} ({drops.counts[what]} dropped in all)')
+
+
 def checked_pose(msg, expected_frame: str, what: str):
     """world_M_frame (pin.SE3) of a PoseStamped: ValueError on a wrong frame_id, a
     non-finite value or a quaternion whose norm is not 1 (within UNIT_QUATERNION_TOL)."""

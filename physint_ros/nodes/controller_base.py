@@ -58,10 +58,11 @@ from physint_msgs_py.strict import RecordError
 from physint_ros.core import pipeline
 from physint_ros.core import requests
 from physint_ros.nodes.common import (check_startup_parameters, checked_pose, declare,
-                                      Latest, now_s, positive, posture_msg, record_from_msg,
-                                      QOS_COMMAND, QOS_LATCHED, QOS_SENSOR, QOS_STATE,
-                                      QOS_STATUS, robot_pose, stamp_s, string_msg, subscribe_requests,
-                                      topic, validate_parameters, Validator)
+                                      Latest, log_drop, now_s, positive, posture_msg,
+                                      record_from_msg, QOS_COMMAND, QOS_LATCHED, QOS_SENSOR,
+                                      QOS_STATE, QOS_STATUS, robot_pose, stamp_s, string_msg,
+                                      subscribe_requests, topic, validate_parameters,
+                                      Validator)
 from physint_ros.nodes.viz import diagnostic_array_msg, diagnostics_publisher
 from physint_ros.viz import diagnostics as diag
 
@@ -366,10 +367,7 @@ class ControllerNode(Node):
 
     def _drop(self, what: str, err: Exception) -> None:
         """Log a malformed or rejected message (throttled) and count it for diagnostics."""
-        self._drops.drop(what)
-        if self._drops.log_due(what, now_s(self)):     # throttled per topic, not overall
-            self.get_logger().error(f'ignoring {what}: {err} '
-                                    f'({self._drops.counts[what]} dropped in all)')
+        log_drop(self, self._drops, what, err)
 
     def _decode(self, cls, msg: String, what: str):
         """The record, or None when malformed (logged and counted as dropped)."""

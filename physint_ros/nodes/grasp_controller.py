@@ -22,9 +22,10 @@ still); so does a stale task/status while interacting (the task controller is go
 grasp does not move on alone, and keeps holding the part for as long as it is gone, so
 that a restarted task controller resumes the task: core/control/task_controller.py). A
 required input stale for `input_loss_timeout_s` (ee pose, object pose, raw wrench; among
-those received for the plan) fails the plan with a reason naming the stream. Malformed messages (NaN, a wrench beyond
-the sensor's range, a non-unit quaternion, a wrong frame_id, mismatched joint arrays,
-malformed JSON) are dropped, logged once a second per topic and counted on /diagnostics.
+those received for the plan) fails the plan with a reason naming the stream. Malformed
+messages (NaN, a wrench beyond the sensor's range, a non-unit quaternion, a wrong
+frame_id, mismatched joint arrays, malformed JSON) are dropped, logged once a second per
+topic and counted on /diagnostics.
 
 Requests (controller_base, core/requests.py): only a plan that answers the current request
 is executed; a preempt or a cancel holds the node (zero twist, the last finger targets

@@ -66,7 +66,8 @@ from physint_ros.core.pick_place import is_pick_place, plan_pick_place, PickPlac
 from physint_ros.core.planner import PLANNERS, plan_alternatives, PlannerParams, PlanningError
 from physint_ros.core import requests
 from physint_ros.nodes.common import (arm_joints, check_startup_parameters, checked_pose,
-                                      declare, non_negative, now_s, one_of, positive,
+                                      declare, log_drop, non_negative, now_s, one_of,
+                                      positive,
                                       QOS_LATCHED, joint_positions, QOS_SENSOR, QOS_STATE,
                                       QOS_STATUS, robot_base_se3, robot_pose, run_node,
                                       string_msg, subscribe_requests, topic,
@@ -156,11 +157,7 @@ class InteractionPlanner(Node):
 
     # --- bad input and /diagnostics ---------------------------------------------------------
     def _drop(self, what: str, err: Exception) -> None:
-        """Log a malformed message (once a second per topic) and count it."""
-        self._drops.drop(what)
-        if self._drops.log_due(what, now_s(self)):
-            self.get_logger().error(f'ignoring {what}: {err} '
-                                    f'({self._drops.counts[what]} dropped in all)')
+        log_drop(self, self._drops, what, err)
 
     def _publish_diagnostics(self) -> None:
         requests_status = diag.Status(f'{NODE_NAME}: requests', diag.OK, 'serving',
