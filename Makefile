@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test bench clean
+.PHONY: venv demo test test-all bench clean
 
 venv: $(STAMP)
 
@@ -19,6 +19,10 @@ demo: venv
 	$(BIN)/physint-run door_handle_turn --plot door_handle_turn.png
 
 test: venv
+	$(BIN)/python -m pytest -q -m 'not slow' test
+
+# also the ROS runs marked slow (test/test_run_scenarios.py: every scenario through DDS)
+test-all: venv
 	$(BIN)/python -m pytest -q test
 
 # docs/benchmarks.md: every scenario, 100 trials per scenario x sensor set at +-5 deg / +-2 cm

@@ -218,7 +218,9 @@ def respawn_cases(tmp: Path, domain: int) -> None:
         run_dir.mkdir(parents=True)
         try:
             run = fh.run_with_fault(f'kill {node}', run_dir, domain,
-                                    run_args=('--respawn', node), delay_s=2.5)
+                                    run_args=('--respawn', node),
+                                    at_travel=0.022 if node == 'task_controller' else None,
+                                    delay_s=2.5)
         except (AssertionError, TimeoutError) as err:
             RESPAWNS.append({'node': node, 'resumed': False, 'over_cap': False})
             print(f'{"respawn: " + node:52s} {"-":>8s} {0.0:8.1f}  BENCH ERROR: {err}')

@@ -14,6 +14,11 @@ localhost_env(os.environ, domain_id=int(os.environ.get('PHYSINT_TEST_DOMAIN_ID',
                                                        100 + os.getpid() % 100)))
 
 
+def pytest_configure(config):
+    config.addinivalue_line('markers', 'slow: a long ROS run left to `make test-all` '
+                                       '(`make test` deselects it)')
+
+
 @pytest.fixture
 def config_dir() -> Path:
     return CONFIG

@@ -179,13 +179,18 @@ def test_office_door_handle_turn_is_hook_power_on_the_upper_face(config_dir, pla
     # the middle of the handle's upper face, in O: centre (0.32, -0.07, 0.05) + 0.01 z;
     # the Barrett palm (contact_patch 9 x 9 cm, H on its centre) would reach from y = -0.115
     # to -0.025, 5 mm from the door face at y = -0.02: G slides 25 mm out (-y), the palm
-    # edge 30 mm off the face (PATCH_CLEARANCE_M), the handle still wholly under the palm
+    # edge 30 mm off the face (PATCH_CLEARANCE_M), the handle still wholly under the palm;
+    # and 15 mm along the lever (-x, away from the pivot at x = 0.37), the palm's outer
+    # edge at the handle's free end (x = 0.26): a translating palm pushes a turning lever
+    # with its edge nearest the pivot
     handle = model.part('handle')
     oMh = model.object_M_part('handle')
     upper_middle = oMh.act(np.array([0, 0, handle.half[2]]))
-    out = 0.025 if hand == 'barrett' else 0.0
-    np.testing.assert_allclose(task.grasp_frame.xyz, upper_middle - [0, out, 0], atol=1e-12)
-    np.testing.assert_allclose(task.grasp_frame.xyz, [0.32, -0.07 - out, 0.06], atol=1e-12)
+    out, along = (0.025, 0.015) if hand == 'barrett' else (0.0, 0.0)
+    np.testing.assert_allclose(task.grasp_frame.xyz, upper_middle - [along, out, 0],
+                               atol=1e-12)
+    np.testing.assert_allclose(task.grasp_frame.xyz, [0.32 - along, -0.07 - out, 0.06],
+                               atol=1e-12)
     # Z pointing down, in O and in the world; Y along the handle, X toward the door
     oMg = task.grasp_frame.to_se3()
     np.testing.assert_allclose(oMg.rotation[:, 2], [0, 0, -1], atol=1e-12)
@@ -200,7 +205,8 @@ def test_office_door_handle_turn_is_hook_power_on_the_upper_face(config_dir, pla
     assert task.Sc == [1, 1, 1, 1, 0, 1]
     # the pre-grasp is 0.10 m over the handle (000 §VI: "a point over the handle")
     assert task.approach == '-Z_G' and task.pregrasp_offset_m == 0.10
-    np.testing.assert_allclose(task.pregrasp_frame.xyz, [0.32, -0.07 - out, 0.16], atol=1e-12)
+    np.testing.assert_allclose(task.pregrasp_frame.xyz, [0.32 - along, -0.07 - out, 0.16],
+                               atol=1e-12)
     np.testing.assert_allclose(task.pregrasp_frame.R, task.grasp_frame.R)
     # the adapted posture and its EMH
     adaptor = load_hand(hand)
@@ -675,11 +681,35 @@ def test_a_palm_push_keeps_the_palm_off_the_parent_face(handle_y, shift):
     task = _plan(door_with_handle(handle_y=handle_y), 'handle', 'turn', sense='-',
                  hand='barrett')
     assert task.hand_posture == 'hook_power'
-    np.testing.assert_allclose(task.grasp_frame.xyz, [0.32, handle_y - shift, 0.06],
+    # (and 15 mm along the lever: test_a_palm_push_on_a_lever_pushes_near_its_free_end)
+    np.testing.assert_allclose(task.grasp_frame.xyz, [0.305, handle_y - shift, 0.06],
                                atol=1e-12)
     assert any('pushing face' in n for n in task.notes) == (shift > 0)
     palm_edge = handle_y - shift + 0.045
     assert -0.02 - palm_edge == pytest.approx(min(0.03, 0.035 + (-0.02 - handle_y) - 0.045))
+
+
+@pytest.mark.parametrize('length, along', [
+    (0.12, 0.015),     # pivot 5 cm from the centre: the palm's outer edge at the free end
+    (0.08, 0.0),       # a lever shorter than the palm's half width past G: G stays
+])
+def test_a_palm_push_on_a_lever_pushes_near_its_free_end(length, along):
+    """A translating palm meets a turning lever with its edge nearest the pivot: G slides
+    along the lever, away from the pivot, until the palm's outer edge (45 mm from H) is
+    at the lever's free end, on the pushed face (z unchanged), and the arc to travel is
+    measured at the new G."""
+    model = door_with_handle()
+    handle = model.part('handle')
+    model = object_model_from_dict({**model.to_dict(), 'parts': [
+        p if p['name'] != 'handle' else {**p, 'size': [length, 0.02, 0.02]}
+        for p in model.to_dict()['parts']]}) if length != handle.size[0] else model
+    task = _plan(model, 'handle', 'turn', sense='-', hand='barrett')
+    assert task.hand_posture == 'hook_power'
+    np.testing.assert_allclose(task.grasp_frame.xyz, [0.32 - along, -0.095, 0.06],
+                               atol=1e-12)
+    assert any('along the lever' in n for n in task.notes) == (along > 0)
+    r = np.hypot(0.05 + along, 0.01)                 # pivot (0.37, *, 0.05) in O
+    assert task.limits['travel'] == pytest.approx(0.8 * r)
 
 
 def test_a_pinch_at_the_parent_face_asks_for_the_guarded_overtravel(config_dir):

@@ -21,8 +21,17 @@ RUN_DEADLINE_S = 240.0
 # sliding_door_unknown_sense succeeds in process, and through ROS in 1 of 2 runs: in the
 # other the arm reached panda_joint5's limit at 0.274 m (kinematic-limit stop): left out
 # here until its pinch posture is reachable with margin.
-SCENARIOS = ['book_grasp', 'button_push', 'door_open', 'drawer_pull', 'knob_turn', 'lift_large',
-             'lift_small', 'slider_move', 'sliding_door']
+# `make test` runs one scenario per task kind the door and pick-and-place runs leave out: an
+# object task of two steps with a release between them (door_open), an angular task
+# (knob_turn), a one-finger force press (button_push) and a lift (lift_small); the rest
+# (40-85 s each at rtf 0.5) are marked slow and run in `make test-all`, which keeps
+# `make test` inside its budget on a 2-core CI machine (their in-process runs stay in
+# test_lockstep_*.py).
+SLOW = pytest.mark.slow
+SCENARIOS = [pytest.param('book_grasp', marks=SLOW), 'button_push', 'door_open',
+             pytest.param('drawer_pull', marks=SLOW), 'knob_turn',
+             pytest.param('lift_large', marks=SLOW), 'lift_small',
+             pytest.param('slider_move', marks=SLOW), pytest.param('sliding_door', marks=SLOW)]
 
 
 def _run(scenario: str, tmp_path) -> tuple[dict, subprocess.CompletedProcess, float]:

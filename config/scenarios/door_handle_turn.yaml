@@ -10,10 +10,12 @@
 #   limit);
 # - the door is latched in this scenario (hinge friction 30 N m): a closed door does not
 #   swing while its handle is turned;
-# - handle return spring 0.6 N m/rad: the planner grasps the middle of the handle, 5.1 cm
-#   from its pivot, where the model's 1.5 N m/rad needs 24 N at the stop (the 15 N cap
-#   would end the turn at 0.5 rad); 0.6 gives the ~10 N at the grip that the object file
-#   describes.
+# - handle return spring 0.6 N m/rad: the palm pushes the handle with its edge nearest the
+#   pivot (a translating palm on a turning lever), 2.7-4.9 cm from it with the palm's
+#   outer edge at the handle's end (planner: _patch_to_lever_end), where the model's
+#   1.5 N m/rad needs ~27 N at the stop (the 15 N cap would end the turn near 0.45 rad);
+#   0.6 gives the ~10 N at the grip that the object file describes (10.8 N at 0.79 rad,
+#   measured in lockstep).
 name: door_handle_turn
 description: turn the lever handle of the office door down to its stop
 objects:

@@ -709,6 +709,34 @@ def _patch_off_parent(posture: Posture, g: geo.PartGeometry, oRg: np.ndarray,
     return origin + shift * n
 
 
+def _patch_to_lever_end(model: ObjectModel, dof: str, posture: Posture,
+                        g: geo.PartGeometry, oRg: np.ndarray, origin: np.ndarray,
+                        notes: list[str]) -> np.ndarray:
+    """G slid along a lever, away from its pivot, until the pushing patch's outer edge is
+    at the lever's free end. A flat patch translating along G's arc meets a turning lever
+    at its edge nearest the pivot (the lever tilts away under the rest of it), so the push
+    acts at that edge's radius: centred on the office door's handle (G 5.1 cm out) the
+    palm pushed at 1.4-3.6 cm and needed 14.3 N at the stop, a whisker under the 15 N
+    cap that ends the turn (measured, lockstep); at the end it pushes 1.5 cm further out."""
+    point, axis = geo.joint_axis(model, dof)
+    z = oRg[:, 2]
+    lever = origin - point - float((origin - point) @ axis) * axis
+    lever -= float(lever @ z) * z                 # along the pushed face, not off it
+    if float(np.linalg.norm(lever)) < 1e-9:
+        return origin
+    u = lever / float(np.linalg.norm(lever))
+    r = float((origin - point) @ u)
+    sx, sy = posture.contact_patch
+    reach = 0.5 * (sx * abs(float(oRg[:, 0] @ u)) + sy * abs(float(oRg[:, 1] @ u)))
+    r_end = float((g.center - point) @ u) + 0.5 * _extent(g, u)    # the lever's free end
+    shift = r_end - reach - r
+    if shift <= 0.0:
+        return origin
+    notes.append(f'{posture.name}: G {1e3 * shift:.1f} mm along the lever, away from its '
+                 f'pivot: the pushing face ends at the lever\'s free end')
+    return origin + shift * u
+
+
 def _press(oRt: np.ndarray, axis: np.ndarray, force: float, f_ref: list[float],
            Sf: list[int], notes: list[str], why: str) -> None:
     """A force reference mixed into a velocity task (001 eq. 6): f* = `force` along the T
@@ -748,6 +776,9 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
     notes = task.notes
     posture, origin = _adapt(hand, preshape, g, task, origin, oRg, where, posture_name,
                              request.action)
+    if posture.contact_patch is not None and task.dof_type == 'revolute' and \
+            not task.rotation:
+        origin = _patch_to_lever_end(model, task.dof, posture, g, oRg, origin, notes)
     oRt, ot, rotational = _task_frame(model, request, task, oRg, origin, where)
     v_ref = [0.0] * 6
     f_ref = [0.0] * 6

@@ -438,11 +438,14 @@ END_DEADLINE_S = 90.0
 
 
 def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN, run_args=(),
-                   delay_s: float = 0.3, phase: str = 'interacting') -> dict:
+                   delay_s: float = 0.3, phase: str = 'interacting',
+                   at_travel: float | None = None) -> dict:
     """physint-run (with `run_args`) with `fault` injected `delay_s` (wall) into the
     grasp controller's `phase` (interacting: the hand on the part; reaching: the plan is
-    out and the arm moves); what the probe saw (publication times, wall clock) and the run's summary;
-    `t_fault` is the wall time of the injection."""
+    out and the arm moves), or, with `at_travel` (m or rad), once `task/status` reports
+    that much travel: a point of the task that a loaded machine does not shift as it
+    shifts wall time. What the probe saw (publication times, wall clock) and the run's
+    summary; `t_fault` is the wall time of the injection."""
     out, err = open(tmp / 'stdout', 'w'), open(tmp / 'stderr', 'w')
     cmd = [sys.executable, '-m', 'physint_ros.cli.run', 'door_handle_turn', '--rtf', str(RTF),
            '--domain-id', str(domain), '--log-dir', str(tmp / 'logs'),
@@ -458,7 +461,8 @@ def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN, run_args=(),
             'task/twist': Inbox(g, TwistStamped, '/physint/task/twist', QOS_COMMAND,
                                 source_times=True),
             'ft/wrench': Inbox(g, WrenchStamped, '/physint/ft/wrench', QOS_SENSOR,
-                               source_times=True)}
+                               source_times=True),
+            'task/status': Inbox(g, String, '/physint/task/status', QOS_STATUS)}
 
     def interacting():
         for msg in seen['grasp/status'].items[-5:]:
@@ -468,11 +472,25 @@ def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN, run_args=(),
             except ValueError:
                 pass
         return False
+
+    def travelled():
+        for msg in seen['task/status'].items[-5:]:
+            try:
+                if TaskStatus.from_json(msg.data).travel >= at_travel:
+                    return True
+            except ValueError:
+                pass
+        return False
     try:
         assert g.wait_for(lambda: interacting() or proc.poll() is not None,
                           INTERACT_DEADLINE_S), 'the hand never interacted'
         assert proc.poll() is None, (tmp / 'stderr').read_text()[-3000:]
-        g.spin_for(delay_s)
+        if at_travel is None:
+            g.spin_for(delay_s)
+        else:
+            assert g.wait_for(lambda: travelled() or proc.poll() is not None,
+                              INTERACT_DEADLINE_S), f'the task never travelled {at_travel}'
+            assert proc.poll() is None, (tmp / 'stderr').read_text()[-3000:]
         t_fault = time.time()               # wall: the clock of the source timestamps
         if fault.startswith('kill '):
             kill_node(domain, fault.split()[1])

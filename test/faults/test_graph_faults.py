@@ -31,6 +31,9 @@ from fault_helpers import (channel_off_sim_after, DOMAIN, first_zero_sim_after,
                            node_processes, RTF, run_with_fault, SAFETY_CAP_N, SLACK_S,
                            WATCHDOG_S)
 
+KILL_AT_M = 0.022       # the respawned task controller's kill: 0.022 of the turn's 0.053 m
+
+
 def common_checks(run: dict, returncode: int = 1) -> None:
     summary, seen = run['summary'], run['seen']
     assert run['returncode'] == returncode and summary['success'] == (returncode == 0), \
@@ -92,7 +95,7 @@ def test_a_respawned_task_controller_resumes_the_turn_from_where_it_was(tmp_path
     lets go (no new reach, no release before the end), the restarted controller finds
     the turn partly done and the handle ends turned (the scenario's ground-truth judge)."""
     run = run_with_fault('kill task_controller', tmp_path,
-                         run_args=('--respawn', 'task_controller'), delay_s=2.5)
+                         run_args=('--respawn', 'task_controller'), at_travel=KILL_AT_M)
     summary, seen, t = run['summary'], run['seen'], run['t_fault']
     common_checks(run, returncode=0)
     assert summary['restarts'] == {'task_controller': [
@@ -107,7 +110,7 @@ def test_a_respawned_task_controller_resumes_the_turn_from_where_it_was(tmp_path
     log = (tmp_path / 'logs' / 'task_controller.restart1.log').read_text()
     resumed = [ln for ln in log.splitlines() if 'resumed mid-task' in ln]
     assert resumed, log[-2000:]
-    # the lever's grasp frame travels an arc of about 41 mm (a translational task), a
-    # quarter or more of it done before the kill, 2.5 s (wall) into the interaction
+    # the lever's grasp frame travels an arc of about 53 mm (a translational task); killed
+    # at 22 mm of it (the dead controller's estimate), the new one measures about that
     done, goal = map(float, resumed[0].split('travel already done ')[1].split(' of '))
     assert 0.25 * goal < done < goal, resumed[0]
