@@ -386,6 +386,46 @@ class OneSidedHand(OffsetPartHand):
         return pads
 
 
+class LandedHand(OffsetPartHand):
+    """The part `part_dx` along world x from where it is believed, its top 5 cm above the
+    grasp: more than 5 mm off it, the fingertip on its side lands on that top (a spring
+    contact 20 mm off H along x, read by the F/T with its lever arm); within 5 mm the
+    fingers pass beside it and close on it."""
+
+    def __init__(self, plan, world_M_ee, part_dx, **kw):
+        super().__init__(plan, world_M_ee, part_dx, **kw)
+        self.land_z = plan.grasp_frame.to_se3().translation[2] + 0.05
+
+    def wrench(self):
+        h = self.world_M_hand.translation
+        if abs(h[0] - self.part_x) < 0.005:
+            return super().wrench()
+        f = np.array([0.0, 0.0, self.k * max(0.0, self.land_z - h[2])])
+        p_c = h + np.array([np.copysign(0.02, self.part_x - h[0]), 0.0, 0.0])
+        world_M_s = self.world_M_ee * EE_M_S
+        m = np.cross(p_c - world_M_s.translation, f)
+        return np.concatenate([world_M_s.rotation.T @ f, world_M_s.rotation.T @ m])
+
+
+@pytest.mark.parametrize('dx', [0.012, -0.012])
+def test_a_fingertip_landed_on_the_part_moves_g_toward_it(barrett, dx):
+    """An enclosing approach stopped 5 cm short of the grasp by a contact 20 mm off H
+    (the F/T torque's lever arm): a fingertip sits on the part's top, so the part lies
+    under that finger. The controller backs off and moves G by 8 mm steps that way
+    (one or two for a part 12 mm off, as the approach drifts along +x), never the other
+    way as the blind -8, +8, -16 ... sequence does, and grasps the part there."""
+    _, x_g, ctrl, hand, log = grasp_offset_part(barrett, LandedHand, dx)
+    reasons = [o.reason for _, o, _ in log if o.reason.startswith('contact search')]
+    sign = '+' if dx > 0 else '-'
+    assert 1 <= len(reasons) <= 2 and reasons == [
+        f'contact search: a fingertip landed on the part; G {sign}{8 * (k + 1)} mm along X_G'
+        for k in range(len(reasons))], reasons
+    assert hand.world_M_hand.translation[0] == pytest.approx(hand.part_x, abs=0.005)
+    g_shift = ctrl.o_M_g.translation - ctrl._o_M_g0.translation
+    np.testing.assert_allclose(g_shift, np.copysign(0.008 * len(reasons), dx) * x_g,
+                               atol=1e-9)
+
+
 def test_a_pinch_with_one_finger_on_air_searches_after_opening(barrett):
     """Two fingers closing (a pinch): one stopped by the part, the other closed on air, so
     the part sits off the pinch's centre and would slip out (measured on

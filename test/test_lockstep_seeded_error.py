@@ -21,12 +21,11 @@ from physint_ros.sim.lockstep import run_named_scenario, summary
 SCENARIOS = ('book_grasp', 'button_push', 'door_handle_turn', 'door_open', 'drawer_pull',
              'knob_turn', 'lift_large', 'lift_small', 'pick_place', 'slider_move',
              'sliding_door', 'sliding_door_unknown_sense')
-# measured at this draw (2026-12-16)
+# measured at this draw (2026-12-16; pick_place succeeds since 2026-12-21: a fingertip
+# landed on the block's top moves G toward it, GraspController._landed_side)
 KNOWN = {
     'knob_turn': 'the f3 tip off the knob face centre turns it by friction and slips: the '
                  'hand turns 2.36 rad, the knob 1.47 (< 1.57)',
-    'pick_place': 'the block is not where believed: the fingers close on air at every '
-                  'offset of the contact search',
     'sliding_door_unknown_sense': 'the tip pinch closes on air at every offset of the '
                                   'contact search (f2 lands on the strip\'s edge)',
 }

@@ -33,8 +33,9 @@ def test_door_handle_plan_as_json(capsys, config_dir):
         assert key in data
     assert data['class'] == 'door_handle' and data['preshape'] == 'hook_power'
     assert data['hand_posture'] == 'hook_power'
-    # the palm's centre 25 mm off the handle's, its edge 30 mm off the door face
-    np.testing.assert_allclose(data['grasp_frame']['xyz'], [0.32, -0.095, 0.06], atol=1e-12)
+    # the palm's centre 25 mm off the handle's, its edge 30 mm off the door face, and 15 mm
+    # along the handle away from its pivot (the palm's outer edge at the handle's end)
+    np.testing.assert_allclose(data['grasp_frame']['xyz'], [0.305, -0.095, 0.06], atol=1e-12)
     np.testing.assert_allclose(np.array(data['grasp_frame']['R'])[:, 2], [0, 0, -1],
                                atol=1e-12)
     assert set(data['task_frame']) == {'xyz', 'R'}

@@ -193,6 +193,9 @@ class GraspController:
         'enclose_search_step_m': 0.008,  # closed on air: the tip pinch takes a 20 mm strip
         'enclose_search_steps': 6,       # in 30 mm, +-5 mm, so the windows must overlap
         'search_leg_timeout_s': 2.0,     # a back-off or across move held this long: go on
+        'landed_short_m': 0.01,          # an enclosing approach stopped this far short of
+        'landed_offset_m': 0.008,        # the grasp by a contact this far off H along X_G:
+        #                                  a fingertip on the part (_landed_side)
         'release_s': 0.5,                # a plan with limits.release_m (a step another one
         #                                  follows): fingers to the preshape this long, ...
         'release_timeout_s': 6.0,        # ... then back off along the approach axis
@@ -214,6 +217,7 @@ class GraspController:
         self.o_M_g = plan.grasp_frame.to_se3()
         self._o_M_g0 = self.o_M_g               # the planned G (the hook search moves G)
         self._search_k = 0
+        self._search_tried: list[float] = []       # the G offsets the search tried (m)
         self._search_via: list[pin.SE3] = []
         self._opening_since: float | None = None   # a search waits for the hand to open
         self.o_M_p = plan.pregrasp_frame.to_se3()
@@ -588,6 +592,14 @@ class GraspController:
             # this is the top of the part (or of its parent), not the gap behind it
             return self._search_next(world_M_hand, axis, t, hMg_model,
                                      'the hook met the part on its way in')
+        if touching and t - self._touch_since >= prm['contact_persist_s'] and \
+                self.stage == 'approach' and self.contact == 'enclose':
+            side = self._landed_side(w_env_h, push, hMg_model, axis)
+            if side:
+                # a fingertip stopped on the part's top, off H along X_G: the part lies
+                # under that finger, so G moves toward it (closing there grasps air)
+                return self._search_next(world_M_hand, axis, t, hMg_model,
+                                         'a fingertip landed on the part', toward=side)
         if touching and t - self._touch_since >= prm['contact_persist_s']:
             self._world_M_hand_goal = world_M_hand
             self._enter_grasping(inputs, t, 'contact on approach')
@@ -669,15 +681,31 @@ class GraspController:
         self._err_hist.clear()
         self._err_window_full = False
 
+    def _landed_side(self, w_env_h: np.ndarray, push: float, hMg_model: pin.SE3,
+                     axis: np.ndarray) -> float:
+        """+1 / -1 when the approach of an enclosing grasp is stopped short of the grasp
+        (more than `landed_short_m` to go) by a contact off H along X_G (more than
+        `landed_offset_m`: a fingertip, not the palm on the part's top), on that side; else
+        0. The contact's offset is read from the F/T: a push p back along the approach at
+        x along X_G gives the torque m_y = x·p about Y_H."""
+        prm = self.params
+        to_go = float(np.asarray((hMg_model * self._hMg_star_inv()).translation) @ axis)
+        if to_go <= prm['landed_short_m'] or push <= 0.0:
+            return 0.0
+        x = float(w_env_h[4]) / push
+        return math.copysign(1.0, x) if abs(x) > prm['landed_offset_m'] else 0.0
+
     def _search_next(self, world_M_hand: pin.SE3, axis: np.ndarray, t: float,
-                     hMg_model: pin.SE3, why: str) -> GraspOutputs:
+                     hMg_model: pin.SE3, why: str, toward: float = 0.0) -> GraspOutputs:
         """Contact search (issue "robust to model errors"): when the part is not where it
         was believed, back off along the approach axis, move the believed grasp point G
         by one search step along -/+ the search axis of G, then two, and approach again.
         A hook stopped on its way in sits on the part's top: it searches along Z_G (toward
         the gap behind the part, then away); an enclosing grasp that closed on air
-        missed the part sideways: along X_G, its opening axis. No step left: a failed
-        grasp, with the offsets tried."""
+        missed the part sideways: along X_G, its opening axis. `toward` (+1 / -1): the
+        side the part was felt on (a fingertip landed on it, `_landed_side`): G moves one
+        step from where it is that way instead. No step left: a failed grasp, with the
+        offsets tried."""
         prm = self.params
         col = 2 if self.contact == 'hook' else 0
         step, n = (prm['search_step_m'], int(prm['search_steps'])) if col == 2 else \
@@ -685,13 +713,18 @@ class GraspController:
         offsets = [sign * step * (1 + k // 2) for k, sign in zip(range(n), (-1.0, 1.0) * n)]
         k = self._search_k
         if k >= len(offsets):
-            tried = ', '.join(f'{1e3 * o:+.0f}' for o in offsets)
+            tried = ', '.join(f'{1e3 * o:+.0f}' for o in self._search_tried)
             self._set_phase('failed', t, f'grasp failed: {why} at every offset along '
                                          f'{"XYZ"[col]}_G ({tried} mm)')
             return self._out(None, t, hMg_model)
         self._search_k = k + 1
         shift = np.zeros(3)
         shift[col] = offsets[k]
+        if toward:
+            shift[col] = float(self._o_M_g0.actInv(self.o_M_g).translation[col]) + \
+                toward * step
+            offsets[k] = shift[col]
+        self._search_tried.append(offsets[k])
         moved = shift - (self._o_M_g0.actInv(self.o_M_g).translation)
         self.o_M_g = self._o_M_g0 * pin.SE3(np.eye(3), shift)
         # back off, then across (G's axes are H's near the grasp, HMG* = I), so the next
