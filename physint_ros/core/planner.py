@@ -717,7 +717,10 @@ def _patch_to_lever_end(model: ObjectModel, dof: str, posture: Posture,
     at its edge nearest the pivot (the lever tilts away under the rest of it), so the push
     acts at that edge's radius: centred on the office door's handle (G 5.1 cm out) the
     palm pushed at 1.4-3.6 cm and needed 14.3 N at the stop, a whisker under the 15 N
-    cap that ends the turn (measured, lockstep); at the end it pushes 1.5 cm further out."""
+    cap that ends the turn (measured, lockstep); at the end it pushes 1.5 cm further out.
+    Only for the grasped part's own joint: a door pushed open by its handle (door_open's
+    second step) keeps its push point (moved toward the handle's pivot end, the arm met
+    the door and panda_joint5's limit in 2 of 20 trials)."""
     point, axis = geo.joint_axis(model, dof)
     z = oRg[:, 2]
     lever = origin - point - float((origin - point) @ axis) * axis
@@ -777,7 +780,7 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
     posture, origin = _adapt(hand, preshape, g, task, origin, oRg, where, posture_name,
                              request.action)
     if posture.contact_patch is not None and task.dof_type == 'revolute' and \
-            not task.rotation:
+            task.dof == grasped and not task.rotation:
         origin = _patch_to_lever_end(model, task.dof, posture, g, oRg, origin, notes)
     oRt, ot, rotational = _task_frame(model, request, task, oRg, origin, where)
     v_ref = [0.0] * 6
