@@ -709,6 +709,20 @@ def _patch_off_parent(posture: Posture, g: geo.PartGeometry, oRg: np.ndarray,
     return origin + shift * n
 
 
+def _turned_as_lever(model: ObjectModel, grasped: str, dof: str) -> bool:
+    """Is the grasped part the lever its DOF turns: the DOF is its own joint, or it has no
+    moving joint and is rigidly attached below the DOF (a lever fixed to its latch, as
+    URDF / MJCF files model handles)? A handle with a joint of its own that pushes the
+    door above it open is not."""
+    if dof == grasped:
+        return True
+    part = model.part(grasped)
+    if part.joint is not None and part.joint.moves or part.parent is None:
+        return False
+    above = model.jointed_ancestor(part.parent)
+    return above is not None and above.name == dof
+
+
 def _patch_to_lever_end(model: ObjectModel, dof: str, posture: Posture,
                         g: geo.PartGeometry, oRg: np.ndarray, origin: np.ndarray,
                         notes: list[str]) -> np.ndarray:
@@ -718,8 +732,8 @@ def _patch_to_lever_end(model: ObjectModel, dof: str, posture: Posture,
     acts at that edge's radius: centred on the office door's handle (G 5.1 cm out) the
     palm pushed at 1.4-3.6 cm and needed 14.3 N at the stop, a whisker under the 15 N
     cap that ends the turn (measured, lockstep); at the end it pushes 1.5 cm further out.
-    Only for the grasped part's own joint: a door pushed open by its handle (door_open's
-    second step) keeps its push point (moved toward the handle's pivot end, the arm met
+    Only for the lever the DOF turns (`_turned_as_lever`): a door pushed open by its
+    handle (door_open's second step) keeps its push point (moved toward the handle's pivot end, the arm met
     the door and panda_joint5's limit in 2 of 20 trials)."""
     point, axis = geo.joint_axis(model, dof)
     z = oRg[:, 2]
@@ -780,7 +794,7 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
     posture, origin = _adapt(hand, preshape, g, task, origin, oRg, where, posture_name,
                              request.action)
     if posture.contact_patch is not None and task.dof_type == 'revolute' and \
-            task.dof == grasped and not task.rotation:
+            not task.rotation and _turned_as_lever(model, grasped, task.dof):
         origin = _patch_to_lever_end(model, task.dof, posture, g, oRg, origin, notes)
     oRt, ot, rotational = _task_frame(model, request, task, oRg, origin, where)
     v_ref = [0.0] * 6
