@@ -733,8 +733,8 @@ def _patch_to_lever_end(model: ObjectModel, dof: str, posture: Posture,
     palm pushed at 1.4-3.6 cm and needed 14.3 N at the stop, a whisker under the 15 N
     cap that ends the turn (measured, lockstep); at the end it pushes 1.5 cm further out.
     Only for the lever the DOF turns (`_turned_as_lever`): a door pushed open by its
-    handle (door_open's second step) keeps its push point (moved toward the handle's pivot end, the arm met
-    the door and panda_joint5's limit in 2 of 20 trials)."""
+    handle (door_open's second step) keeps its push point (moved toward the handle's
+    pivot end, the arm met the door and panda_joint5's limit in 2 of 20 trials)."""
     point, axis = geo.joint_axis(model, dof)
     z = oRg[:, 2]
     lever = origin - point - float((origin - point) @ axis) * axis
