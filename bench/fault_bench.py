@@ -22,7 +22,8 @@ domain; a second process plays what a node alone lacks):
 5. in process: an elbow lifted into a shelf (the arm-link contact cap); detected = from
    the first touch to the latched stop (simulated ms); peak = the summed contact;
 6. restart and resume (`physint-run --respawn NODE`): each node that may be respawned
-   (supervisor.RESPAWNABLE) killed 2.5 s (wall) into the interaction and restarted, the
+   (supervisor.RESPAWNABLE) killed 2.5 s (wall) into the interaction (the task
+   controller at fault_helpers.RESUME_KILL_AT_M of the turn's travel) and restarted, the
    request re-sent; resumed = the run succeeds on the handle's joint (ground truth), with
    its final angle.
 
@@ -216,10 +217,10 @@ def respawn_cases(tmp: Path, domain: int) -> None:
     for node in RESPAWNABLE:
         run_dir = tmp / f'respawn_{node}'
         run_dir.mkdir(parents=True)
+        at_travel = fh.RESUME_KILL_AT_M if node == 'task_controller' else None
         try:
             run = fh.run_with_fault(f'kill {node}', run_dir, domain,
-                                    run_args=('--respawn', node),
-                                    at_travel=0.022 if node == 'task_controller' else None,
+                                    run_args=('--respawn', node), at_travel=at_travel,
                                     delay_s=2.5)
         except (AssertionError, TimeoutError) as err:
             RESPAWNS.append({'node': node, 'resumed': False, 'over_cap': False})

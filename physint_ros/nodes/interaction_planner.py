@@ -67,10 +67,9 @@ from physint_ros.core.planner import PLANNERS, plan_alternatives, PlannerParams,
 from physint_ros.core import requests
 from physint_ros.nodes.common import (arm_joints, check_startup_parameters, checked_pose,
                                       declare, log_drop, non_negative, now_s, one_of,
-                                      positive,
-                                      QOS_LATCHED, joint_positions, QOS_SENSOR, QOS_STATE,
-                                      QOS_STATUS, robot_base_se3, robot_pose, run_node,
-                                      string_msg, subscribe_requests, topic,
+                                      positive, QOS_LATCHED, joint_positions, QOS_SENSOR,
+                                      QOS_STATE, QOS_STATUS, robot_base_se3, robot_pose,
+                                      run_node, string_msg, subscribe_requests, topic,
                                       validate_parameters)
 from physint_ros.nodes.viz import (diagnostic_array_msg, diagnostics_publisher,
                                    marker_array_msg, marker_publisher)

@@ -431,6 +431,8 @@ def grasp_probe(log_dir: Path, domain: int = DOMAIN) -> Graph:
 
 # --- the whole graph: physint-run with a fault ------------------------------------------------
 RTF = 0.5
+RESUME_KILL_AT_M = 0.022    # a task controller killed to be respawned: at 22 mm of the door
+#                             handle turn's 53 mm (task/status travel), loaded machine or not
 WATCHDOG_S = 0.05           # sim s (config/params/mujoco_emulator.yaml)
 SAFETY_CAP_N = 80.0
 INTERACT_DEADLINE_S = 150.0
@@ -464,33 +466,27 @@ def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN, run_args=(),
                                source_times=True),
             'task/status': Inbox(g, String, '/physint/task/status', QOS_STATUS)}
 
-    def interacting():
-        for msg in seen['grasp/status'].items[-5:]:
+    def recent(name: str, test) -> bool:
+        """Does one of the last 5 TaskStatus messages on `name` pass `test`?"""
+        for msg in seen[name].items[-5:]:
             try:
-                if TaskStatus.from_json(msg.data).phase == phase:
+                if test(TaskStatus.from_json(msg.data)):
                     return True
             except ValueError:
                 pass
         return False
 
-    def travelled():
-        for msg in seen['task/status'].items[-5:]:
-            try:
-                if TaskStatus.from_json(msg.data).travel >= at_travel:
-                    return True
-            except ValueError:
-                pass
-        return False
-    try:
-        assert g.wait_for(lambda: interacting() or proc.poll() is not None,
-                          INTERACT_DEADLINE_S), 'the hand never interacted'
+    def wait_status(name: str, test, what: str) -> None:
+        assert g.wait_for(lambda: recent(name, test) or proc.poll() is not None,
+                          INTERACT_DEADLINE_S), what
         assert proc.poll() is None, (tmp / 'stderr').read_text()[-3000:]
+    try:
+        wait_status('grasp/status', lambda s: s.phase == phase, 'the hand never interacted')
         if at_travel is None:
             g.spin_for(delay_s)
         else:
-            assert g.wait_for(lambda: travelled() or proc.poll() is not None,
-                              INTERACT_DEADLINE_S), f'the task never travelled {at_travel}'
-            assert proc.poll() is None, (tmp / 'stderr').read_text()[-3000:]
+            wait_status('task/status', lambda s: s.travel >= at_travel,
+                        f'the task never travelled {at_travel}')
         t_fault = time.time()               # wall: the clock of the source timestamps
         if fault.startswith('kill '):
             kill_node(domain, fault.split()[1])

@@ -28,10 +28,8 @@ import numpy as np
 import pytest
 
 from fault_helpers import (channel_off_sim_after, DOMAIN, first_zero_sim_after,
-                           node_processes, RTF, run_with_fault, SAFETY_CAP_N, SLACK_S,
-                           WATCHDOG_S)
-
-KILL_AT_M = 0.022       # the respawned task controller's kill: 0.022 of the turn's 0.053 m
+                           node_processes, RESUME_KILL_AT_M, RTF, run_with_fault,
+                           SAFETY_CAP_N, SLACK_S, WATCHDOG_S)
 
 
 def common_checks(run: dict, returncode: int = 1) -> None:
@@ -95,7 +93,7 @@ def test_a_respawned_task_controller_resumes_the_turn_from_where_it_was(tmp_path
     lets go (no new reach, no release before the end), the restarted controller finds
     the turn partly done and the handle ends turned (the scenario's ground-truth judge)."""
     run = run_with_fault('kill task_controller', tmp_path,
-                         run_args=('--respawn', 'task_controller'), at_travel=KILL_AT_M)
+                         run_args=('--respawn', 'task_controller'), at_travel=RESUME_KILL_AT_M)
     summary, seen, t = run['summary'], run['seen'], run['t_fault']
     common_checks(run, returncode=0)
     assert summary['restarts'] == {'task_controller': [

@@ -718,14 +718,11 @@ class GraspController:
                                          f'{"XYZ"[col]}_G ({tried} mm)')
             return self._out(None, t, hMg_model)
         self._search_k = k + 1
+        current = np.array(self._o_M_g0.actInv(self.o_M_g).translation)   # G's offset now
         shift = np.zeros(3)
-        shift[col] = offsets[k]
-        if toward:
-            shift[col] = float(self._o_M_g0.actInv(self.o_M_g).translation[col]) + \
-                toward * step
-            offsets[k] = shift[col]
-        self._search_tried.append(offsets[k])
-        moved = shift - (self._o_M_g0.actInv(self.o_M_g).translation)
+        shift[col] = current[col] + toward * step if toward else offsets[k]
+        self._search_tried.append(shift[col])
+        moved = shift - current
         self.o_M_g = self._o_M_g0 * pin.SE3(np.eye(3), shift)
         # back off, then across (G's axes are H's near the grasp, HMG* = I), so the next
         # approach runs straight along its axis: a diagonal one cuts the part's edge
@@ -739,7 +736,7 @@ class GraspController:
         self._fingers = {}
         self._set_phase('reaching', t)
         self._set_stage('retreat', t)
-        self.reason = f'contact search: {why}; G {1e3 * offsets[k]:+.0f} mm along ' \
+        self.reason = f'contact search: {why}; G {1e3 * shift[col]:+.0f} mm along ' \
                       f'{"XYZ"[col]}_G'
         return self._out(None, t, hMg_model)
 
