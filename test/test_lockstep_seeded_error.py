@@ -22,13 +22,11 @@ SCENARIOS = ('book_grasp', 'button_push', 'door_handle_turn', 'door_open', 'draw
              'knob_turn', 'lift_large', 'lift_small', 'pick_place', 'slider_move',
              'sliding_door', 'sliding_door_unknown_sense')
 # measured at this draw (2026-12-16; pick_place succeeds since 2026-12-21: a fingertip
-# landed on the block's top moves G toward it, GraspController._landed_side)
-KNOWN = {
-    'knob_turn': 'the f3 tip off the knob face centre turns it by friction and slips: the '
-                 'hand turns 2.36 rad, the knob 1.47 (< 1.57)',
-    'sliding_door_unknown_sense': 'the tip pinch closes on air at every offset of the '
-                                  'contact search (f2 lands on the strip\'s edge)',
-}
+# landed on the block's top moves G toward it, GraspController._landed_side; knob_turn
+# since 2026-12-22: a turn's rotation centre follows the lateral compliance,
+# TaskController._adapt_centre; sliding_door_unknown_sense since 2026-12-22: a fingertip
+# landed on the 12 mm strip 4.8 mm short of the grasp is seen, landed_short_m 4 mm)
+KNOWN: dict[str, str] = {}
 
 
 @pytest.mark.parametrize('name', [pytest.param(n, marks=pytest.mark.xfail(

@@ -302,3 +302,52 @@ def test_a_controller_joining_mid_interaction_resumes_the_travel_done():
     out = ctrl.step(TaskInputs(w, link(), 'interacting', ee_at(turn=-0.1), world_M_object),
                     0.0)
     assert out.travel == pytest.approx(-0.1, abs=1e-9)
+
+
+def _turn_off_axis(centre_gain: float, offset=(0.015, 0.0, 0.0), seconds: float = 3.0):
+    """A knob turned by a fingertip pressed off its axis (001 §6.2.1's trajectory rule in
+    rotation form): T's origin is the believed centre, the true axis is `offset` (in T0)
+    away. The tip sticks to the knob face through a lateral spring of 2000 N/m and the
+    knob turns with the hand; the controller sees that spring's force and a 6 N press.
+    Returns (controller, largest lateral force over the last second, N)."""
+    plan = make_plan(Sf=(0, 0, 1, 0, 0, 0), f_ref=(0, 0, 6.0, 0, 0, 0),
+                     v_ref=(0, 0, 0, 0, 0, -0.3), travel=3.0, force_cap=15.0, timeout=30.0)
+    ctrl = TaskController(plan, EE_M_S, centre_gain=centre_gain, a_max=100.0,
+                          alpha_max=100.0)
+    world_M_ee = WORLD_M_EE
+    w_M_t0 = world_M_ee * ctrl.ee_M_task(pin.SE3.Identity())
+    axis_w = w_M_t0.rotation @ ctrl.dir_t                       # the turn, in the world
+    c_w = w_M_t0.act(np.asarray(offset, dtype=float))          # a point on the true axis
+    k_s, dt, worst = 2000.0, 0.002, 0.0
+    for k in range(int(seconds / dt)):
+        w_M_t = world_M_ee * ctrl.ee_M_task(pin.SE3.Identity())
+        turned = pin.log3(w_M_t.rotation @ w_M_t0.rotation.T) @ axis_w
+        # where the knob has carried the face point the tip first touched
+        p_k = c_w + pin.exp3(axis_w * turned) @ (w_M_t0.translation - c_w)
+        f_env_w = k_s * (p_k - w_M_t.translation)                # knob on the tip
+        f_t = -(w_M_t.rotation.T @ f_env_w)                       # hand on knob, in T
+        f_t[2] = 6.0
+        out = step(ctrl, np.concatenate([f_t, np.zeros(3)]), k * dt, world_M_ee=world_M_ee)
+        assert out.status.phase == 'interacting', out.status.reason
+        world_M_ee = pin.SE3(world_M_ee * pin.exp6(pin.Motion(out.twist_ee * dt)))
+        if k * dt >= seconds - 1.0:
+            worst = max(worst, float(np.linalg.norm(f_t[:2])))
+    return ctrl, worst
+
+
+def test_a_turn_finds_the_true_axis_from_the_lateral_compliance():
+    """The rotation centre moves onto the true axis (15 mm off the believed one), so the
+    tip orbits it and the lateral force that held the knob back falls to the deadband
+    (0.5 N); without it the compliance alone follows the orbit with ω r / lateral_gain +
+    deadband = 0.3 · 0.015 / 0.004 + 0.5 = 1.6 N against the knob."""
+    ctrl, worst = _turn_off_axis(centre_gain=2.0)
+    np.testing.assert_allclose(ctrl.centre, [0.015, 0.0, 0.0], atol=1.5e-3)
+    assert worst < 0.6
+    fixed, worst_fixed = _turn_off_axis(centre_gain=0.0)
+    np.testing.assert_allclose(fixed.centre, 0.0)
+    assert worst_fixed == pytest.approx(1.6, abs=0.1)
+    # the other way round, and bounded by centre_max_m
+    ctrl, _ = _turn_off_axis(centre_gain=2.0, offset=(0.0, -0.012, 0.0))
+    np.testing.assert_allclose(ctrl.centre, [0.0, -0.012, 0.0], atol=1.5e-3)
+    ctrl, _ = _turn_off_axis(centre_gain=2.0, offset=(0.08, 0.0, 0.0), seconds=2.0)
+    assert np.linalg.norm(ctrl.centre) == pytest.approx(ctrl.params['centre_max_m'])

@@ -193,9 +193,11 @@ class GraspController:
         'enclose_search_step_m': 0.008,  # closed on air: the tip pinch takes a 20 mm strip
         'enclose_search_steps': 6,       # in 30 mm, +-5 mm, so the windows must overlap
         'search_leg_timeout_s': 2.0,     # a back-off or across move held this long: go on
-        'landed_short_m': 0.01,          # an enclosing approach stopped this far short of
+        'landed_short_m': 0.004,         # an enclosing approach stopped this far short of
         'landed_offset_m': 0.008,        # the grasp by a contact this far off H along X_G:
-        #                                  a fingertip on the part (_landed_side)
+        #                                  a fingertip on the part (_landed_side; 4 mm, not
+        #                                  10: a tip on the 12 mm handle strip of the
+        #                                  sliding door stopped 4.6-4.9 mm short, measured)
         'release_s': 0.5,                # a plan with limits.release_m (a step another one
         #                                  follows): fingers to the preshape this long, ...
         'release_timeout_s': 6.0,        # ... then back off along the approach axis

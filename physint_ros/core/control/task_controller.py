@@ -14,6 +14,15 @@ Every step, with f the wrench the hand exerts on the object in the task frame T
 - lateral compliance (000 §V-B): on the velocity-controlled axes other than the task
   direction, the environment's force (−f) moves the hand, `v += lateral_gain·(−f)` past a
   deadband, so tangential forces correct the trajectory (and torques its orientation);
+- a turn's rotation centre (the rotational twin of 001 §6.2.1's trajectory rule): a part
+  turned by a point contact off its axis (a fingertip pressed 15 mm off a knob's centre
+  under a 2 cm believed error) drags the contact round the true axis, and the lateral
+  compliance velocity v_c shows where that axis is: a rotation ω about a centre c (in T,
+  across the axis) moves T's origin at c × ω, so c moves by (ω × v_c) / |ω|² at
+  `centre_gain` per s and the twist carries c × ω from then on. Without it the tip spins
+  in place, the part's face slides under it, and the sliding friction (μN · 15 mm) holds
+  back the knob that the pad's torsional friction turns (the hand turned 2.36 rad, the
+  knob 1.47 at the seeded draw of test_lockstep_seeded_error);
 - eq. 7: `v_E = EWH·HWG·GWT·v_T*` through the *estimated* grasp link HMG.
 
 The twist is rate-limited in the hand frame (the hand's point keeps its direction).
@@ -104,6 +113,9 @@ class TaskController:
         'lateral_deadband_N': 0.5,
         'rot_gain': 0.5,                 # rad/s per N·m on the rotational velocity axes
         'rot_deadband_Nm': 0.03,
+        'centre_gain': 2.0,              # 1/s: a turn's rotation centre follows the lateral
+        'centre_max_m': 0.05,            # compliance (module docstring), within this of T
+        'centre_min_w': 0.02,            # rad/s: below this rotation it is not updated
         'v_max': 0.05, 'w_max': 0.5, 'a_max': 0.3, 'alpha_max': 1.5,
         'a_brake': 2.0, 'alpha_brake': 6.0,   # slowing down may be faster than speeding up
         'timeout_s': None,               # None: plan limits.timeout_s, else 30 s
@@ -201,6 +213,9 @@ class TaskController:
         self._first_grasp_phase: str | None = None
         self.resumed_from: float | None = None   # travel found done on a resume
         self.last_wrench_t = np.zeros(6)     # f (hand on object) in T, last step
+        self.centre = np.zeros(3)            # a turn's rotation centre in T (m, across d)
+        self._v_c = np.zeros(3)              # lateral compliance velocity, last twist
+        self._t_last: float | None = None
 
     # -- frames ------------------------------------------------------------------------
     def _ee_W_h(self) -> np.ndarray:
@@ -255,11 +270,30 @@ class TaskController:
             m = m - float(m @ d) * d
         # near the end of the travel the compliant motions slow down with the task motion
         scale = prm['end_speed'] if near_end else 1.0
-        v_t[:3] += vel[:3] * (-prm['lateral_gain'] * scale
-                              * _deadband(f_lin, prm['lateral_deadband_N']))
+        v_c = vel[:3] * (-prm['lateral_gain'] * scale
+                         * _deadband(f_lin, prm['lateral_deadband_N']))
+        self._v_c = v_c
+        v_t[:3] += v_c
         v_t[3:] += vel[3:] * (-prm['rot_gain'] * self.rot_compliance * scale
                               * _deadband(m, prm['rot_deadband_Nm']))
+        if self.kind == 'angular':
+            v_t[:3] += vel[:3] * np.cross(self.centre, v_t[3:])   # rotation about c
         return v_t
+
+    def _adapt_centre(self, w_t: np.ndarray, dt: float) -> None:
+        """A turn's rotation centre c (module docstring): c += centre_gain·dt·(ω × v_c) /
+        |ω|², kept across the task axis and within centre_max_m of T's origin. ω is the
+        rotation the last twist asked for, v_c the lateral compliance it carried."""
+        prm = self.params
+        w2 = float(w_t @ w_t)
+        if self.kind != 'angular' or dt <= 0.0 or w2 < prm['centre_min_w'] ** 2:
+            return
+        c = self.centre + (prm['centre_gain'] * dt / w2) * np.cross(w_t, self._v_c)
+        c -= float(c @ self.dir_t) * self.dir_t
+        size = vec_norm(c)
+        if size > prm['centre_max_m']:
+            c *= prm['centre_max_m'] / size
+        self.centre = c
 
     # -- status ------------------------------------------------------------------------
     def _status(self, twist: np.ndarray, t: float, f_task: float) -> TaskOutputs:
@@ -465,7 +499,10 @@ class TaskController:
                 return self._finish('failed', 'lost contact', t, f_task)
         else:
             self._low_since = None
+        if self._t_last is not None and self._engaged:
+            self._adapt_centre(self._w_last, t - self._t_last)
         v_t = self.task_twist(f_t)
+        self._t_last, self._w_last = t, v_t[3:].copy()
         h_M_t = hMg * self.gMt
         v_h = self.limiter.step(h_M_t.action @ v_t, t)
         return self._status(self._ee_W_h() @ v_h, t,
