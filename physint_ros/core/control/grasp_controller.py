@@ -220,6 +220,7 @@ class GraspController:
         self._o_M_g0 = self.o_M_g               # the planned G (the hook search moves G)
         self._search_k = 0
         self._search_tried: list[float] = []       # the G offsets the search tried (m)
+        self._landed_side_last = 0.0               # the side of the last landed move
         self._search_via: list[pin.SE3] = []
         self._opening_since: float | None = None   # a search waits for the hand to open
         self.o_M_p = plan.pregrasp_frame.to_se3()
@@ -597,6 +598,11 @@ class GraspController:
         if touching and t - self._touch_since >= prm['contact_persist_s'] and \
                 self.stage == 'approach' and self.contact == 'enclose':
             side = self._landed_side(w_env_h, push, hMg_model, axis)
+            if side and side == -self._landed_side_last:
+                # felt on the other side after a move toward the first: the part is
+                # between the fingers (a tip pinch round a 20 mm strip, one tip on the door
+                # face beside it, swung G -8, 0, -8, 0 mm, measured): close here
+                side = 0.0
             if side:
                 # a fingertip stopped on the part's top, off H along X_G: the part lies
                 # under that finger, so G moves toward it (closing there grasps air)
@@ -722,6 +728,8 @@ class GraspController:
         self._search_k = k + 1
         current = np.array(self._o_M_g0.actInv(self.o_M_g).translation)   # G's offset now
         shift = np.zeros(3)
+        if toward:
+            self._landed_side_last = toward
         shift[col] = current[col] + toward * step if toward else offsets[k]
         self._search_tried.append(shift[col])
         moved = shift - current
