@@ -18,9 +18,9 @@ DOMAIN = 99                    # apart from the other files' ranges (1-98, 100-2
 RUN_DEADLINE_S = 240.0
 # The scenarios that succeed in process (test_lockstep_*.py) and through ROS; the door
 # handle and pick and place have their own files (test_run_door.py, test_run_pick_place.py).
-# sliding_door_unknown_sense succeeds in process, and through ROS in 1 of 2 runs: in the
-# other the arm reached panda_joint5's limit at 0.274 m (kinematic-limit stop): left out
-# here until its pinch posture is reachable with margin.
+# sliding_door_unknown_sense (the tip pinch, travel 0.28 m) joined on 2026-12-22: 3 of 3
+# runs through ROS succeeded (0.271-0.274 m) with a 2-job benchmark loading both cores; it
+# had stopped at panda_joint5's limit at 0.274 m in 1 of 2 runs on 2026-12-16.
 # `make test` runs one scenario per task kind the door and pick-and-place runs leave out: an
 # object task of two steps with a release between them (door_open), an angular task
 # (knob_turn), a one-finger force press (button_push) and a lift (lift_small); the rest
@@ -31,7 +31,8 @@ SLOW = pytest.mark.slow
 SCENARIOS = [pytest.param('book_grasp', marks=SLOW), 'button_push', 'door_open',
              pytest.param('drawer_pull', marks=SLOW), 'knob_turn',
              pytest.param('lift_large', marks=SLOW), 'lift_small',
-             pytest.param('slider_move', marks=SLOW), pytest.param('sliding_door', marks=SLOW)]
+             pytest.param('slider_move', marks=SLOW), pytest.param('sliding_door', marks=SLOW),
+             pytest.param('sliding_door_unknown_sense', marks=SLOW)]
 
 
 def _run(scenario: str, tmp_path) -> tuple[dict, subprocess.CompletedProcess, float]:
