@@ -21,7 +21,7 @@ planner asks the arm first (DESIGN.md, Planner contract; issue "every interactio
    is the only guard against pushing one into the furniture.
 4. Where the preshape leaves freedom, the rotation of the hand about the approach axis
    Z_G (a half turn, which keeps every axis of G up to its sign; any quarter turn for
-   one-finger grasps, redundant about Z), every variant is checked and the most
+   one-finger grasps, redundant about Z, and ±30° when none of those is feasible), every variant is checked and the most
    comfortable feasible one is kept: the largest worst-case joint-limit margin over its
    configurations (004's end-state comfort, applied to the whole interaction). When no
    variant reaches the pre-grasp itself (out of reach or near a singularity: a palm-down
@@ -145,6 +145,16 @@ def grasp_variants(preshape: str) -> tuple[float, ...]:
     if preshape in ONE_FINGER:
         return (0.0, 90.0, -90.0, 180.0)
     return (0.0, 180.0)
+
+
+def fallback_variants(preshape: str) -> tuple[float, ...]:
+    """Rotations about Z_G (deg) tried only when none of `grasp_variants` is feasible:
+    ±30° for one-finger grasps. A finger pressing a book's top along the shelf put
+    panda_joint5 or panda_joint7 within 0.05 rad of a limit in 9 of 20 draws of ±5° /
+    ±2 cm where every quarter turn put the pre-grasp out of reach; turned 30° the press
+    was feasible in all 9. Not among the first choices: preferred whenever feasible (it
+    is more comfortable), the turned finger tipped fewer books (measured, 2 of 11 lost)."""
+    return (30.0, -30.0) if preshape in ONE_FINGER else ()
 
 
 def rotate_about_approach(plan: PhysicalInteractionTask, angle_deg: float
@@ -558,7 +568,10 @@ class FeasibilityChecker:
         `variants` under its angle and `suffix` (module docstring, 4)."""
         best = None
         first_problem = ''
-        for angle in grasp_variants(plan.preshape):
+        first = grasp_variants(plan.preshape)
+        for angle in (*first, *fallback_variants(plan.preshape)):
+            if best is not None and angle not in first:
+                break              # a first choice is feasible: no fallback
             variant = rotate_about_approach(plan, angle)
             checks = self._chain(variant, model, base_M_o, seeds, scene, scene_all)
             problems = [c.problem for c in checks if c.problem]
