@@ -710,6 +710,22 @@ def test_a_palm_push_on_a_lever_pushes_near_its_free_end(length, along):
     assert any('along the lever' in n for n in task.notes) == (along > 0)
     r = np.hypot(0.05 + along, 0.01)                 # pivot (0.37, *, 0.05) in O
     assert task.limits['travel'] == pytest.approx(0.8 * r)
+    # the palm holds nothing on the lever: no lateral compliance (TaskController)
+    assert task.limits['lateral_compliance'] == 0.0
+
+
+def test_only_a_palm_on_a_lever_drops_the_lateral_compliance(config_dir):
+    """The door pushed open by its handle (door_open's second step, the handle fixed to
+    the door for that motion) and a hook on a drawer keep it."""
+    door = load_object_model(config_dir / 'objects' / 'office_door.yaml')
+    turn = _plan(door, 'handle', 'turn', sense='-', hand='barrett')
+    assert turn.limits.get('lateral_compliance') == 0.0
+    push = _plan(door, 'door', 'open', hand='barrett', travel=0.4)
+    assert push.part == 'handle' and push.hand_posture == 'hook_power'
+    assert 'lateral_compliance' not in push.limits
+    chest = load_object_model(config_dir / 'objects' / 'chest_of_drawers.yaml')
+    pull = _plan(chest, 'handle_top', 'push', sense='+', hand='barrett', travel=0.25)
+    assert 'lateral_compliance' not in pull.limits
 
 
 def test_a_pinch_at_the_parent_face_asks_for_the_guarded_overtravel(config_dir):

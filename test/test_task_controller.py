@@ -106,6 +106,17 @@ def test_lateral_compliance_yields_to_tangential_force():
     np.testing.assert_allclose(ctrl.task_twist(np.array([0.3, 0.2, 5.0, 0, 0, 0]))[:2], 0.0)
 
 
+def test_a_plan_without_lateral_compliance_does_not_yield_sideways():
+    """limits.lateral_compliance 0 (a palm pushing a lever): a tangential force moves
+    the hand neither way; the rotational compliance and the task speed stay."""
+    plan = make_plan()
+    plan.limits['lateral_compliance'] = 0.0
+    ctrl = TaskController(plan, EE_M_S, lateral_gain=0.004, lateral_deadband_N=0.5)
+    v = ctrl.task_twist(np.array([3.0, -2.0, 5.0, 0.5, 0.0, 0.0]))
+    np.testing.assert_allclose(v[:2], 0.0)
+    assert v[2] == pytest.approx(0.02) and v[3] < 0
+
+
 def test_speed_along_task_decreases_toward_the_cap():
     plan = make_plan(force_cap=15.0)
     ctrl = TaskController(plan, EE_M_S, cap_gain=0.002, cap_margin=1.1)

@@ -21,9 +21,10 @@ planner asks the arm first (DESIGN.md, Planner contract; issue "every interactio
    is the only guard against pushing one into the furniture.
 4. Where the preshape leaves freedom, the rotation of the hand about the approach axis
    Z_G (a half turn, which keeps every axis of G up to its sign; any quarter turn for
-   one-finger grasps, redundant about Z, and ±30° when none of those is feasible), every variant is checked and the most
-   comfortable feasible one is kept: the largest worst-case joint-limit margin over its
-   configurations (004's end-state comfort, applied to the whole interaction). When no
+   one-finger grasps, redundant about Z, and ±30° when none of those is feasible), every
+   variant is checked and the most comfortable feasible one is kept: the largest
+   worst-case joint-limit margin over its configurations (004's end-state comfort,
+   applied to the whole interaction). When no
    variant reaches the pre-grasp itself (out of reach or near a singularity: a palm-down
    pre-grasp 10 cm above a door handle at 1.05 m from the 0.5 m pedestal), the pre-grasp
    comes closer along the approach line, to each of `short_pregrasp_m` in turn (never

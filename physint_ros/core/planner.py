@@ -793,9 +793,11 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
     notes = task.notes
     posture, origin = _adapt(hand, preshape, g, task, origin, oRg, where, posture_name,
                              request.action)
+    lever = False
     if posture.contact_patch is not None and task.dof_type == 'revolute' and \
             not task.rotation and _turned_as_lever(model, grasped, task.dof):
         origin = _patch_to_lever_end(model, task.dof, posture, g, oRg, origin, notes)
+        lever = True
     oRt, ot, rotational = _task_frame(model, request, task, oRg, origin, where)
     v_ref = [0.0] * 6
     f_ref = [0.0] * 6
@@ -852,6 +854,12 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
         # the planned travel runs to the end of the joint's range: the task ends at the
         # stop (the force cap), the travel estimate only past it (TaskController)
         limits['travel_to_stop'] = 1.0
+    if lever:
+        # a palm pushing a lever holds nothing: the tangential force is the friction of
+        # the tilting bar, and yielding to it walks the palm off the 2 cm bar (the door
+        # handle at its stop, 12-15 N: 2 of 20 draws at bench seed 1, measured)
+        limits['lateral_compliance'] = 0.0
+        notes.append('no lateral compliance: a palm pushing a lever')
     if task.tips_at_face:
         # the pinch is made with the fingertips at the parent face: the grasp controller
         # goes on along the approach until they touch it (a face further than believed

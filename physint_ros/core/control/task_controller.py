@@ -98,7 +98,8 @@ class TaskController:
     plan: the PhysicalInteractionTask (limits: force_cap_N, travel, timeout_s, and
     optionally torque_cap_Nm, safety_force_N, safety_torque_Nm, rotational_compliance: a
     factor on the rotational compliance, 0 for a point contact, travel_to_stop: 1 when the
-    travel runs to the end of the joint's range); ee_M_sensor: the F/T
+    travel runs to the end of the joint's range, lateral_compliance: the same on the
+    lateral compliance, 0 for a palm pushing a lever); ee_M_sensor: the F/T
     sensor in the flange.
     Params: see `DEFAULTS` (gains in m/s per N and rad/s per N·m, speeds m/s, rad/s).
     """
@@ -174,6 +175,8 @@ class TaskController:
         # a travel that runs to the end of the joint's range ends at the stop (force cap):
         # the estimate ends it only past the loose margin
         self.to_stop = bool(limits.get('travel_to_stop', 0.0))
+        # and the lateral one (0: a palm pushing a lever, which holds nothing)
+        self.lat_compliance = float(limits.get('lateral_compliance', 1.0))
         self.torque_cap = float(limits.get('torque_cap_Nm', 0.0)) or None
         self.travel_goal = float(limits.get('travel', 0.0)) or None
         timeout = prm['timeout_s'] if prm['timeout_s'] is not None \
@@ -215,7 +218,8 @@ class TaskController:
         self.last_wrench_t = np.zeros(6)     # f (hand on object) in T, last step
         self.centre = np.zeros(3)            # a turn's rotation centre in T (m, across d)
         self._v_c = np.zeros(3)              # lateral compliance velocity, last twist
-        self._t_last: float | None = None
+        self._t_last: float | None = None    # time and rotation of the last twist
+        self._w_last = np.zeros(3)
 
     # -- frames ------------------------------------------------------------------------
     def _ee_W_h(self) -> np.ndarray:
@@ -270,7 +274,7 @@ class TaskController:
             m = m - float(m @ d) * d
         # near the end of the travel the compliant motions slow down with the task motion
         scale = prm['end_speed'] if near_end else 1.0
-        v_c = vel[:3] * (-prm['lateral_gain'] * scale
+        v_c = vel[:3] * (-prm['lateral_gain'] * self.lat_compliance * scale
                          * _deadband(f_lin, prm['lateral_deadband_N']))
         self._v_c = v_c
         v_t[:3] += v_c
