@@ -67,13 +67,20 @@ def test_reachable_door_handle_is_approved_with_real_configurations(checker, doo
     assert result.plan.feasibility['feasible'] is True
 
 
-def test_door_out_of_reach_is_rejected_at_once_with_the_pose_named(checker, door):
+def test_door_out_of_reach_is_rejected_at_once_with_the_pose_named(checker, door,
+                                                                    monkeypatch):
+    """Beyond the arm's reach bound (0.86 m from the shoulder) no IK is even tried."""
     sc, model, plan = door
+    calls = []
+    solve = checker.ik.solve
+    monkeypatch.setattr(checker.ik, 'solve', lambda *a, **k: calls.append(1) or solve(*a, **k))
     world_M_far = se3_from_xyz_rpy([1.60, 0.30, 0.0], [0.0, 0.0, -math.pi / 2])
     result = checker.check(plan, model, world_M_far, sc.robot.world_M_base, None)
     assert not result.feasible
     assert 'office_door/handle turn: out of reach: pre-grasp: no IK solution' in result.reason
+    assert 'the arm reaches about 0.86 m' in result.reason
     assert result.plan is None
+    assert calls == []
     assert result.elapsed_ms < 1000.0
 
 

@@ -247,3 +247,26 @@ def test_direct_svd_is_numpys_svd(kin):
         J = kin.jacobian(rng.uniform(kin.lower, kin.upper), 'ee', 'base')
         for a, b in zip(_svd_full(J), np.linalg.svd(J)):
             assert np.array_equal(a, b)
+
+
+def test_the_reach_bound_holds_and_is_attained():
+    """ArmKinematics.reach_bound: no configuration puts the flange further from the
+    shoulder (joint 2's origin) than the bound, and a local search from the furthest of
+    the random ones gets within 1 mm of it (the bound is tight)."""
+    kin = ArmKinematics()
+    shoulder, reach = kin.reach_bound()
+    np.testing.assert_allclose(shoulder, [0.0, 0.0, 0.333], atol=1e-9)
+    assert reach == pytest.approx(0.858, abs=1e-3)
+    rng = np.random.default_rng(0)
+
+    def dist(q):
+        return float(np.linalg.norm(kin.flange_pose(q).translation - shoulder))
+
+    best_q = max((rng.uniform(kin.lower, kin.upper) for _ in range(2000)), key=dist)
+    best = dist(best_q)
+    assert best <= reach
+    for _ in range(3000):
+        q = np.clip(best_q + rng.normal(size=7) * 0.05, kin.lower, kin.upper)
+        if (d := dist(q)) > best:
+            best, best_q = d, q
+    assert reach - 1e-3 < best <= reach + 1e-12

@@ -427,11 +427,24 @@ class FeasibilityChecker:
         return name
 
     def _unreachable(self, name: str, base_M_e: pin.SE3) -> str:
-        shoulder = np.array([0.0, 0.0, 0.333])
+        bound = self.kin.reach_bound()
+        shoulder, reach = bound if bound is not None else (np.array([0.0, 0.0, 0.333]), 0.85)
         dist = float(np.linalg.norm(base_M_e.translation - shoulder))
         xyz = ', '.join(f'{v:.2f}' for v in base_M_e.translation)
         return (f'{name}: no IK solution for the flange at ({xyz}) m in the base frame, '
-                f'{dist:.2f} m from the shoulder (the arm reaches about 0.85 m)')
+                f'{dist:.2f} m from the shoulder (the arm reaches about {reach:.2f} m)')
+
+    def _beyond_reach(self, targets: Sequence[tuple[str, pin.SE3]]) -> int | None:
+        """The index of the first flange target further from the shoulder than any
+        configuration reaches (`ArmKinematics.reach_bound`), else None: no IK seed can
+        get there, so none is tried (a door 0.6 m too far was rejected after 1.2 s of
+        failing IK on 2 cores, measured)."""
+        bound = self.kin.reach_bound()
+        if bound is None:
+            return None
+        shoulder, reach = bound
+        return next((k for k, (_, M) in enumerate(targets)
+                     if float(np.linalg.norm(M.translation - shoulder)) > reach), None)
 
     # --- the check ----------------------------------------------------------------------
     def scene(self, world_M_base: pin.SE3, models: Sequence[ObjectModel],
@@ -556,6 +569,8 @@ class FeasibilityChecker:
         for angle in grasp_variants(plan.preshape):
             variant = rotate_about_approach(plan, angle)
             base_M_e = base_M_o * variant.grasp_frame.to_se3() * _g_M_e(variant)
+            if self._beyond_reach([('grasp', base_M_e)]) == 0:
+                continue
             if any(self.ik.solve(base_M_e, seed) is not None for seed in seeds):
                 return True
         return False
@@ -600,12 +615,16 @@ class FeasibilityChecker:
         targets = [(name, base_M_o * o_M_g * g_M_e) for name, o_M_g in poses]
         furthest: list[PoseCheck] | None = None
         best: tuple[float, list[PoseCheck]] | None = None
+        beyond = self._beyond_reach(targets)
         for seed in seeds:
             checks = []
             q_prev = seed
-            for name, base_M_e in targets:
+            for k, (name, base_M_e) in enumerate(targets):
                 check = PoseCheck(name, base_M_e)
                 checks.append(check)
+                if k == beyond:
+                    check.problem = self._unreachable(name, base_M_e)
+                    break
                 # the pre-grasp from the seed with the limit-aware solver (its damped steps
                 # stay on the seed's branch, as the arm's own differential IK does); the
                 # rest of the motion by continuation from the previous configuration
@@ -632,6 +651,8 @@ class FeasibilityChecker:
                     break
             elif furthest is None or len(checks) > len(furthest):
                 furthest = checks
+            if beyond is not None and furthest is not None and len(furthest) > beyond:
+                break                  # no seed gets past the target out of reach
         if best is not None:
             return best[1]
         return furthest or [PoseCheck('pre-grasp', targets[0][1], problem='no IK seeds')]

@@ -161,6 +161,42 @@ class ArmKinematics:
         return (pin.getFrameJacobian(self.model, self.data, fid, _PIN_REFERENCE[reference]),
                 self.data.oMf[fid].copy())
 
+    def reach_bound(self) -> tuple[np.ndarray, float] | None:
+        """(shoulder, r): no configuration puts the flange origin further than r (m) from
+        the shoulder point (base frame), or None when the arm's layout gives no such
+        bound. For the Panda the shoulder is joint 2's origin and r the sum of three
+        distances that no joint changes: joint 2 to joint 4 (joints 2 and 3 turn about
+        axes through joint 2's origin), joint 4 to joint 6 (the same for 4 and 5) and
+        joint 6 to the flange (joint 6 turns about its origin, joint 7 about the flange's
+        axis): 0.858 m. Each is checked on random configurations when first asked."""
+        if '_reach_bound' in self.__dict__:
+            return self._reach_bound
+        self._reach_bound = None
+        if self.nq != 7:
+            return None
+        data = self.model.createData()
+        fid = self.frame_id('ee')
+
+        def points(q: np.ndarray) -> list[np.ndarray]:
+            pin.framesForwardKinematics(self.model, data, q)
+            return [data.oMi[j].translation.copy() for j in (2, 4, 6)] + \
+                [data.oMf[fid].translation.copy()]
+
+        def segments(p: list[np.ndarray]) -> np.ndarray:
+            return np.array([np.linalg.norm(b - a) for a, b in zip(p, p[1:])])
+
+        p0 = points(np.zeros(self.nq))
+        lengths = segments(p0)
+        rng = np.random.default_rng(0)
+        for _ in range(20):
+            q = rng.uniform(self.lower, self.upper)
+            p = points(q)
+            if not np.allclose(segments(p), lengths, atol=1e-9) or \
+                    not np.allclose(p[0], p0[0], atol=1e-9):
+                return None
+        self._reach_bound = (p0[0], float(lengths.sum()))
+        return self._reach_bound
+
     def within_limits(self, q: Sequence[float], tol: float = 1e-9) -> bool:
         q = self.check_q(q)
         return bool(np.all(q >= self.lower - tol) and np.all(q <= self.upper + tol))
