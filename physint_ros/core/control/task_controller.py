@@ -172,11 +172,11 @@ class TaskController:
         self.force_cap = float(limits.get('force_cap_N', 0.0)) or None
         # the plan may scale the rotational compliance (0: a point contact passes no torque)
         self.rot_compliance = float(limits.get('rotational_compliance', 1.0))
+        # and the lateral one (0: a palm pushing a lever, which holds nothing)
+        self.lat_compliance = float(limits.get('lateral_compliance', 1.0))
         # a travel that runs to the end of the joint's range ends at the stop (force cap):
         # the estimate ends it only past the loose margin
         self.to_stop = bool(limits.get('travel_to_stop', 0.0))
-        # and the lateral one (0: a palm pushing a lever, which holds nothing)
-        self.lat_compliance = float(limits.get('lateral_compliance', 1.0))
         self.torque_cap = float(limits.get('torque_cap_Nm', 0.0)) or None
         self.travel_goal = float(limits.get('travel', 0.0)) or None
         timeout = prm['timeout_s'] if prm['timeout_s'] is not None \
