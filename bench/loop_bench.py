@@ -1,22 +1,28 @@
-"""Sensor-to-command latency through DDS, and the control rates with the whole graph.
+"""Sensor-to-command latency and control rates through DDS, in the interacting phase of a
+real run.
 
-    python bench/loop_bench.py [--rate-hz 500] [--seconds 10] [--skip-run] [--domain-id N]
+    python bench/loop_bench.py [--triggers timer,wrench] [--rate-hz 500] [--rtf 1]
+        [--scenario door_handle_turn] [--set NODE:PARAM:=VALUE] [--plot latency.png]
 
 1. bare: the rclpy round trip to an echo process (WrenchStamped in, TwistStamped out with
    the same stamp, EventsExecutor, no computation): the floor for anything through DDS;
-2. controllers: this process plays the emulator (ft/wrench at 500 Hz stamped with the
-   wall clock at publication, ee_pose, hand joints, tactile, the believed object pose,
-   a latched door-handle plan) for the real grasp_controller and task_controller
-   processes. Their twists carry the stamp of the wrench sample they used, so the
-   latency of a sample is the arrival of the first twist with its stamp minus the stamp:
-   raw wrench -> grasp/twist (F/T conditioning, grasp-link estimation, grasp law, one
-   timer tick of waiting) and raw wrench -> task/twist (through ft/wrench_compensated
-   from the grasp controller, then the task controller's tick);
-3. rates: `physint-run door_handle_turn` with all five nodes, and the twist rates (per
-   simulated second) it reports.
+2. per control trigger (the controllers' `control_trigger`: `timer` steps at rate_hz,
+   `wrench` on each wrench sample), one `physint-run --wall-clock` of the scenario, all
+   five nodes (the emulator stamps each wrench sample with the wall clock when it
+   publishes it), with this process listening on the same domain: the first grasp/twist
+   and task/twist that carry each sample's stamp (the controllers stamp a twist with the
+   sample it used), and task/status for the wall windows of the `interacting` phase.
+   Only samples stamped in those windows count: the estimator, the grasp law on contact
+   and the task law all run. Latency of a sample = its first twist's arrival here minus
+   its stamp (sensor publication to command arrival, both DDS hops included). Rates:
+   twists received per wall second in the windows, and per simulated second (over the
+   emulator's achieved real-time factor); physics rate = that factor over the physics
+   timestep.
 
-Prints each figure, then one JSON line of headline figures (medians and p99 in ms, the
-ratio of each controller's median to the bare round trip, the sustained rates).
+Prints the figures (median, p99, max per path; the rates), optionally a latency histogram
+(--plot), and last one JSON line: the first trigger's figures (`measured_phase`,
+`control_rates_hz` per simulated s, latencies, `bare_rtt_p99_ms`, `physics_rate_hz`,
+p99 ratios to the bare round trip) and `by_trigger` with every trigger's.
 """
 from __future__ import annotations
 
@@ -128,109 +134,112 @@ class Bench:
         self.spin(0.2)
         return _percentiles(latencies)
 
-    # --- 2. controllers ------------------------------------------------------------------------
-    def controllers(self, seconds: float) -> dict:
-        import pinocchio as pin
-        from geometry_msgs.msg import PoseStamped, TwistStamped, WrenchStamped
-        from sensor_msgs.msg import Image, JointState
+    # --- 2. the interacting phase of a real run -----------------------------------------------
+    def interacting(self, cmd: list[str], env: dict, log: Path, timeout: float) -> dict:
+        """Run `cmd` (physint-run on this domain, on wall-clock stamps) and listen to it:
+        the first grasp/twist and task/twist carrying each wrench stamp (the controllers
+        stamp a twist with the sample it used; the emulator stamps a sample when it
+        publishes it), the raw wrench stream, and task/status for the wall-time windows of
+        the interacting phase. A sample's latency is its first twist's arrival here
+        minus its stamp."""
+        from geometry_msgs.msg import TwistStamped, WrenchStamped
         from std_msgs.msg import String
-        from physint_msgs_py.convert import pose_stamped_msg, time_msg
-        from physint_ros.core.planner import plan as make_plan
-        from physint_ros.core.scenario import load_scenario
-        from physint_ros.nodes.common import (joint_state_msg, QOS_COMMAND, QOS_LATCHED,
-                                              QOS_SENSOR, QOS_STATE, topic)
-        scenario = load_scenario('door_handle_turn')
-        request = scenario.steps()[0]
-        request.request_id = f'bench-{os.getpid()}'
-        plan = make_plan(scenario.object('office_door').model, request)
-        world_M_object = scenario.object('office_door').model.world_M_object()
-        world_M_ee = pin.SE3(pin.rpy.rpyToMatrix(np.pi, 0, 0), np.array([0.4, 0.0, 1.1]))
+        from physint_ros.nodes.common import QOS_COMMAND, QOS_SENSOR, QOS_STATUS, topic
         node = self.node
-        pubs = {
-            'plan': node.create_publisher(String, topic('plan'), QOS_LATCHED),
-            'ee': node.create_publisher(PoseStamped, topic('ee_pose'), QOS_SENSOR),
-            'obj': node.create_publisher(PoseStamped, topic('objects/office_door/pose'),
-                                         QOS_STATE),
-            'wrench': node.create_publisher(WrenchStamped, topic('ft/wrench'), QOS_SENSOR),
-            'hand': node.create_publisher(JointState, topic('hand/joint_states'), QOS_SENSOR),
-            'tactile': [node.create_publisher(Image, topic(f'tactile/{f}'), QOS_SENSOR)
-                        for f in ('f1', 'f2', 'f3')],
-        }
-        sent: dict[int, float] = {}
-        arrivals = {'grasp': {}, 'task': {}}
-        measuring = [False]
-        counts = {'grasp': 0, 'task': 0}
+        wrench_stamps: list[float] = []
+        twist_at: dict[str, dict[int, float]] = {'grasp': {}, 'task': {}}
+        twists: dict[str, list[float]] = {'grasp': [], 'task': []}   # every arrival
+        windows: list[list[float]] = []          # [start, end] wall s while interacting
+
+        def on_wrench(msg):
+            wrench_stamps.append(_stamp_key(msg.header) * 1e-9)
 
         def on_twist(channel, msg):
-            counts[channel] += 1
-            if measuring[0]:
-                key = _stamp_key(msg.header)
-                arrivals[channel].setdefault(key, time.time())
-
-        for channel in ('grasp', 'task'):
-            node.create_subscription(TwistStamped, topic(f'{channel}/twist'),
-                                     lambda m, c=channel: on_twist(c, m), QOS_COMMAND)
-        pubs['plan'].publish(String(data=plan.to_json()))
-        empty = np.zeros((8, 5), dtype='<f4').tobytes()
-        weight = np.array([0.0, 0.0, 1.2 * 9.81])        # a hand hanging still, ee Z down
-        k = [0]
-
-        def tick():      # 500 Hz: wrench every tick, the slower streams every n ticks
             t = time.time()
-            stamp = time_msg(t)
-            w = WrenchStamped()
-            w.header.stamp, w.header.frame_id = stamp, 'ft_sensor'
-            w.wrench.force.x, w.wrench.force.y, w.wrench.force.z = (float(v) for v in weight)
-            if measuring[0]:
-                sent[_stamp_key(w.header)] = t
-            pubs['wrench'].publish(w)
-            if k[0] % 5 == 0:
-                ee = pose_stamped_msg(world_M_ee, 'world', 0.0)
-                ee.header.stamp = stamp
-                pubs['ee'].publish(ee)
-                hand = joint_state_msg({j: 0.0 for j in ('spread', 'f1_prox', 'f1_dist',
-                                                         'f2_prox', 'f2_dist', 'f3_prox',
-                                                         'f3_dist')}, 0.0)
-                hand.header.stamp = stamp
-                pubs['hand'].publish(hand)
-            if k[0] % 10 == 0:
-                for finger, pub in zip(('f1', 'f2', 'f3'), pubs['tactile']):
-                    img = Image(height=8, width=5, encoding='32FC1', step=20, data=empty)
-                    img.header.stamp = stamp
-                    img.header.frame_id = f'{finger}_pad'      # checked by the controller
-                    pub.publish(img)
-            if k[0] % 50 == 0:
-                obj = pose_stamped_msg(world_M_object, 'world', 0.0)
-                obj.header.stamp = stamp
-                pubs['obj'].publish(obj)
-            k[0] += 1
+            twists[channel].append(t)
+            twist_at[channel].setdefault(_stamp_key(msg.header), t)
 
-        timer = node.create_timer(0.002, tick)
-        if not self.spin(60.0, lambda: min(counts.values()) > 50):
-            raise RuntimeError(f'the controllers sent too few twists within 60 s: {counts}')
-        measuring[0] = True
-        start = time.monotonic()
-        self.spin(seconds)
-        measuring[0] = False
-        timer.cancel()
-        span = time.monotonic() - start
-        self.spin(0.3)
-        out = {'wrench_samples': len(sent)}
-        for channel, seen in arrivals.items():
-            lat = [seen[key] - sent[key] for key in seen if key in sent]
+        def on_status(msg):
+            try:
+                phase = json.loads(msg.data).get('phase')
+            except (ValueError, AttributeError):
+                return
+            t = time.time()
+            inside = bool(windows) and windows[-1][1] is None
+            if phase == 'interacting' and not inside:
+                windows.append([t, None])
+            elif phase != 'interacting' and inside:
+                windows[-1][1] = t
+
+        subs = [node.create_subscription(WrenchStamped, topic('ft/wrench'), on_wrench,
+                                         QOS_SENSOR),
+                node.create_subscription(String, topic('task/status'), on_status, QOS_STATUS)]
+        for channel in ('grasp', 'task'):
+            subs.append(node.create_subscription(
+                TwistStamped, topic(f'{channel}/twist'),
+                lambda m, c=channel: on_twist(c, m), QOS_COMMAND))
+        with open(log, 'w') as out:
+            proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env,
+                                    text=True)
+            end = time.monotonic() + timeout
+            while proc.poll() is None and time.monotonic() < end:
+                self.executor.spin_once(timeout_sec=0.01)
+            if proc.poll() is None:
+                proc.kill()
+            proc.wait()
+        for sub in subs:
+            node.destroy_subscription(sub)
+        lines = [ln for ln in log.read_text().splitlines() if ln.startswith('{')]
+        run = json.loads(lines[-1]) if lines else {'success': False,
+                                                   'reason': f'no summary (see {log})'}
+        if windows and windows[-1][1] is None:
+            windows[-1][1] = time.time()
+
+        def inside(t):
+            return any(a <= t <= b for a, b in windows)
+
+        wall = sum(b - a for a, b in windows)
+        rtf = (run.get('emulator') or {}).get('real_time_factor')   # achieved, whole run
+        out = {'interacting_wall_s': round(wall, 3), 'run': run, 'rtf_achieved': rtf,
+               'wrench_samples': sum(1 for t in wrench_stamps if inside(t))}
+        for channel in ('grasp', 'task'):
+            lat = [t - k * 1e-9 for k, t in twist_at[channel].items() if inside(k * 1e-9)]
             out[channel] = _percentiles(lat)
-            out[channel]['twists_per_s_distinct_stamps'] = round(len(seen) / span, 1)
+            out[channel]['latencies_ms'] = [round(v * 1e3, 4) for v in lat]
+            n = sum(1 for t in twists[channel] if inside(t))
+            out[channel]['rate_wall_hz'] = round(n / wall, 1) if wall else None
+            out[channel]['rate_sim_hz'] = round(n / wall / rtf, 1) if wall and rtf else None
+        out['wrench_rate_wall_hz'] = round(out['wrench_samples'] / wall, 1) if wall else None
         return out
 
 
-def _run_door(domain: int, rate_hz: float, rtf: float) -> dict:
-    cmd = [sys.executable, '-m', 'physint_ros.cli.run', 'door_handle_turn', '--domain-id',
-           str(domain), '--rtf', str(rtf), '--set', f'grasp_controller:rate_hz:={rate_hz}',
-           '--set', f'task_controller:rate_hz:={rate_hz}']
-    result = subprocess.run(cmd, capture_output=True, text=True, timeout=400,
-                            env=localhost_env(dict(os.environ), domain))
-    lines = [ln for ln in result.stdout.splitlines() if ln.strip()]
-    return json.loads(lines[-1]) if lines else {'success': False, 'reason': result.stderr[-500:]}
+def _physics_timestep() -> float:
+    """The emulator's physics timestep (s) from its params file."""
+    from physint_ros.sim.emulator_params import load_emulator_params
+    return float(load_emulator_params()['timestep'])
+
+
+def _plot(path: Path, results: dict, bare: dict) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    for ax, channel in zip(axes, ('grasp', 'task')):
+        for trigger, r in results.items():
+            lat = r[channel]['latencies_ms']
+            if lat:
+                ax.hist(lat, bins=np.linspace(0, max(6.0, np.percentile(lat, 99.5)), 80),
+                        histtype='step', label=f'{trigger} (p99 {r[channel]["p99_ms"]} ms)')
+        if bare.get('p99_ms'):
+            ax.axvline(bare['p99_ms'], color='k', ls='--', lw=0.8,
+                       label=f'bare round trip p99 {bare["p99_ms"]} ms')
+        ax.set_title(f'raw wrench -> {channel}/twist, interacting phase')
+        ax.set_xlabel('latency (ms)')
+        ax.legend(fontsize=8)
+    axes[0].set_ylabel('samples')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def main(argv=None) -> int:
@@ -238,64 +247,90 @@ def main(argv=None) -> int:
         return _echo_main()
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--rate-hz', type=float, default=500.0, help='controller rate')
-    parser.add_argument('--seconds', type=float, default=10.0, help='latency window (s)')
+    parser.add_argument('--triggers', default='timer,wrench',
+                        help='control_trigger values to run, comma-separated (one door run '
+                        'each; the first gives the headline figures)')
+    parser.add_argument('--scenario', default='door_handle_turn')
     parser.add_argument('--pings', type=int, default=2000)
     parser.add_argument('--domain-id', type=int, default=230 - os.getpid() % 20)
-    parser.add_argument('--skip-run', action='store_true', help='skip the five-node run')
     parser.add_argument('--rtf', type=float, default=1.0, help='emulator real-time factor')
+    parser.add_argument('--set', action='append', default=[], metavar='NODE:PARAM:=VALUE',
+                        help='extra node parameter for the runs (physint-run --set)')
+    parser.add_argument('--timeout', type=float, default=400.0, help='wall s per run')
+    parser.add_argument('--plot', type=Path, default=None,
+                        help='latency histogram PNG (both paths, every trigger)')
     args = parser.parse_args(argv)
+    triggers = [t for t in args.triggers.split(',') if t]
+    bad = [t for t in triggers if t not in ('timer', 'wrench')]
+    if bad or not triggers:
+        parser.error(f'--triggers: expected timer and/or wrench, got {args.triggers!r}')
 
     env = localhost_env(dict(os.environ), args.domain_id)
     env['PYTHONUNBUFFERED'] = '1'
     log_dir = Path(tempfile.mkdtemp(prefix='loop-bench-'))
-    children = [procs.start('echo', [sys.executable, str(Path(__file__).resolve()), '--echo'],
-                            env, log_dir)]
-    for name in ('grasp_controller', 'task_controller'):
-        children.append(procs.start(name, [sys.executable, '-m', f'physint_ros.nodes.{name}',
-                                           '--ros-args', '-p', f'rate_hz:={args.rate_hz}'],
-                                    env, log_dir))
+    echo = procs.start('echo', [sys.executable, str(Path(__file__).resolve()), '--echo'],
+                       env, log_dir)
     bench = Bench(args.domain_id)
+    results = {}
     try:
         bare = bench.bare(args.pings, 0.002)
         print(f'bare rclpy round trip (echo process): median {bare["median_ms"]} ms, '
               f'p99 {bare["p99_ms"]} ms over {bare["n"]}', flush=True)
-        ctl = bench.controllers(args.seconds)
-        for channel in ('grasp', 'task'):
-            c = ctl[channel]
-            print(f'raw wrench -> {channel}/twist at {args.rate_hz:g} Hz: median '
-                  f'{c["median_ms"]} ms, p99 {c["p99_ms"]} ms over {c["n"]} samples '
-                  f'({c["twists_per_s_distinct_stamps"]} distinct stamps/s)', flush=True)
+        procs.stop_all([echo])
+        for trigger in triggers:
+            cmd = [sys.executable, '-m', 'physint_ros.cli.run', args.scenario, '--domain-id',
+                   str(args.domain_id), '--rtf', str(args.rtf), '--wall-clock']
+            for node in ('grasp_controller', 'task_controller'):
+                cmd += ['--set', f'{node}:rate_hz:={args.rate_hz}',
+                        '--set', f'{node}:control_trigger:={trigger}']
+            for extra in args.set:
+                cmd += ['--set', extra]
+            r = results[trigger] = bench.interacting(cmd, env, log_dir / f'run_{trigger}.log',
+                                                     args.timeout)
+            run = r['run']
+            print(f'{args.scenario}, control_trigger {trigger}: interacting '
+                  f'{r["interacting_wall_s"]} wall s, emulator at {r["rtf_achieved"]} x real '
+                  f'time, success {run.get("success")} ({run.get("reason")})', flush=True)
+            for channel in ('grasp', 'task'):
+                c = r[channel]
+                print(f'  raw wrench -> {channel}/twist: median {c["median_ms"]} ms, p99 '
+                      f'{c["p99_ms"]} ms, max {c.get("max_ms")} ms over {c["n"]} samples; '
+                      f'{c["rate_sim_hz"]} twists per sim s, {c["rate_wall_hz"]} per wall s',
+                      flush=True)
     finally:
         bench.close()
-        procs.stop_all(children)
-    run = None
-    if not args.skip_run:
-        run = _run_door(args.domain_id, args.rate_hz, args.rtf)
-        print(f'physint-run door_handle_turn (five nodes, rtf {args.rtf:g}): rates '
-              f'{run.get("control_rates_hz")} per simulated s, '
-              f'{run.get("control_rates_wall_hz")} per wall s, emulator '
-              f'{run.get("emulator")}, success {run.get("success")} '
-              f'({run.get("reason")})', flush=True)
+        procs.stop_all([echo])
+    if args.plot:
+        _plot(args.plot, results, bare)
+        print(f'plot: {args.plot}')
+    dt = _physics_timestep()
 
     def ratio(c):
-        return round(c['median_ms'] / bare['median_ms'], 2) \
-            if c['median_ms'] and bare['median_ms'] else None
+        return round(c['p99_ms'] / bare['p99_ms'], 2) \
+            if c['p99_ms'] and bare['p99_ms'] else None
 
-    headline = {
-        'controller_rate_hz': args.rate_hz,
-        'bare_rtt_median_ms': bare['median_ms'], 'bare_rtt_p99_ms': bare['p99_ms'],
-        'grasp_latency_median_ms': ctl['grasp']['median_ms'],
-        'grasp_latency_p99_ms': ctl['grasp']['p99_ms'],
-        'task_latency_median_ms': ctl['task']['median_ms'],
-        'task_latency_p99_ms': ctl['task']['p99_ms'],
-        'grasp_vs_bare': ratio(ctl['grasp']), 'task_vs_bare': ratio(ctl['task']),
-        'run_control_rates_hz': run.get('control_rates_hz') if run else None,
-        'run_control_rates_wall_hz': run.get('control_rates_wall_hz') if run else None,
-        'run_emulator_rtf': (run.get('emulator') or {}).get('real_time_factor')
-        if run else None,
-        'run_success': run.get('success') if run else None,
-    }
-    print(json.dumps(headline))
+    def headline(r: dict) -> dict:
+        return {'measured_phase': 'interacting',
+                'control_rates_hz': {c: r[c]['rate_sim_hz'] for c in ('grasp', 'task')},
+                'control_rates_wall_hz': {c: r[c]['rate_wall_hz'] for c in ('grasp', 'task')},
+                'grasp_latency_median_ms': r['grasp']['median_ms'],
+                'grasp_latency_p99_ms': r['grasp']['p99_ms'],
+                'grasp_latency_max_ms': r['grasp'].get('max_ms'),
+                'task_latency_median_ms': r['task']['median_ms'],
+                'task_latency_p99_ms': r['task']['p99_ms'],
+                'task_latency_max_ms': r['task'].get('max_ms'),
+                'grasp_p99_vs_bare': ratio(r['grasp']), 'task_p99_vs_bare': ratio(r['task']),
+                'physics_rate_hz': round(r['rtf_achieved'] / dt, 1)
+                if r['rtf_achieved'] else None,
+                'wrench_rate_wall_hz': r['wrench_rate_wall_hz'],
+                'run_success': r['run'].get('success')}
+
+    first = headline(results[triggers[0]])
+    print(json.dumps({**first, 'control_trigger': triggers[0],
+                      'bare_rtt_median_ms': bare['median_ms'],
+                      'bare_rtt_p99_ms': bare['p99_ms'], 'controller_rate_hz': args.rate_hz,
+                      'rtf': args.rtf, 'scenario': args.scenario,
+                      'by_trigger': {t: headline(r) for t, r in results.items()}}))
     return 0
 
 

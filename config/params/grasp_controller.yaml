@@ -6,6 +6,7 @@
 grasp_controller:
   ros__parameters:
     rate_hz: 500.0                # control rate (Hz)
+    control_trigger: timer        # timer: every 1/rate_hz (as lockstep); wrench: on each sample
     sensor_set: ft_tactile        # ft | ft_tactile
     hands_dir: ""                 # folder of hand configs ("": config/hands), as the planner's
     hand: barrett                 # F/T compensation before a plan names the hand

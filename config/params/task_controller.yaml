@@ -5,6 +5,7 @@
 task_controller:
   ros__parameters:
     rate_hz: 500.0                # control rate (Hz)
+    control_trigger: timer        # timer: every 1/rate_hz (as lockstep); wrench: on each sample
     wrench_timeout_s: 0.05        # stale after (s): the core gets None, holds still
     pose_timeout_s: 0.05          # ee_pose stale after (s): zero twist
     grasp_link_timeout_s: 0.1

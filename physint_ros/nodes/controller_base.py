@@ -1,18 +1,26 @@
 """What the two controller nodes (grasp_controller, task_controller) have in common.
 
-Both step a core controller by a timer at `rate_hz` once a plan is latched on
-`physint/plan`; keep the newest ee pose and wrench with their receipt times; publish a
-twist (frame `ee`, stamped with the wrench sample the step used, `now` when stale), the
-approved posture on `arm/posture_reference` and a TaskStatus JSON (phase changes at once,
-otherwise at `status_rate_hz`); and build core.pipeline.PipelineParams from their
-declared parameters.
+Both step a core controller once a plan is latched on `physint/plan`: by a timer at
+`rate_hz` (`control_trigger: timer`, the default), or on each wrench sample's arrival
+(`control_trigger: wrench`: the twist is computed from the sample that just came, not
+from one the timer picks up to a period later; the timer then steps only when no sample
+has come for 1.5 periods, so a late or stale stream still holds the arm and fails the
+task). The lockstep loop steps the controllers every control period with the newest
+sample held (core.pipeline), which is the timer mode; the wrench mode runs the same
+steps only when the emulator's `rate_wrench` equals the control rate (250 vs 500 Hz by
+default: it would step at half the rate). Both keep the newest ee pose and wrench with
+their receipt times; publish a twist (frame `ee`, stamped with the wrench sample the step
+used, `now` when stale), the approved posture on `arm/posture_reference` and a TaskStatus
+JSON (phase changes at once, otherwise at `status_rate_hz`); and build
+core.pipeline.PipelineParams from their declared parameters.
 
 ControllerNode holds that part. A node built on it:
 
-1. calls `super().__init__(...)` (declares rate_hz, wrench_timeout_s, pose_timeout_s,
-   status_rate_hz, hand, hands_dir, robot_base), declares its own parameters with
-   `self.declare(..., rule=...)` and its core groups with `self.declare_core_group(...)`,
-   then calls `self._check_parameters()` (start-up values, then every change);
+1. calls `super().__init__(...)` (declares rate_hz, control_trigger, wrench_timeout_s,
+   pose_timeout_s, status_rate_hz, hand, hands_dir, robot_base), declares its own
+   parameters with `self.declare(..., rule=...)` and its core groups with
+   `self.declare_core_group(...)`, then calls `self._check_parameters()` (start-up
+   values, then every change);
 2. sets up its own state, then calls `self._start_control()` (the common topics and the
    timer);
 3. implements `_load_plan` (build the core objects, raise ValueError on a bad plan),
@@ -43,6 +51,7 @@ e.g. a safety stop: ERROR) and what the node adds (the grasp-link quality).
 """
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from geometry_msgs.msg import PoseStamped, TwistStamped
@@ -58,7 +67,8 @@ from physint_msgs_py.strict import RecordError
 from physint_ros.core import pipeline
 from physint_ros.core import requests
 from physint_ros.nodes.common import (check_startup_parameters, checked_pose, declare,
-                                      Latest, log_drop, now_s, positive, posture_msg,
+                                      Latest, log_drop, now_s, one_of, positive,
+                                      posture_msg,
                                       record_from_msg, QOS_COMMAND, QOS_LATCHED, QOS_SENSOR,
                                       QOS_STATE, QOS_STATUS, robot_pose, stamp_s, string_msg,
                                       subscribe_requests, topic, validate_parameters,
@@ -67,6 +77,7 @@ from physint_ros.nodes.viz import diagnostic_array_msg, diagnostics_publisher
 from physint_ros.viz import diagnostics as diag
 
 ZERO6 = np.zeros(6)
+TRIGGERS = one_of('wrench', 'timer')
 
 
 class Throttle:
@@ -121,6 +132,10 @@ class ControllerNode(Node):
         self._core_groups: dict[str, tuple[str, ...]] = {}
         self.declare('rate_hz', 500.0, 'control rate (Hz)', rule=positive,
                      minimum=1.0, maximum=5000.0)
+        self.declare('control_trigger', 'timer', 'timer: a step every 1 / rate_hz s (the '
+                     'lockstep loop\'s schedule); wrench: one step per wrench sample, in its '
+                     'callback (the timer steps only when no sample came for 1.5 periods)',
+                     rule=TRIGGERS, read_only=True)
         self.declare('wrench_timeout_s', 0.05, 'a wrench older than this is stale (s)',
                      rule=positive, minimum=0.0)
         self.declare('pose_timeout_s', 0.05, 'an ee pose older than this is stale (s)',
@@ -156,6 +171,7 @@ class ControllerNode(Node):
         self._ignored = 0
         self._loss = InputLoss()
         self._loss_plan = None
+        self._last_step_t = -math.inf             # node time of the last control step
         # diagnostics: control steps, input arrivals, dropped (malformed) messages
         t0 = now_s(self)
         self._steps = diag.RateMeter(t0)
@@ -387,10 +403,22 @@ class ControllerNode(Node):
 
     # --- the control step --------------------------------------------------------------------
     def _on_timer(self) -> None:
+        if self._p['control_trigger'] == 'wrench' and \
+                now_s(self) - self._last_step_t < 1.5 / self._p['rate_hz']:
+            return              # the wrench callbacks step (module docstring)
+        self._control_step()
+
+    def _wrench_arrived(self) -> None:
+        """A wrench sample was kept: with `control_trigger: wrench`, step on it now."""
+        if self._p['control_trigger'] == 'wrench':
+            self._control_step()
+
+    def _control_step(self) -> None:
         if self._plan is None:
             return
         self._steps.tick()
         t = now_s(self)
+        self._last_step_t = t
         if self._held is not None:
             self._hold_still(t)
             self._held_step(t)

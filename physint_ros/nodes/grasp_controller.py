@@ -210,7 +210,8 @@ class GraspControllerNode(ControllerNode):
         self._wrench.set(compensated, now_s(self), stamp)
         out = wrench_stamped_msg(compensated, 'ft_sensor', stamp)
         out.header.stamp = msg.header.stamp
-        self._wrench_pub.publish(out)
+        self._wrench_pub.publish(out)        # first: the task controller steps on it
+        self._wrench_arrived()
 
     def _on_hand_joints(self, msg: JointState) -> None:
         try:

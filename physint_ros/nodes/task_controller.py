@@ -147,6 +147,8 @@ class TaskControllerNode(ControllerNode):
                              now_s(self), stamp_s(msg))
         except ValueError as err:
             self._drop('ft/wrench_compensated', err)
+            return
+        self._wrench_arrived()
 
     def _on_estimate(self, msg: String) -> None:
         record = self._decode(GraspLinkEstimate, msg, 'grasp_link/estimate')

@@ -334,12 +334,14 @@ def close_probe(g) -> dict[str, str]:
     return g.nodes.stop()
 
 
-def task_probe(log_dir: Path, domain: int = DOMAIN) -> Graph:
+def task_probe(log_dir: Path, domain: int = DOMAIN, rate_hz: float = RATE_HZ,
+               params: tuple[str, ...] = ()) -> Graph:
     """The task controller and a probe playing the emulator and the grasp controller:
     ee pose, compensated wrench (`g.wrench`), grasp/status (`g.grasp_phase`:
-    `start_door_plan` plays grasping, then interacting), grasp-link estimate (all on)."""
+    `start_door_plan` plays grasping, then interacting), grasp-link estimate (all on).
+    `params`: more node parameters (`name:=value`)."""
     nodes = Nodes(domain, log_dir)
-    nodes.start('task_controller', f'rate_hz:={RATE_HZ}', 'diagnostics_rate_hz:=4.0',
+    nodes.start('task_controller', f'rate_hz:={rate_hz}', *params, 'diagnostics_rate_hz:=4.0',
                 f'wrench_timeout_s:={WRENCH_TIMEOUT_S}', f'pose_timeout_s:={POSE_TIMEOUT_S}',
                 f'grasp_link_timeout_s:={LINK_TIMEOUT_S}',
                 f'grasp_status_timeout_s:={STATUS_TIMEOUT_S}',
