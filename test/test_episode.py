@@ -37,6 +37,30 @@ def test_the_draw_is_fixed_by_the_seed_and_within_the_bounds(door):
         pytest.approx(3.0)
 
 
+def test_set_pose_errors_replace_the_draw_for_the_named_object_only():
+    """001 §6.2.3's protocol: 5 deg about one axis of O, nothing else wrong."""
+    sc = load_scenario('pick_place')                  # three objects
+    err = pin.SE3(pin.exp3(np.array([0.0, np.radians(-5.0), 0.0])), np.zeros(3))
+    ep = Episode(sc, seed=3, rotation_deg=5.0, translation_m=0.02,
+                 pose_errors={'pp_block': err})
+    believed = ep.believed_poses()
+    for m in sc.models:
+        true = m.world_M_object()
+        expected = true * err if m.name == 'pp_block' else true
+        assert believed[m.name].isApprox(expected, 1e-12), m.name
+    # about O's own Y axis, not the world's: on the cabinet (O yawed -90 deg) the believed
+    # Y axis of O is the true one
+    cab = load_scenario('sliding_door')
+    R = cab.models[0].world_M_object().rotation
+    got = Episode(cab, pose_errors={cab.models[0].name: err}).believed_poses()
+    np.testing.assert_allclose(got[cab.models[0].name].rotation[:, 1], R[:, 1], atol=1e-12)
+    assert not np.allclose(got[cab.models[0].name].rotation[:, 0], R[:, 0], atol=1e-3)
+    assert ep.perception['pose_errors']['pp_block']['rotation_deg'] == \
+        pytest.approx([0.0, -5.0, 0.0])
+    with pytest.raises(ValueError, match="pose_errors name \\['no_such'\\]"):
+        Episode(sc, pose_errors={'no_such': err}).believed_poses()
+
+
 def test_travel_is_the_largest_excursion_and_force_counts_from_the_interaction(door):
     sc, plan = door
     ep = Episode(sc)

@@ -26,6 +26,7 @@ Each criterion is judged on one signal, everywhere (docs/design.md, Judging):
 """
 from __future__ import annotations
 
+import math
 from typing import Any, Mapping, Sequence
 
 import numpy as np
@@ -73,8 +74,14 @@ class Episode:
     def __init__(self, scenario: Scenario, *, seed: int | None = None,
                  rotation_deg: float | None = None, translation_m: float | None = None,
                  exact: bool = False, sensor_set: str | None = None,
-                 timeout_s: float | None = None, record_every: int = 1):
+                 timeout_s: float | None = None, record_every: int = 1,
+                 pose_errors: Mapping[str, pin.SE3] | None = None):
         pe = scenario.perception_error
+        # set errors instead of a draw: believed O = true O . error (in O's axes), for the
+        # named objects; the others exact (a protocol like 001 §6.2.3's: 5 deg about each
+        # axis of the object frame, both signs); in process only (the object-model server
+        # draws from the seed)
+        self.pose_errors = dict(pose_errors) if pose_errors is not None else None
         self.record_every = max(1, int(record_every))
         self._samples = 0
         self.scenario = scenario
@@ -112,6 +119,12 @@ class Episode:
     # --- the draw ----------------------------------------------------------------------------
     @property
     def perception(self) -> dict[str, Any]:
+        if self.pose_errors is not None:
+            return {'pose_errors': {
+                name: {'rotation_deg': [round(math.degrees(v), 6) for v in
+                                        pin.log3(M.rotation)],
+                       'translation_m': [round(float(v), 6) for v in M.translation]}
+                for name, M in self.pose_errors.items()}}
         return {'rotation_deg': self.rotation_deg, 'translation_m': self.translation_m,
                 'seed': self.seed, 'exact': self.exact}
 
@@ -119,6 +132,14 @@ class Episode:
                        ) -> dict[str, pin.SE3]:
         """{object: believed world_M_object}, drawn once (the scenario's models by default;
         the object-model server passes the same list in the same order)."""
+        if self._believed is None and self.pose_errors is not None:
+            listed = list(models if models is not None else self.scenario.models)
+            unknown = sorted(set(self.pose_errors) - {m.name for m in listed})
+            if unknown:
+                raise ValueError(f'Episode: pose_errors name {unknown}, the scene has '
+                                 f'{[m.name for m in listed]}')
+            self._believed = {m.name: m.world_M_object() * self.pose_errors.get(
+                m.name, pin.SE3.Identity()) for m in listed}
         if self._believed is None:
             self._believed = draw_believed_poses(
                 list(models if models is not None else self.scenario.models),

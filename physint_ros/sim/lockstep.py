@@ -309,6 +309,7 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
                        timeout_s: float | None = None, world_M_base: pin.SE3 | None = None,
                        check_feasibility: bool = True,
                        object_poses: Mapping[str, pin.SE3] | None = None,
+                       pose_errors: Mapping[str, pin.SE3] | None = None,
                        record_every: int = 1, **kw) -> dict:
     """Load a scenario (config/scenarios/), plan its request, run it in lockstep.
 
@@ -319,7 +320,8 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
     world pose of objects by name (the model's frame, as a scenario's `pose:`: furniture
     elsewhere); `check_feasibility` runs the whole-task check (core.feasibility) on the
     believed pose before anything moves, as the interaction planner node does (a rejected
-    plan ends the run at t = 0); `record_every`: wrench samples per series row. Other
+    plan ends the run at t = 0); `pose_errors`: set believed-pose errors by object (O_M_O',
+    instead of the draw: core.episode); `record_every`: wrench samples per series row. Other
     keywords go to `Lockstep` (params, emulator_params, emulator_overrides)."""
     from physint_ros.core.pick_place import is_pick_place, plan_pick_place
     from physint_ros.core.planner import plan_alternatives
@@ -337,7 +339,7 @@ def run_named_scenario(name_or_path: str, *, rotation_deg: float | None = None,
         models[k] = models[k].with_world_pose(M)
     episode = Episode(sc, seed=seed, rotation_deg=rotation_deg, translation_m=translation_m,
                       exact=exact_error, sensor_set=sensor_set, timeout_s=timeout_s,
-                      record_every=record_every)
+                      record_every=record_every, pose_errors=pose_errors)
     # the planner plans on the models the object-model server serves: the believed poses
     believed = believed_models(models, episode.believed_poses(models))
 
