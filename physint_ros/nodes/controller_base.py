@@ -67,8 +67,7 @@ from physint_msgs_py.strict import RecordError
 from physint_ros.core import pipeline
 from physint_ros.core import requests
 from physint_ros.nodes.common import (check_startup_parameters, checked_pose, declare,
-                                      Latest, log_drop, now_s, one_of, positive,
-                                      posture_msg,
+                                      Latest, log_drop, now_s, one_of, positive, posture_msg,
                                       record_from_msg, QOS_COMMAND, QOS_LATCHED, QOS_SENSOR,
                                       QOS_STATE, QOS_STATUS, robot_pose, stamp_s, string_msg,
                                       subscribe_requests, topic, validate_parameters,
