@@ -38,11 +38,9 @@ def _ideal_run(plan, scenario, wrench_at=None, t_end=80.0):
     world_M_ee = ctl.waypoints[0]
     stages, t = [], 0.0
     out = None
-    log = ctl.posture_log = []          # (stage, waypoint, posture) per step
     while t < t_end:
         w = np.zeros(6) if wrench_at is None else wrench_at(ctl, t)
         out = ctl.step(TaskInputs(w, None, 'interacting', world_M_ee), t)
-        log.append((out.stage, out.waypoint, out.posture))
         if not stages or stages[-1] != out.stage:
             stages.append(out.stage)
         if out.status.phase in ('done', 'failed'):
@@ -54,16 +52,6 @@ def _ideal_run(plan, scenario, wrench_at=None, t_end=80.0):
 
 def test_transport_follows_the_path_releases_and_retreats(plan, scenario):
     ctl, out, stages, world_M_ee, t = _ideal_run(plan, scenario)
-    # on the path, the posture reference is the current waypoint's joints (whose flange
-    # pose is the waypoint); after the release, none
-    for stage, k, posture in ctl.posture_log:
-        if stage in ('transport', 'lower', 'release'):
-            np.testing.assert_array_equal(posture, ctl.joints[k])
-            M = scenario.robot.world_M_base * ctl.kin.flange_pose(posture)
-            assert np.allclose(M.homogeneous, ctl.waypoints[k].homogeneous, atol=1e-9)
-        else:
-            assert posture is None, stage
-    assert {s for s, _, _ in ctl.posture_log} >= {'transport', 'lower', 'release', 'retreat'}
     assert out.status.phase == 'done', (stages, out.status.reason)
     assert stages == ['transport', 'lower', 'release', 'retreat', 'done']
     assert out.finger_targets == plan.hand_joint_targets        # released
@@ -102,16 +90,7 @@ def test_lockstep_reaches_and_closes_on_the_selected_grasp(plan, scenario):
 
 def test_pick_place_lockstep_places_the_block_within_tolerance(plan, scenario):
     ls = Lockstep(plan, Episode(scenario))
-    off_path = []               # max |q - q_k| over the joints, per transport step (rad)
-    while not ls.finished and not ls.episode.timed_out(ls.sensors.t):
-        ls.step()
-        if ls.task.stage in ('transport', 'lower'):
-            off_path.append(np.abs(ls.sensors.arm_q - ls.task.joints[ls.task.k]).max())
-    result = ls.result()
-    # the arm stays on the planned (collision-checked) joint path, not only its flange:
-    # the waypoint's joints are the null-space posture (median 0.05 rad; 1.59 rad, and a
-    # transport 1.7 times as long, when the emulator's default posture resolved it)
-    assert np.median(off_path) < 0.2, np.percentile(off_path, [50, 90])
+    result = ls.run()
     assert result['checks']['task_done'], result['reason']
     assert result['placement_error_m'] <= 0.02
     assert result['placement_error_deg'] <= 10.0

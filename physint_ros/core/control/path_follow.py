@@ -42,6 +42,14 @@ def dense_path(joint_path: Sequence[Sequence[float]], nq: int,
     return dense
 
 
+def flange_waypoints(joint_path: Sequence[Sequence[float]], kin: ArmKinematics,
+                     world_M_base: pin.SE3, resample_rad: float) -> list[pin.SE3]:
+    """world_M_ee of the path resampled so that no joint moves more than `resample_rad`
+    between consecutive waypoints (rad)."""
+    return [world_M_base * kin.flange_pose(q)
+            for q in dense_path(joint_path, kin.nq, resample_rad)]
+
+
 class PathFollower:
     """Waypoint tracking (module docstring). `reference(world_M_ee)` gives the flange twist
     in ee axes (before any speed limit) and whether the last waypoint is reached within

@@ -10,10 +10,8 @@ Stages (TransportOutputs.stage):
 - transport: reference = waypoint k (world_M_e*_k = world_M_base . FK(q_k)); the twist of
   the flange in ee axes is eq. 4 of 001 on the pose error, `v = λ·h(eMe*_k)`
   (h = translation, axis-angle), plus a feed-forward along the segment k -> k+1 at
-  `v_ff` (m/s); speed and acceleration limited (TwistLimiter). The joints q_k of the
-  waypoint are the arm's null-space posture (`posture`, as in core.control.path_follow),
-  so the whole arm, not only the flange, stays on the checked path. k advances when the
-  error is within `switch_tol_m` / `switch_tol_deg`. The F/T is monitored: a change of the
+  `v_ff` (m/s); speed and acceleration limited (TwistLimiter). k advances when the error
+  is within `switch_tol_m` / `switch_tol_deg`. The F/T is monitored: a change of the
   compensated force (or torque) from its value when the transport started beyond the
   plan's `force_cap_N` (`torque_cap_Nm`) is an unexpected contact: stop, `failed`.
 - lower: the waypoints within `lower_zone_m` of the place pose (the straight descent
@@ -37,13 +35,12 @@ import pinocchio as pin
 
 from physint_msgs_py.records import PhysicalInteractionTask, TaskStatus
 from physint_ros.core.control.limits import TwistLimiter, TwistLimits
-from physint_ros.core.control.path_follow import dense_path
+from physint_ros.core.control.path_follow import flange_waypoints
 from physint_ros.core.control.task_controller import TaskInputs, TaskOutputs
 from physint_ros.core.kinematics import ArmKinematics
 from physint_ros.core.se3 import vec_norm
 
 STAGES = ('wait', 'transport', 'lower', 'release', 'retreat', 'done', 'failed')
-FOLLOWING = ('transport', 'lower', 'release')     # the stages on the planned joint path
 
 
 @dataclass
@@ -110,10 +107,8 @@ class TransportController:
         self.ee_M_sensor = ee_M_sensor
         self.ee_M_hand = plan.hand_frame.to_se3()
         self.hMg_star = plan.HMG_star.to_se3()
-        # the resampled joint path and its flange poses: the poses are tracked, the joints
-        # are the null-space posture (path_follow: the seventh joint on the checked path)
-        self.joints = dense_path(plan.joint_path, self.kin.nq, prm['resample_rad'])
-        self.waypoints = [world_M_base * self.kin.flange_pose(q) for q in self.joints]
+        self.waypoints = flange_waypoints(plan.joint_path, self.kin, world_M_base,
+                                          prm['resample_rad'])
         final = self.waypoints[-1].translation
         self.n_transport = next((i for i, M in enumerate(self.waypoints)
                                  if i > 0 and all(np.linalg.norm(W.translation - final)
@@ -195,14 +190,9 @@ class TransportController:
         status = TaskStatus(phase=self.phase, reason=self.reason,
                             request_id=self.plan.request_id, stamp=float(t),
                             travel=float(self.travel))
-        # while the arm follows the path (and holds its end), the waypoint's joints resolve
-        # the redundancy: without them the IK's default posture took the arm off the
-        # collision-checked path (measured at zero error: median 1.59 rad from the planned
-        # joints, 0.05 rad with them; the transport took 1.7 times as long)
-        posture = self.joints[self.k].copy() if self.stage in FOLLOWING else None
         return TransportOutputs(np.asarray(twist, dtype=float), status, 0.0, self.travel,
-                                posture, stage=self.stage, finger_targets=fingers,
-                                waypoint=self.k, tracking_error_m=err)
+                                stage=self.stage, finger_targets=fingers, waypoint=self.k,
+                                tracking_error_m=err)
 
     def _fail(self, t: float, reason: str) -> TransportOutputs:
         self.phase = 'failed'
