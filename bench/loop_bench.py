@@ -144,7 +144,7 @@ class Bench:
         minus its stamp."""
         from geometry_msgs.msg import TwistStamped, WrenchStamped
         from std_msgs.msg import String
-        from physint_ros.nodes.common import QOS_COMMAND, QOS_SENSOR, QOS_STATUS, topic
+        from physint_ros.nodes.common import QOS_COMMAND, QOS_SENSOR, QOS_STATUS, stamp_s, topic
         node = self.node
         wrench_stamps: list[float] = []
         twist_at: dict[str, dict[int, float]] = {'grasp': {}, 'task': {}}
@@ -152,7 +152,7 @@ class Bench:
         windows: list[list[float]] = []          # [start, end] wall s while interacting
 
         def on_wrench(msg):
-            wrench_stamps.append(_stamp_key(msg.header) * 1e-9)
+            wrench_stamps.append(stamp_s(msg))
 
         def on_twist(channel, msg):
             t = time.time()
@@ -178,8 +178,8 @@ class Bench:
             subs.append(node.create_subscription(
                 TwistStamped, topic(f'{channel}/twist'),
                 lambda m, c=channel: on_twist(c, m), QOS_COMMAND))
-        with open(log, 'w') as out:
-            proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env,
+        with open(log, 'w') as log_file:
+            proc = subprocess.Popen(cmd, stdout=log_file, stderr=subprocess.STDOUT, env=env,
                                     text=True)
             end = time.monotonic() + timeout
             while proc.poll() is None and time.monotonic() < end:

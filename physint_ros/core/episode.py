@@ -132,18 +132,18 @@ class Episode:
                        ) -> dict[str, pin.SE3]:
         """{object: believed world_M_object}, drawn once (the scenario's models by default;
         the object-model server passes the same list in the same order)."""
-        if self._believed is None and self.pose_errors is not None:
-            listed = list(models if models is not None else self.scenario.models)
-            unknown = sorted(set(self.pose_errors) - {m.name for m in listed})
-            if unknown:
-                raise ValueError(f'Episode: pose_errors name {unknown}, the scene has '
-                                 f'{[m.name for m in listed]}')
-            self._believed = {m.name: m.world_M_object() * self.pose_errors.get(
-                m.name, pin.SE3.Identity()) for m in listed}
         if self._believed is None:
-            self._believed = draw_believed_poses(
-                list(models if models is not None else self.scenario.models),
-                self.rotation_deg, self.translation_m, self.seed, self.exact)
+            listed = list(models if models is not None else self.scenario.models)
+            if self.pose_errors is None:
+                self._believed = draw_believed_poses(listed, self.rotation_deg,
+                                                     self.translation_m, self.seed, self.exact)
+            else:
+                unknown = sorted(set(self.pose_errors) - {m.name for m in listed})
+                if unknown:
+                    raise ValueError(f'Episode: pose_errors name {unknown}, the scene has '
+                                     f'{[m.name for m in listed]}')
+                self._believed = {m.name: m.world_M_object() * self.pose_errors.get(
+                    m.name, pin.SE3.Identity()) for m in listed}
         return self._believed
 
     # --- recording ---------------------------------------------------------------------------

@@ -16,6 +16,7 @@ import pytest
 
 from fault_helpers import (close_probe, first_zero_after, LOSS_S, SLACK_S, start_door_plan,
                            statuses_of, task_probe, WRENCH_TIMEOUT_S)
+from physint_ros.nodes.common import stamp_s
 
 TIMER_HZ = 5.0           # the fallback timer: far below the 200 Hz wrench stream
 
@@ -29,10 +30,6 @@ def task(tmp_path_factory):
     assert all(v == 'exit 0' for v in how.values()), how
 
 
-def _stamp(msg) -> float:
-    return msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-
-
 def test_each_wrench_sample_is_stepped_on_arrival(task):
     g = task
     start_door_plan(g, 'trigger-1', 'interacting')
@@ -40,7 +37,7 @@ def test_each_wrench_sample_is_stepped_on_arrival(task):
     g.spin_for(2.0)
     twists = g.twists.since(t0)
     rate = len(twists) / 2.0
-    stamps = {_stamp(m) for m in twists}
+    stamps = {stamp_s(m) for m in twists}
     # ~200 twists/s, one per sample (the 5 Hz timer alone would give 5)
     assert rate > 100.0, rate
     assert len(stamps) > 0.9 * len(twists), (len(stamps), len(twists))
