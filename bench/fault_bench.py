@@ -99,7 +99,7 @@ def _garbage_wrench(g, node: str, topic: str, phase: str) -> None:
 def controller_cases(tmp: Path, domain: int) -> None:
     g = fh.task_probe(tmp / 'task', domain)
     for stream, timeout in (('ft/wrench_compensated', fh.WRENCH_TIMEOUT_S),
-                            ('grasp_link/estimate', fh.LINK_TIMEOUT_S),
+                            ('grasp_link', fh.LINK_TIMEOUT_S),
                             ('grasp/status', fh.STATUS_TIMEOUT_S),
                             ('ee_pose', fh.POSE_TIMEOUT_S)):
         _silence(g, 'task_controller', stream, 'interacting', timeout)

@@ -157,6 +157,17 @@ def test_levels_of_safety_drops_rates_and_link():
     assert meter.rate(0.5) == pytest.approx(100.0)
 
 
+def test_grasp_link_pose_status_reports_the_link_offset_and_age():
+    hMg = pin.SE3(pin.exp3(np.array([0.0, 0.0, np.radians(4.0)])), np.array([0.003, 0.004, 0.0]))
+    status = diag.grasp_link_pose_status('t', hMg, True, 0.012, 7.5)
+    assert status.level == diag.OK and status.message == 'grasp link 0.012 s old'
+    assert float(status.values['offset_mm']) == pytest.approx(5.0, abs=1e-3)
+    assert float(status.values['rotation_deg']) == pytest.approx(4.0, abs=1e-3)
+    assert status.values['engaged'] == 'true'
+    none = diag.grasp_link_pose_status('t', None, False, float('inf'), 0.0)
+    assert none.message == 'no grasp link yet' and 'age_s' not in none.values
+
+
 def test_diagnostic_messages_carry_level_and_values():
     from builtin_interfaces.msg import Time
     from diagnostic_msgs.msg import DiagnosticStatus

@@ -5,15 +5,14 @@ import pytest
 
 from control_plans import make_plan, random_se3, rot
 from physint_ros.core.control.task_controller import TaskController, TaskInputs
-from physint_ros.core.estimation.grasp_link import GraspLinkState
 
 EE_M_S = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.03]))
 WORLD_M_EE = pin.SE3(np.diag([1.0, -1.0, -1.0]), np.array([0.6, 0.0, 1.11]))
 
 
 def link(hMg=None):
-    return GraspLinkState(hMg if hMg is not None else pin.SE3.Identity(), 1.0, ['test'],
-                          'aligned')
+    """The grasp-link estimate HMG the task runs on (identity by default)."""
+    return hMg if hMg is not None else pin.SE3.Identity()
 
 
 def sensor_wrench_from_hand_on_object_in_t(ctrl, f_t, hMg=None):

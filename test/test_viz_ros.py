@@ -135,17 +135,17 @@ def _latest(graph, name):
     return None
 
 
-def test_task_controller_diagnostics_count_a_malformed_estimate(graph):
+def test_task_controller_diagnostics_count_a_malformed_grasp_link(graph):
     names = ['task_controller: control', 'task_controller: inputs',
              'task_controller: dropped messages', 'task_controller: phase',
              'task_controller: grasp link']
     assert graph.wait_for(lambda: all(_latest(graph, n) for n in names), START_S), \
         [s.name for a in graph.diagnostics for s in a.status]
     assert _latest(graph, 'task_controller: phase').level == DiagnosticStatus.OK
-    pub = graph.node.create_publisher(String, '/physint/grasp_link/estimate', QOS_COMMAND)
+    pub = graph.node.create_publisher(PoseStamped, '/physint/grasp_link', QOS_COMMAND)
     assert graph.wait_for(lambda: pub.get_subscription_count() >= 1, START_S)
     graph.diagnostics.clear()
-    pub.publish(String(data='{"HMG": '))                    # broken JSON
+    pub.publish(pose_stamped_msg(pin.SE3.Identity(), 'world', 0.0))   # HMG is in `hand`
 
     def warned():
         s = _latest(graph, 'task_controller: dropped messages')
@@ -153,7 +153,7 @@ def test_task_controller_diagnostics_count_a_malformed_estimate(graph):
     assert graph.wait_for(warned, 10.0)
     values = {kv.key: kv.value for kv in _latest(graph, 'task_controller: dropped messages')
               .values}
-    assert values['dropped grasp_link/estimate'] == '1'
+    assert values['dropped grasp_link'] == '1'
     # the next report has nothing new: back to OK, the count kept
     graph.diagnostics.clear()
     assert graph.wait_for(lambda: (s := _latest(graph, 'task_controller: dropped messages'))

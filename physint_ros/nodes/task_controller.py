@@ -2,8 +2,9 @@
 
 Steps the core TaskController by a timer at `rate_hz` once a plan is latched on
 `physint/plan`. Inputs: `ft/wrench_compensated` (from the grasp controller),
-`grasp_link/estimate` (GraspLinkEstimate JSON), `grasp/status` (the grasp controller's
-phase, TaskStatus JSON) and `ee_pose`. Outputs: `physint/task/twist` (TwistStamped, frame
+`grasp_link` (PoseStamped HMG, frame `hand`: the estimate the task runs on; its quality and
+cues stay on the grasp controller's `grasp_link/estimate` record and diagnostics),
+`grasp/status` (the grasp controller's phase, TaskStatus JSON) and `ee_pose`. Outputs: `physint/task/twist` (TwistStamped, frame
 `ee`) and `physint/task/status` (TaskStatus JSON: phase, reason, travel; phase changes at
 once, otherwise at `status_rate_hz`).
 
@@ -33,10 +34,10 @@ own) with the stopped plan's status `failed` "preempted by <id>" or "cancelled".
 A stale ee pose or grasp status gives a zero twist without stepping the core; a stale
 wrench or grasp link reaches the core as None (it holds still). A required input stale for
 `input_loss_timeout_s` (ee pose, grasp/status; while interacting the compensated wrench
-and the grasp-link estimate; among those received for the plan) fails the plan with a
+and the grasp link; among those received for the plan) fails the plan with a
 reason naming the stream (`input lost: <stream> stale for ... s`). Malformed messages (NaN,
 a wrench beyond the sensor's range, a non-unit quaternion, a wrong frame_id, malformed
-JSON, an estimate's quality outside [0, 1]) are dropped, logged once a second per topic
+JSON) are dropped, logged once a second per topic
 and counted on /diagnostics. The twist's header stamp is the stamp of the wrench sample the step
 used (`now` when stale), for latency measurement.
 """
@@ -44,17 +45,17 @@ from __future__ import annotations
 
 import math
 
-from geometry_msgs.msg import WrenchStamped
+from geometry_msgs.msg import PoseStamped, WrenchStamped
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from physint_msgs_py.records import GraspLinkEstimate, PhysicalInteractionTask, TaskStatus
+from physint_msgs_py.records import PhysicalInteractionTask, TaskStatus
 from physint_ros.core.control.task_controller import TaskController, TaskInputs
 from physint_ros.core.control.transport import TransportController
-from physint_ros.core.estimation.grasp_link import GraspLinkState
 from physint_ros.core import pipeline
 from physint_ros.core.hands import load_hand
-from physint_ros.nodes.common import (checked_wrench, joint_state_msg, Latest, now_s, positive,
+from physint_ros.nodes.common import (checked_pose, checked_wrench, joint_state_msg, Latest,
+                                      now_s, positive,
                                       QOS_COMMAND, QOS_SENSOR, QOS_STATUS, robot_base_se3,
                                       run_node, stamp_s, string_msg, topic)
 from physint_ros.nodes.controller_base import ControllerNode, Throttle
@@ -63,13 +64,6 @@ from physint_ros.viz import diagnostics as diag
 from physint_ros.viz import markers
 
 NODE_NAME = 'task_controller'
-
-
-def grasp_link_state(record: GraspLinkEstimate) -> GraspLinkState:
-    """The core's GraspLinkState from its published record (engaged: the estimate is only
-    used while the grasp controller is interacting, i.e. after the grasp is locked)."""
-    return GraspLinkState(hMg=record.HMG.to_se3(), quality=record.quality,
-                          sources=list(record.sources), contact=record.contact, engaged=True)
 
 
 class TaskControllerNode(ControllerNode):
@@ -107,7 +101,7 @@ class TaskControllerNode(ControllerNode):
                                                   QOS_COMMAND)
         self.create_subscription(WrenchStamped, topic('ft/wrench_compensated'),
                                  self._on_wrench, QOS_SENSOR)
-        self.create_subscription(String, topic('grasp_link/estimate'), self._on_estimate,
+        self.create_subscription(PoseStamped, topic('grasp_link'), self._on_grasp_link,
                                  QOS_COMMAND)
         self.create_subscription(String, topic('grasp/status'), self._on_grasp_status,
                                  QOS_STATUS)
@@ -150,14 +144,12 @@ class TaskControllerNode(ControllerNode):
             return
         self._wrench_arrived()
 
-    def _on_estimate(self, msg: String) -> None:
-        record = self._decode(GraspLinkEstimate, msg, 'grasp_link/estimate')
-        if record is not None and not 0.0 <= record.quality <= 1.0:
-            self._drop('grasp_link/estimate', ValueError(
-                f'quality {record.quality!r} outside [0, 1]'))
-            return
-        if record is not None:
-            self._link.set(grasp_link_state(record), now_s(self), record.stamp)
+    def _on_grasp_link(self, msg: PoseStamped) -> None:
+        """HMG, used while the grasp controller is interacting (it is locked then)."""
+        try:
+            self._link.set(checked_pose(msg, 'hand', 'grasp_link'), now_s(self), stamp_s(msg))
+        except ValueError as err:
+            self._drop('grasp_link', err)
 
     def _on_grasp_status(self, msg: String) -> None:
         status = self._status_of_plan(msg, 'grasp/status')
@@ -233,7 +225,7 @@ class TaskControllerNode(ControllerNode):
                 stale.append('ft/wrench_compensated')
             if link is None and self._link.received > -math.inf and \
                     grasp_status is not None and isinstance(self._task, TaskController):
-                stale.append('grasp_link/estimate')
+                stale.append('grasp_link')
         return stale
 
     def _publish_fingers(self, targets: dict[str, float] | None, t: float) -> None:
@@ -261,7 +253,7 @@ class TaskControllerNode(ControllerNode):
             grasp = self._grasp_status.value
             link = self._link.fresh(t, self._p['grasp_link_timeout_s']) \
                 if grasp is not None and grasp.phase == 'interacting' else None
-            hMg = link.hMg if link is not None else task.hMg_star     # as the step does
+            hMg = link if link is not None else task.hMg_star     # as the step does
             specs += markers.force_markers(world_M_ee * task.ee_M_task(hMg), task.dir_t,
                                            self._force_along_task, task.force_cap,
                                            self.get_parameter('force_marker_scale').value)
@@ -277,14 +269,9 @@ class TaskControllerNode(ControllerNode):
     def _node_diagnostics(self, t: float):
         grasp = self._grasp_status.value
         interacting = grasp is not None and grasp.phase == 'interacting'
-        link = self._link.value
-        status = diag.grasp_link_status(
-            f'{NODE_NAME}: grasp link', link.quality if link is not None else None,
-            interacting, list(link.sources) if link is not None else None,
-            link.contact if link is not None else '')
-        status.values.update(diag.values(age_s=t - self._link.received,
-                                         force_along_task_N=self._force_along_task))
-        return [status]
+        return [diag.grasp_link_pose_status(
+            f'{NODE_NAME}: grasp link', self._link.value, interacting,
+            t - self._link.received, self._force_along_task)]
 
     def _final_status(self, t: float) -> TaskStatus:
         return TaskStatus(phase=self._task.phase, reason=self._task.reason,

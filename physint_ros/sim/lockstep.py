@@ -231,7 +231,9 @@ class Lockstep:
         g_out = self.grasp.step(GraspInputs(world_M_ee, self.world_M_object, joints, tactile,
                                             wrench, link, self.task_phase), t)
         if state.engaged != self._engaged or self._due('estimate'):
-            self._link, self._engaged = link, state.engaged     # grasp_link/estimate
+            # grasp_link (PoseStamped HMG), as the task controller node subscribes to it
+            self._link = state.hMg if state.engaged else None
+            self._engaged = state.engaged
         t_out = self.task.step(TaskInputs(wrench, self._link, g_out.phase, world_M_ee), t)
         self.state, self.g_out, self.t_out = state, g_out, t_out
         self.grasp_phase, self.task_phase = g_out.phase, t_out.status.phase

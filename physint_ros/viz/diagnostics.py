@@ -17,6 +17,9 @@ from dataclasses import dataclass, field
 import math
 from typing import Mapping
 
+import numpy as np
+import pinocchio as pin
+
 OK, WARN, ERROR = 0, 1, 2              # diagnostic_msgs/DiagnosticStatus levels
 LEVEL_NAMES = {OK: 'OK', WARN: 'WARN', ERROR: 'ERROR'}
 RATE_WARN_FRACTION = 0.8               # achieved / target below this: WARN
@@ -166,6 +169,19 @@ def grasp_link_status(name: str, quality: float | None, engaged: bool,
         return Status(name, WARN, f'grasp link quality {quality:.2f} < {LINK_QUALITY_WARN}',
                       kv)
     return Status(name, OK, f'grasp link quality {quality:.2f}', kv)
+
+
+def grasp_link_pose_status(name: str, hMg: pin.SE3 | None, engaged: bool, age_s: float,
+                           force_along_task_N: float) -> Status:
+    """The grasp link a consumer runs on (the `grasp_link` pose, HMG): its age, and how far
+    it is from identity (mm, deg); its quality is the producer's (grasp_link_status)."""
+    if hMg is None:
+        return Status(name, OK, 'no grasp link yet',
+                      values(engaged=engaged, force_along_task_N=force_along_task_N))
+    kv = values(engaged=engaged, age_s=age_s, force_along_task_N=force_along_task_N,
+                offset_mm=1000.0 * float(np.linalg.norm(hMg.translation)),
+                rotation_deg=math.degrees(float(np.linalg.norm(pin.log3(hMg.rotation)))))
+    return Status(name, OK, f'grasp link {age_s:.3f} s old', kv)
 
 
 def phase_status(name: str, phase: str, reason: str, request_id: str) -> Status:

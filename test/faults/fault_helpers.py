@@ -28,7 +28,7 @@ from std_msgs.msg import String
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))   # test/: ros_helpers
 
 from physint_msgs_py.convert import pose_stamped_msg, wrench_stamped_msg  # noqa: E402
-from physint_msgs_py.records import Frame, GraspLinkEstimate, TaskStatus  # noqa: E402
+from physint_msgs_py.records import TaskStatus  # noqa: E402
 from physint_ros.core.planner import plan as make_plan  # noqa: E402
 from physint_ros.core.scenario import load_scenario  # noqa: E402
 from physint_ros.nodes.common import (QOS_COMMAND, QOS_LATCHED, QOS_SENSOR,  # noqa: E402
@@ -338,7 +338,7 @@ def task_probe(log_dir: Path, domain: int = DOMAIN, rate_hz: float = RATE_HZ,
                params: tuple[str, ...] = ()) -> Graph:
     """The task controller and a probe playing the emulator and the grasp controller:
     ee pose, compensated wrench (`g.wrench`), grasp/status (`g.grasp_phase`:
-    `start_door_plan` plays grasping, then interacting), grasp-link estimate (all on).
+    `start_door_plan` plays grasping, then interacting), grasp link HMG = I (all on).
     `params`: more node parameters (`name:=value`)."""
     nodes = Nodes(domain, log_dir)
     nodes.start('task_controller', f'rate_hz:={rate_hz}', *params, 'diagnostics_rate_hz:=4.0',
@@ -358,13 +358,11 @@ def task_probe(log_dir: Path, domain: int = DOMAIN, rate_hz: float = RATE_HZ,
         'ft/wrench_compensated': g.node.create_publisher(
             WrenchStamped, '/physint/ft/wrench_compensated', QOS_SENSOR),
         'grasp/status': g.node.create_publisher(String, '/physint/grasp/status', QOS_STATUS),
-        'grasp_link/estimate': g.node.create_publisher(String, '/physint/grasp_link/estimate',
-                                                       QOS_COMMAND),
+        'grasp_link': g.node.create_publisher(PoseStamped, '/physint/grasp_link',
+                                              QOS_COMMAND),
         'plan': g.plan_pub,
     }
     g.pubs = pubs
-    estimate = GraspLinkEstimate(HMG=Frame.from_se3(pin.SE3.Identity()), quality=0.9,
-                                 sources=['tactile'], contact='aligned')
     feed = Feeder(g)
     feed.add('ee_pose', pubs['ee_pose'], 100.0, lambda t: ee_pose_msg(WORLD_M_EE, t))
     g.wrench = np.zeros(6)
@@ -373,10 +371,8 @@ def task_probe(log_dir: Path, domain: int = DOMAIN, rate_hz: float = RATE_HZ,
     g.grasp_phase = 'interacting'
     feed.add('grasp/status', pubs['grasp/status'], 20.0, lambda t: String(data=TaskStatus(
         phase=g.grasp_phase, request_id=g.request_id, stamp=t).to_json()))
-    feed.add('grasp_link/estimate', pubs['grasp_link/estimate'], 100.0,
-             lambda t: String(data=GraspLinkEstimate(
-                 HMG=estimate.HMG, quality=estimate.quality, sources=estimate.sources,
-                 contact=estimate.contact, stamp=t).to_json()))
+    feed.add('grasp_link', pubs['grasp_link'], 100.0,
+             lambda t: pose_stamped_msg(pin.SE3.Identity(), 'hand', t))
     g.feed = feed
     return g
 

@@ -1,12 +1,12 @@
 """Faults at the task controller, alone on a private domain (test/faults, domains 50-58):
 this process plays the emulator (ee pose) and the grasp controller (compensated wrench,
-grasp/status `grasping`, then `interacting`, grasp-link estimate) through DDS.
+grasp/status `grasping`, then `interacting`, the grasp link HMG) through DDS.
 
 - every input topic gets garbage (malformed JSON, NaN / inf / out-of-range wrenches,
-  non-unit quaternions, wrong frame ids, an estimate with quality 5): each is dropped,
+  non-unit quaternions, wrong frame ids, a grasp link outside frame `hand`): each is dropped,
   counted by topic on /diagnostics (`task_controller: dropped messages`), and the node
   keeps commanding finite twists from the valid stream;
-- each required stream silenced in turn (compensated wrench, grasp-link estimate,
+- each required stream silenced in turn (compensated wrench, grasp link,
   grasp/status, ee pose; the grasp controller or the emulator gone): the twist is zero
   within the stream's timeout plus one period, the status says `<stream> stale` while
   holding, then `failed` with a reason naming the stream after input_loss_timeout_s;
@@ -19,15 +19,12 @@ import math
 import time
 
 import numpy as np
-import pinocchio as pin
 import pytest
-from std_msgs.msg import String
 
 from fault_helpers import (bad_pose, bad_wrench, close_probe, first_zero_after,
                            garbage_strings, LINK_TIMEOUT_S, LOSS_S, POSE_TIMEOUT_S, RATE_HZ,
                            set_parameter, SLACK_S, start_door_plan, STATUS_TIMEOUT_S,
                            statuses_of, task_probe, twist_values, WRENCH_TIMEOUT_S)
-from physint_msgs_py.records import Frame, GraspLinkEstimate
 
 
 @pytest.fixture(scope='module')
@@ -51,23 +48,23 @@ def test_garbage_on_every_input_is_dropped_and_counted(task):
     t0 = time.monotonic()
     for _ in range(3):
         for text in garbage_strings():
-            for name in ('grasp/status', 'grasp_link/estimate', 'plan'):
+            for name in ('grasp/status', 'plan'):
                 g.pubs[name].publish(text)
-        bad_quality = GraspLinkEstimate(HMG=Frame.from_se3(pin.SE3.Identity()), quality=5.0,
-                                        sources=[], stamp=time.time())
-        g.pubs['grasp_link/estimate'].publish(String(data=bad_quality.to_json()))
+        for kind in ('nan', 'quat', 'zero_quat'):
+            g.pubs['grasp_link'].publish(bad_pose(kind, frame='hand'))
+        g.pubs['grasp_link'].publish(bad_pose('ok', frame='world'))   # HMG is in `hand`
         for kind in ('nan', 'inf', 'range', 'frame'):
             g.pubs['ft/wrench_compensated'].publish(bad_wrench(kind))
         for kind in ('nan', 'quat', 'zero_quat', 'frame'):
             g.pubs['ee_pose'].publish(bad_pose(kind))
         g.spin_for(0.05)
-    expected = {'grasp/status', 'grasp_link/estimate', 'plan', 'ft/wrench_compensated',
+    expected = {'grasp/status', 'grasp_link', 'plan', 'ft/wrench_compensated',
                 'ee_pose'}
 
     # sensor streams are best effort and command topics keep the newest message only:
-    # part of a burst arrives (depth 20 for status, 1 for the estimate and the plan)
+    # part of a burst arrives (depth 20 for status, 1 for the grasp link and the plan)
     least = {'ee_pose': 6, 'ft/wrench_compensated': 6, 'grasp/status': 6,
-             'grasp_link/estimate': 1, 'plan': 1}
+             'grasp_link': 1, 'plan': 1}
 
     def counted():
         dropped = g.diag.dropped('task_controller')
@@ -84,7 +81,7 @@ def test_garbage_on_every_input_is_dropped_and_counted(task):
 
 
 @pytest.mark.parametrize('stream, timeout_s', [
-    ('ft/wrench_compensated', WRENCH_TIMEOUT_S), ('grasp_link/estimate', LINK_TIMEOUT_S),
+    ('ft/wrench_compensated', WRENCH_TIMEOUT_S), ('grasp_link', LINK_TIMEOUT_S),
     ('grasp/status', STATUS_TIMEOUT_S), ('ee_pose', POSE_TIMEOUT_S)])
 def test_a_silenced_stream_stops_the_arm_and_fails_the_plan_naming_it(task, stream, timeout_s):
     g = task

@@ -47,14 +47,13 @@ import pinocchio as pin
 
 from physint_msgs_py.records import PhysicalInteractionTask, TaskStatus
 from physint_ros.core.control.limits import TwistLimiter, TwistLimits
-from physint_ros.core.estimation.grasp_link import GraspLinkState
 from physint_ros.core.se3 import cached_matrix, vec_norm
 
 
 @dataclass
 class TaskInputs:
     wrench_hand: np.ndarray | None          # compensated, sensor frame; None = stale
-    grasp_link: GraspLinkState | None
+    hMg: pin.SE3 | None                     # grasp-link estimate HMG; None = not engaged
     grasp_phase: str                        # from the grasp controller
     world_M_ee: pin.SE3
     world_M_object: pin.SE3 | None = None   # believed O (only a resume uses it)
@@ -387,12 +386,12 @@ class TaskController:
         stiff stop) backs the hand off along -d at `cap_gain` per N of excess, so the held
         force settles at the cap. A stale wrench or grasp link stops at once."""
         prm = self.params
-        if inputs.wrench_hand is None or inputs.grasp_link is None:
+        if inputs.wrench_hand is None or inputs.hMg is None:
             return self._status(self.limiter.stop(t), t, 0.0)
         if not prm['relieve_after_done'] or self.kind != 'linear' or not self.force_cap:
             rest = self.limiter.step(np.zeros(6), t)   # brake to rest, not a jolt
             return self._status(self._ee_W_h() @ rest, t, 0.0)
-        hMg = inputs.grasp_link.hMg
+        hMg = inputs.hMg
         f_t = self.hand_on_object_in_task(inputs.wrench_hand, hMg)
         f_task = float(f_t[:3] @ self.dir_t)
         excess = f_task - self.force_cap
@@ -448,8 +447,8 @@ class TaskController:
         if t - self._t_start > self.timeout:
             return self._finish('failed', f'timeout after {self.timeout:.1f} s of interaction',
                                 t, 0.0)
-        if inputs.grasp_link is not None:
-            hMg = inputs.grasp_link.hMg
+        if inputs.hMg is not None:
+            hMg = inputs.hMg
         elif not prm['require_grasp_link']:
             hMg = self.hMg_star
         else:
