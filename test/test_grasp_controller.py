@@ -536,3 +536,92 @@ def test_a_step_another_follows_releases_and_backs_off_before_it_is_done(barrett
 def test_without_release_a_done_task_ends_the_grasp_at_once(barrett):
     ctrl = GraspController(make_plan(), barrett)
     assert ctrl.release_m == 0.0
+
+
+class SlabHand(KinematicHand):
+    """The top of a slab at world z = 1.0 (a spring contact with Coulomb-free sliding)
+    that ends at world x = edge_x: the finger's footprint (distal_length along X_H,
+    centred on H) stays on it while its rear, 20 mm behind H, is over the slab; beyond,
+    nothing under (a free face, as a bookshelf row's end). A wall at x = wall_x, where
+    given, stands up from the slab (a taller neighbour)."""
+
+    def __init__(self, plan, world_M_ee, edge_x, wall_x=None, **kw):
+        super().__init__(plan, world_M_ee, surface_z=1.0, **kw)
+        self.edge_x = edge_x
+        self.slab_wall_x = wall_x
+
+    def wrench(self):
+        x, _, z = self.world_M_hand.translation
+        f_world = np.zeros(3)
+        if x - 0.020 < self.edge_x:
+            f_world[2] = self.k * max(0.0, 1.0 - z)
+        if self.slab_wall_x is not None and x + 0.020 > self.slab_wall_x:
+            f_world[0] = -self.k * (x + 0.020 - self.slab_wall_x)
+        f_s = (self.world_M_ee * EE_M_S).rotation.T @ f_world
+        return np.concatenate([f_s, np.zeros(3)])
+
+
+def edge_plan(barrett, edge_o_x=0.62):
+    """make_plan with a free face at x = edge_o_x of O (20 mm beyond G along X_G) and a
+    finger 40 mm long, 20 mm wide."""
+    barrett['geometry'] = {'distal_length': 0.040, 'finger_width': 0.020}
+    plan = make_plan()
+    plan.limits['free_edge_x_m'] = edge_o_x
+    return plan
+
+
+@pytest.mark.parametrize('dx', [0.015, -0.015])
+def test_an_edge_search_puts_g_its_planned_distance_from_the_edge_felt(barrett, dx):
+    """The slab's free edge is `dx` from where the model puts it. Landed on the top, the
+    finger slides toward the edge pressing lightly, falls off it, and the edge is where
+    the footprint's rear lost the support; G moves `dx` (the planned 20 mm from the edge
+    kept), the hand backs off, lands there and grasps; the edge is searched once."""
+    plan = edge_plan(barrett)
+    ctrl = GraspController(plan, barrett)
+    hand = SlabHand(plan, start_pose(), edge_x=0.62 + dx)
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('grasping', 'failed'))
+    out = log[-1][1]
+    assert out.phase == 'grasping' and out.reason == 'contact on approach', out.reason
+    found = [o.reason for _, o, _ in log if 'felt' in o.reason]
+    assert len(set(found)) == 1 and 'the edge at x = +0.620 of O' in found[0], found
+    g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
+    np.testing.assert_allclose(g_shift, [dx, 0.0, 0.0], atol=0.002)
+    x, _, z = hand.world_M_hand.translation
+    assert x == pytest.approx(0.60 + dx, abs=0.003) and z == pytest.approx(1.0, abs=0.003)
+    # the slide pressed lightly: never more than a few newtons into the top
+    sliding = [hand.k * max(0.0, 1.0 - w.translation[2]) for _, o, w in log
+               if o.stage == 'edge' and w.translation[0] - 0.020 < hand.edge_x]
+    assert sliding and max(sliding) < 6.0
+    # and fell off it: the hand went edge_drop_m below the top beyond the edge
+    assert min(w.translation[2] for _, o, w in log if o.stage == 'edge') < 0.98
+
+
+def test_an_edge_search_held_back_by_a_step_up_grasps_where_it_is(barrett):
+    """A taller neighbour 5 mm ahead of the footprint: the slide meets a wall, not an edge;
+    the search gives up at once (no push past 2.5 x edge_block_N) and grasps there, G
+    unmoved."""
+    plan = edge_plan(barrett)
+    ctrl = GraspController(plan, barrett)
+    hand = SlabHand(plan, start_pose(), edge_x=1.0, wall_x=0.625)
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('grasping', 'failed'))
+    out = log[-1][1]
+    assert out.phase == 'grasping' and out.reason.startswith('edge search blocked'), out.reason
+    np.testing.assert_array_equal(ctrl.o_M_g.translation,
+                                  plan.grasp_frame.to_se3().translation)
+    # stopped at the wall (the footprint's front at x = 0.625), pressing it no more than
+    # the 2.5 x edge_block_N beyond the pad's friction (edge_friction x the 2 N press)
+    # that ends the search at once
+    prm = ctrl.params
+    most = 2.5 * prm['edge_block_N'] + prm['edge_friction'] * 1.1 * prm['edge_force_N']
+    wall = [hand.k * max(0.0, w.translation[0] + 0.02 - 0.625) for _, _, w in log]
+    assert 0.605 < hand.world_M_hand.translation[0] < 0.605 + most / hand.k
+    assert max(wall) < most
+
+
+def test_no_edge_within_the_sweep_grasps_where_the_slide_ended(barrett):
+    plan = edge_plan(barrett)
+    ctrl = GraspController(plan, barrett)
+    hand = SlabHand(plan, start_pose(), edge_x=1.0)
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('grasping', 'failed'))
+    assert log[-1][1].reason == 'no edge within 100 mm'
+    assert hand.world_M_hand.translation[0] == pytest.approx(0.70, abs=0.003)

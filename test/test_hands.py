@@ -128,6 +128,9 @@ def _write(tmp_path, data, name='hand.yaml'):
     (lambda d: d['adaptor'].update(lateral=['cylindrical_precision', 'thumb']),
      "adaptor.lateral: unknown posture 'thumb'"),
     (lambda d: d.update(max_turn_rad=0), 'max_turn_rad: must be > 0'),
+    (lambda d: d['geometry'].update(finger_width=0), 'geometry.finger_width: must be > 0'),
+    (lambda d: d['geometry'].update(distal_length='long'),
+     'geometry.distal_length: expected a finite number'),
     (lambda d: d['size_thresholds'].update(small_max=0.5), 'size_thresholds.small_max'),
 ])
 def test_invalid_hand_configs_name_file_and_field(tmp_path, barrett_yaml, edit, field):
@@ -138,6 +141,15 @@ def test_invalid_hand_configs_name_file_and_field(tmp_path, barrett_yaml, edit, 
         load_hand(path)
     assert str(err.value).startswith(f'{path}: ')
     assert field in str(err.value)
+
+
+def test_finger_size_is_read_from_the_geometry(barrett_yaml):
+    """The grasp controller's edge search needs the finger footprint (geometry)."""
+    hand = hand_from_dict(barrett_yaml, 'barrett.yaml')
+    assert (hand.distal_length, hand.finger_width) == (0.056, 0.022)
+    bare = copy.deepcopy(barrett_yaml)
+    del bare['geometry']
+    assert hand_from_dict(bare).finger_width == 0.0
 
 
 def test_missing_and_unparsable_hand_files(tmp_path):

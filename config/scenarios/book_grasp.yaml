@@ -16,6 +16,13 @@
 # pressing 15 mm behind the spine, the pad slid off the tipping top edge at 4 deg, 45 mm
 # behind it holds to the end. travel_joint 0.30 rad: the samples of the whole-task check
 # (0.35 rad took panda_joint5 within 0.04 rad of its limit).
+# Edge search (limits.free_edge_x_m, edge_room_x_m; GraspController._edge_step): the red
+# book's left face (O x = -0.1175, the row's end: nothing beyond it) is a free edge; its
+# right face is not (green stands 2 mm away, 10 mm taller). Landed on a top, the
+# finger slides toward that face pressing 2 N until it falls off, then puts G back its
+# planned 17.5 mm from the face felt, at most edge_room_x_m (33 mm: 2 mm short of the
+# 35 mm book, so the footprint stays off green) from it. A robot-side grasp choice from
+# the model's geometry, as the 45 mm behind the spine is: the world is unchanged.
 # Success (DESIGN.md): the book tipped by at least 15 deg (its joint, ground truth).
 name: book_grasp
 description: tip the red book out of the shelf with one finger pressing on its top
@@ -42,7 +49,7 @@ task:
   Sf: [0, 0, 1, 0, 0, 0]
   stiffness: [500, 500, 500, 20, 20, 20]
   limits: {force_cap_N: 15.0, torque_cap_Nm: 1.5, travel: 0.08, travel_joint: 0.30,
-           timeout_s: 30.0}
+           timeout_s: 30.0, free_edge_x_m: -0.1175, edge_room_x_m: 0.033}
   pregrasp_offset_m: 0.10
   pregrasp_frame: {xyz: [-0.10, -0.095, 1.19], R: [[0, 1, 0], [1, 0, 0], [0, 0, -1]]}
   approach: -Z_G

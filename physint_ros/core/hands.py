@@ -177,6 +177,8 @@ class HandAdaptor:
     # (a lift encloses a whole box: config/hands/barrett.yaml action_adaptor)
     action_mapping: Mapping[str, Mapping[str, str]] = field(default_factory=dict)
     pad: PadSpec | None = None                    # geometry.pad; None: a hand without pads
+    finger_width: float = 0.0                     # geometry.finger_width (m); 0: not given
+    distal_length: float = 0.0                    # geometry.distal_length (m); 0: not given
 
     def posture_names(self, preshape: str, action: str | None = None) -> tuple[str, ...]:
         """The postures this hand may adopt for an ideal preshape, in preference order (for
@@ -418,8 +420,15 @@ def hand_from_dict(data: Any, source: str = '<dict>') -> HandAdaptor:
     action_mapping = _action_adaptor(source, data.get('action_adaptor') or {}, postures)
     max_turn = None if data.get('max_turn_rad') is None else \
         _number(source, data['max_turn_rad'], 'max_turn_rad', positive=True)
+    geometry = data.get('geometry') or {}
+    finger = [0.0, 0.0]
+    for k, key in enumerate(('finger_width', 'distal_length')):
+        raw = geometry.get(key) if isinstance(geometry, Mapping) else None
+        if raw is not None:
+            finger[k] = _number(source, raw, f'geometry.{key}', positive=True)
     return HandAdaptor(name, source, thickness, thresholds, mass, com, adaptor,
-                       postures, ft_sensor, max_turn, action_mapping, _pad(source, data))
+                       postures, ft_sensor, max_turn, action_mapping, _pad(source, data),
+                       *finger)
 
 
 def _pad(source: str, data: Mapping) -> PadSpec | None:

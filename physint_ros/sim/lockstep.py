@@ -290,6 +290,7 @@ class Lockstep:
             'task_travel_estimate': float(task.travel),
             'grasp_reason': grasp.reason,
             'finger_states': grasp.finger_states,
+            'grasp_shift_m': [float(v) for v in grasp.g_shift],
             'grasp_link_quality': float(state.quality) if state is not None else 0.0,
             'grasp_link_delta_deg': [float(v) for v in np.degrees(state.delta)]
             if state is not None else [],

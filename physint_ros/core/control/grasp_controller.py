@@ -16,7 +16,13 @@ Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
   one-finger preshapes a guarded overtravel until the F/T feels the part (`guarded`).
   Reaching uses the model grasp link from the believed object pose. Contact search
   (`retreat`): a hook pushed back on its way in, or an enclosing grasp closed on air,
-  backs off, moves the believed G by a search step and approaches again.
+  backs off, moves the believed G by a search step and approaches again. Edge search
+  (`edge`, plans with `limits.free_edge_y_m` and / or `free_edge_x_m`: a free face of
+  the part, with nothing beyond it, at that y or x of O): landed on a top face, the
+  finger slides along it toward that edge, pressing lightly, until it falls off; G is
+  then put at its planned distance from the edge felt, and the hand lands again (then
+  the next edge: y first, then x). A row of books, where the belief can put the finger
+  in front of the spines or on the neighbour.
 - grasping: the arm holds the pose where the approach ended; each finger closes toward its
   `close` target until its tactile pad reports contact or its joint stalls. An enclosing
   posture (hand config `contact: enclose`) whose fingers all closed on air is a failed
@@ -131,6 +137,18 @@ def posture_contact_from_hand(hand: Any, posture: str) -> str | None:
     return entry.get('contact') if isinstance(entry, Mapping) else getattr(entry, 'contact', None)
 
 
+def finger_size_from_hand(hand: Any) -> tuple[float, float]:
+    """(distal length, width) of a finger (m) from a HandAdaptor or a hand config mapping
+    (`geometry.distal_length`, `geometry.finger_width`); 0 where it does not say."""
+    if hand is None or not isinstance(hand, Mapping):
+        return (float(getattr(hand, 'distal_length', 0.0) or 0.0),
+                float(getattr(hand, 'finger_width', 0.0) or 0.0))
+    geometry = hand.get('geometry')
+    geometry = geometry if isinstance(geometry, Mapping) else {}
+    return (float(geometry.get('distal_length') or 0.0),
+            float(geometry.get('finger_width') or 0.0))
+
+
 @dataclass
 class _Finger:
     joints: list[str]
@@ -198,6 +216,18 @@ class GraspController:
         #                                  a fingertip on the part (_landed_side; 4 mm, not
         #                                  10: a tip on the 12 mm handle strip of the
         #                                  sliding door stopped 4.6-4.9 mm short, measured)
+        'edge_speed': 0.02,              # edge search (_edge_step): sliding speed (m/s),
+        'edge_force_N': 2.0,             # the light press held while sliding,
+        'edge_admittance': 0.005,        # m/s along the approach axis per N of press error,
+        'edge_drop_m': 0.02,             # fell this far below the last support = off the
+        #                                  edge (the bookshelf's neighbours differ 10 mm),
+        'edge_sweep_m': 0.10,            # slid this far without an edge: give up,
+        'edge_block_N': 4.0,             # resisted this much along the slide, with under
+        #                                  1 mm of it in blocked_time_s: a step up
+        'edge_friction': 1.2,            # less the pad's friction, this much times the
+        #                                  press (the books: 2.2 N against a 1.9 N press,
+        #                                  measured; landing on a lower book after a fall,
+        #                                  12 N of press came with 9.5 N of it)
         'release_s': 0.5,                # a plan with limits.release_m (a step another one
         #                                  follows): fingers to the preshape this long, ...
         'release_timeout_s': 6.0,        # ... then back off along the approach axis
@@ -244,6 +274,21 @@ class GraspController:
             overtravel = 0.02 if pushes or at_face else 0.0
         self.overtravel = float(overtravel)
         self.release_m = float(plan.limits.get('release_m', 0.0))
+        # the edge search: (O axis, the free face's coordinate on it, how far from it the
+        # finger may reach: limits.edge_room_<axis>_m, default twice G's distance to it)
+        g_o = np.array(self.o_M_g.translation)
+        self.edges: list[tuple[int, float, float]] = []
+        for k in (1, 0):
+            edge = plan.limits.get(f'free_edge_{"xy"[k]}_m')
+            if edge is not None:
+                room = plan.limits.get(f'edge_room_{"xy"[k]}_m',
+                                       2.0 * abs(float(edge) - g_o[k]))
+                self.edges.append((k, float(edge), float(room)))
+        # the finger on a top face: the distal link along X_H, the pad under H
+        length, width = finger_size_from_hand(hand)
+        self.footprint_half = np.array([0.5 * length, 0.5 * width])
+        self._edge: dict[str, Any] | None = None   # the edge search in progress
+        self._edges_left = list(self.edges)        # edges not searched yet
         self.reach_limits = TwistLimits(prm['v_max'], prm['w_max'], prm['a_max'],
                                         prm['alpha_max'])
         self.limiter = TwistLimiter(self.reach_limits)
@@ -421,6 +466,11 @@ class GraspController:
     def finger_states(self) -> dict[str, str]:
         return {k: f.state for k, f in self._fingers.items()}
 
+    @property
+    def g_shift(self) -> np.ndarray:
+        """How far the contact and edge searches moved G from the plan's (m, in O)."""
+        return np.array(self.o_M_g.translation - self._o_M_g0.translation)
+
     # -- step --------------------------------------------------------------------------
     def step(self, inputs: GraspInputs, t: float) -> GraspOutputs:
         """One control step at time t (s): the flange twist and the finger targets."""
@@ -576,6 +626,8 @@ class GraspController:
             v_h = self._servo(hMh_star, prm['gain'])
             v_h[:3] += prm['reach_compliance'] * f_env      # off a face it rubs on
             return self._out(v_h, t, hMg_model, lim)
+        if self.stage == 'edge':
+            return self._edge_step(inputs, t, hMg_model, world_M_hand, w_env_h)
         # contact along the approach axis (the line from the pre-grasp to the grasp, in
         # H; Z_H for a pre-grasp straight behind G): the part pushes the hand back along
         # it; on the way in, more than sideways (a grazed face's friction is no contact
@@ -609,6 +661,9 @@ class GraspController:
                 return self._search_next(world_M_hand, axis, t, hMg_model,
                                          'a fingertip landed on the part', toward=side)
         if touching and t - self._touch_since >= prm['contact_persist_s']:
+            if self._edges_left:
+                return self._start_edge(inputs.world_M_object, world_M_hand, axis, t,
+                                        hMg_model)
             self._world_M_hand_goal = world_M_hand
             self._enter_grasping(inputs, t, 'contact on approach')
             return self._out(None, t, hMg_model)   # guarded move: stop at once
@@ -748,6 +803,106 @@ class GraspController:
         self._set_stage('retreat', t)
         self.reason = f'contact search: {why}; G {1e3 * shift[col]:+.0f} mm along ' \
                       f'{"XYZ"[col]}_G'
+        return self._out(None, t, hMg_model)
+
+    def _start_edge(self, world_M_object: pin.SE3, world_M_hand: pin.SE3, axis: np.ndarray,
+                    t: float, hMg_model: pin.SE3) -> GraspOutputs:
+        """Landed: slide toward the next free edge (`_edge_step`) from this pose: along
+        the O axis of the edge, toward it from G, across the approach axis, in H. Stops
+        at once, as a guarded move does on contact."""
+        k, edge, room = self._edges_left.pop(0)
+        g_o = np.array(self.o_M_g.translation)
+        d_o = np.zeros(3)
+        d_o[k] = math.copysign(1.0, edge - g_o[k])
+        d = np.array(world_M_hand.rotation).T @ np.array(world_M_object.rotation) @ d_o
+        d = d - float(d @ axis) * axis
+        d /= vec_norm(d)
+        # how far the finger's footprint reaches behind H along d (a finger turned about
+        # the approach axis, fallback_variants' 30 deg, covers more of the face)
+        extent = float(self.footprint_half @ np.abs(d[:2]))
+        self._edge = {'M0': world_M_hand, 'M0_t': t, 'axis': np.array(axis), 'd': d,
+                      'd_o': d_o, 'planned': abs(edge - g_o[k]), 'room': room,
+                      'extent': extent, 'top': 0.0, 'lost': None, 'trail': deque(),
+                      'name': f'{"xy"[k]} = {edge:+.3f} of O'}
+        self._set_stage('edge', t)
+        self.reason = f'edge search: sliding toward the free edge at {self._edge["name"]}'
+        return self._out(None, t, hMg_model)
+
+    def _edge_step(self, inputs: GraspInputs, t: float, hMg_model: pin.SE3,
+                   world_M_hand: pin.SE3, w_env_h: np.ndarray) -> GraspOutputs:
+        """Slide along d (toward the free edge) at `edge_speed`, pressing
+        `edge_force_N` along the approach axis (admittance), the orientation and the third
+        axis held at the landing pose. The part ends where the hand falls `edge_drop_m`
+        below the last support (a step down to a lower neighbour is met again before
+        that): the footprint's rear left the edge where the press was lost, so the edge is
+        there, the footprint's extent behind the hand's centre. No edge within
+        `edge_sweep_m`, or the slide held back by `edge_block_N` beyond the pad's friction
+        (by a taller neighbour; at once beyond 2.5 times that): grasp where the hand is,
+        as without the search."""
+        prm = self.params
+        e = self._edge
+        axis, d = e['axis'], e['d']
+        p = np.array(e['M0'].actInv(world_M_hand).translation)
+        depth, s = float(p @ axis), float(p @ d)
+        push = -float(w_env_h[:3] @ axis)
+        # held back along the slide beyond the pad's friction: a step up in the way
+        resist = -float(w_env_h[:3] @ d) - prm['edge_friction'] * max(push, 0.0)
+        if push >= 0.8 * prm['edge_force_N']:         # supported: the level of the support
+            e['top'], e['lost'] = depth, None
+        elif push < 0.5 * prm['edge_force_N'] and e['lost'] is None:
+            e['lost'] = s                              # where the support ended
+        if depth - e['top'] > prm['edge_drop_m']:
+            return self._edge_found(world_M_hand, inputs.world_M_object, t, hMg_model,
+                                    depth, s)
+        trail = e['trail']
+        trail.append((t, s))
+        while t - trail[0][0] > prm['blocked_time_s']:
+            trail.popleft()
+        stuck = resist > 2.5 * prm['edge_block_N'] or (
+            resist > prm['edge_block_N'] and t - e['M0_t'] > prm['blocked_time_s'] and
+            s - trail[0][1] < 1e-3)
+        if s > prm['edge_sweep_m'] or stuck:
+            self._edges_left = []
+            why = f'no edge within {1e3 * prm["edge_sweep_m"]:.0f} mm' if not stuck else \
+                f'edge search blocked ({resist:.1f} N against the slide)'
+            self._world_M_hand_goal = world_M_hand
+            self._enter_grasping(inputs, t, why)
+            return self._out(None, t, hMg_model)
+        goal = e['M0'] * pin.SE3(np.eye(3), depth * axis + s * d)
+        v_h = self._servo(world_M_hand.actInv(goal), prm['gain'])
+        v_press = min(max(prm['edge_admittance'] * (prm['edge_force_N'] - push),
+                          -2.0 * prm['edge_speed']), 2.0 * prm['edge_speed'])
+        if e['lost'] is not None:      # nothing under: fall, at the sliding speed (twice
+            v_press = prm['edge_speed']   # that, landing 10 mm lower on the next book hit
+            #                               it with 19.6 N: a collision, measured)
+        v_h[:3] += prm['edge_speed'] * d + v_press * axis
+        lim = self._limits(prm['v_approach'], prm['w_max'], prm['a_max'], prm['alpha_max'])
+        return self._out(v_h, t, hMg_model, lim)
+
+    def _edge_found(self, world_M_hand: pin.SE3, world_M_object: pin.SE3, t: float,
+                    hMg_model: pin.SE3, depth: float, s: float) -> GraspOutputs:
+        """The edge search's end (`_edge_step`). G goes its planned distance back from the
+        felt edge, or less where the footprint would reach past the edge's room (the
+        neighbour beyond the part), along the edge's O axis; the hand backs off above the
+        last support, moves across and approaches again."""
+        prm = self.params
+        e = self._edge
+        axis, d, extent = e['axis'], e['d'], e['extent']
+        s_edge = (e['lost'] if e['lost'] is not None else s) - extent
+        s_goal = max(s_edge - e['planned'], s_edge - e['room'] + extent)
+        world_M_g = e['M0'] * pin.SE3(np.eye(3), s_goal * d) * self.hMg_star
+        # the shift of G along the edge's O axis (G's other coordinates stay)
+        o_p = np.array(world_M_object.actInv(world_M_g).translation)
+        shift = float((o_p - np.array(self.o_M_g.translation)) @ e['d_o'])
+        self.o_M_g = pin.SE3(self.o_M_g.rotation, self.o_M_g.translation + shift * e['d_o'])
+        back = world_M_hand * pin.SE3(
+            np.eye(3), -(prm['search_retreat_m'] + depth - e['top']) * axis)
+        self._world_M_hand_goal = back
+        self._search_via = [back * pin.SE3(np.eye(3), (s_goal - s) * d)]
+        self._touch_since = None
+        self._set_stage('retreat', t)
+        self.reason = (f'edge search: the edge at {e["name"]} felt {1e3 * s_edge:.0f} mm '
+                       f'from the landing; G moved {1e3 * shift:+.0f} mm toward it')
         return self._out(None, t, hMg_model)
 
     def _lateral_blocked(self, world_M_hand: pin.SE3, f_lateral: np.ndarray, t: float
