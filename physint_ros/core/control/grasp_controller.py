@@ -218,7 +218,7 @@ class GraspController:
         #                                  sliding door stopped 4.6-4.9 mm short, measured)
         'edge_speed': 0.02,              # edge search (_edge_step): sliding speed (m/s),
         'edge_force_N': 2.0,             # the light press held while sliding,
-        'edge_admittance': 0.005,        # m/s along the approach axis per N of press error,
+        'edge_admittance': 0.002,        # m/s along the approach axis per N of press error,
         'edge_drop_m': 0.02,             # fell this far below the last support = off the
         #                                  edge (the bookshelf's neighbours differ 10 mm),
         'edge_sweep_m': 0.10,            # slid this far without an edge: give up,
