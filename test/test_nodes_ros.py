@@ -363,3 +363,45 @@ def test_a_bad_configuration_exits_with_status_2(tmp_path, node, param, message)
     log = child.log_path.read_text()
     assert child.returncode == 2, log
     assert message in log and 'Traceback' not in log
+
+
+SPEC_DOMAIN = DOMAIN + 80      # 81-120: files run one after another (test_run_door's range)
+
+
+def test_a_hand_written_task_before_the_models_waits_for_them(tmp_path):
+    """A hand-written task_spec the planner receives before the object models (the book
+    grasp via physint-run, once, under load: "task_spec for unknown object 'bookshelf'
+    (known: none yet)") waits for them, as a TaskRequest does, and is checked and latched
+    when the server's models come."""
+    nodes = Nodes(SPEC_DOMAIN, tmp_path)
+    graph = Graph(SPEC_DOMAIN, 'spec_probe')
+    try:
+        nodes.start('interaction_planner', 'robot_base:=[0.0, 0.0, 0.5, 0.0, 0.0, 0.0]')
+        status = Inbox(graph, String, '/physint/planner/status', QOS_STATUS,
+                       lambda m: TaskStatus.from_json(m.data))
+        plans = Inbox(graph, String, '/physint/plan', QOS_LATCHED,
+                      lambda m: PhysicalInteractionTask.from_json(m.data))
+        pub = graph.node.create_publisher(String, '/physint/task_spec', QOS_REQUEST)
+        task = load_scenario('book_grasp').steps()[0]
+        task.request_id = 'spec-early-1'
+        assert graph.wait_for(lambda: pub.get_subscription_count() >= 1, START_S)
+        pub.publish(String(data=task.to_json()))
+        graph.spin_for(1.0)
+        assert not [s for s in status.items if s.request_id == 'spec-early-1'], \
+            [(s.phase, s.reason) for s in status.items]
+        nodes.start('object_model_server', 'scenario:=book_grasp')
+        assert graph.wait_for(lambda: any(p.request_id == 'spec-early-1'
+                                          for p in plans.items) and
+                              any(s.request_id == 'spec-early-1' for s in status.items),
+                              START_S), \
+            [(s.request_id, s.phase, s.reason) for s in status.items]
+        answer = next(s for s in status.items if s.request_id == 'spec-early-1')
+        assert answer.phase == 'done' and 'hand-written bookshelf/book_red' in answer.reason, \
+            answer.reason
+        plan = next(p for p in plans.items if p.request_id == 'spec-early-1')
+        assert plan.limits['free_edge_x_m'] == pytest.approx(-0.1175)
+        assert plan.feasibility['feasible']
+    finally:
+        graph.close()
+        how = nodes.stop()
+    assert all(v == 'exit 0' for v in how.values()), how

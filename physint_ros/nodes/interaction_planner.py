@@ -206,7 +206,9 @@ class InteractionPlanner(Node):
         self.get_logger().info(f'object models: {", ".join(models)}')
         self._publish_markers()
         pending, self._pending = self._pending, None
-        if pending is not None:
+        if isinstance(pending, PhysicalInteractionTask):
+            self._serve_task_spec(pending)
+        elif pending is not None:
             self._serve(pending)
 
     def _on_pose(self, name: str, msg: PoseStamped) -> None:
@@ -226,14 +228,19 @@ class InteractionPlanner(Node):
         if not self._accept(request.request_id):
             return
         if not self._models:
-            if self._pending is not None:
-                self.get_logger().info(f'request {self._pending.request_id!r} superseded '
-                                       f'before the models came')
-            self._pending = request
-            self.get_logger().warn(f'request {request.request_id!r} waits for the object '
-                                   f'models')
+            self._wait_for_models(request)
             return
         self._serve(request)
+
+    def _wait_for_models(self, request: TaskRequest | PhysicalInteractionTask) -> None:
+        """A request or a hand-written task_spec that came before the object models (the
+        server's latched models are on their way): served when they come; a later one
+        supersedes it."""
+        if self._pending is not None:
+            self.get_logger().info(f'request {self._pending.request_id!r} superseded '
+                                   f'before the models came')
+        self._pending = request
+        self.get_logger().warn(f'request {request.request_id!r} waits for the object models')
 
     def _accept(self, request_id: str) -> bool:
         """The tracker's decision on a request: True to plan it; otherwise it is logged and,
@@ -282,6 +289,12 @@ class InteractionPlanner(Node):
             return
         if not self._accept(task.request_id):
             return
+        if not self._models:
+            self._wait_for_models(task)
+            return
+        self._serve_task_spec(task)
+
+    def _serve_task_spec(self, task: PhysicalInteractionTask) -> None:
         model = self._models.get(task.object)
         if model is None:
             self._fail(task.request_id, f'task_spec for unknown object {task.object!r} '
