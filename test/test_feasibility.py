@@ -231,3 +231,30 @@ def test_a_one_finger_press_no_quarter_turn_fits_is_turned_30_degrees(checker):
                             sc.robot.joints, others=[])
     assert nominal.feasible and nominal.variant_deg == 0.0
     assert '+30 deg' not in nominal.variants and '-30 deg' not in nominal.variants
+
+
+def test_a_one_finger_hand_along_a_row_of_books_is_rejected_naming_the_neighbour(checker):
+    """Benchmark trial 1 at --seed 0, ±5° / ±2 cm: the press turned -90° lays the finger
+    along the row of books, its proximal link on the taller green book and the palm on the
+    blue one (measured in the emulator: the edge search was blocked and the red book did
+    not tip). The hand but the link at H must clear every box but the pressed part, so
+    that variant is rejected, the neighbour named, and another is chosen."""
+    from physint_ros.cli.bench import trial_seed
+    from physint_ros.core.episode import believed_models, Episode
+    sc = load_scenario('book_grasp')
+    plan = sc.steps()[0]
+    episode = Episode(sc, seed=trial_seed(0, 'book_grasp', 1), rotation_deg=5.0,
+                      translation_m=0.02)
+    model = believed_models(sc.models, episode.believed_poses(sc.models))[0]
+    result = checker.check(plan, model, model.world_M_object(), sc.robot.world_M_base,
+                           sc.robot.joints, others=[])
+    assert result.feasible, result.variants
+    assert result.variants['-90 deg'].startswith('grasp: the hand')
+    assert 'bookshelf/book_green' in result.variants['-90 deg']
+    assert 'one finger on the part' in result.variants['-90 deg']
+    assert result.variant_deg != -90.0
+    # at the true pose the unturned press is still the one chosen
+    true = sc.object(plan.object).model
+    nominal = checker.check(plan, true, true.world_M_object(), sc.robot.world_M_base,
+                            sc.robot.joints, others=[])
+    assert nominal.feasible and nominal.variant_deg == 0.0

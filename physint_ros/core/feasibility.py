@@ -18,7 +18,11 @@ planner asks the arm first (DESIGN.md, Planner contract; issue "every interactio
    singularities) and its arm links `arm_clearance_m` clear of every box of the scene but
    the moving part (pinocchio + coal distances, `grasp_selection.collision`), the robot's
    pedestal and the floor included: the wrist F/T cannot feel an arm link, so this check
-   is the only guard against pushing one into the furniture.
+   is the only guard against pushing one into the furniture. One-finger grasps (a book
+   tipped from its top, a slider pushed by a fingertip) also keep the rest of the hand
+   (every hand geometry but the link at H) that clear from the grasp on: a finger laid
+   along a row of books rested its proximal link on the taller neighbour and the palm on
+   the next one, and the pad never pressed the part (measured, benchmark seed 0).
 4. Where the preshape leaves freedom, the rotation of the hand about the approach axis
    Z_G (a half turn, which keeps every axis of G up to its sign; any quarter turn for
    one-finger grasps, redundant about Z, and ±30° when none of those is feasible), every
@@ -57,6 +61,7 @@ import math
 import time
 from typing import Sequence
 
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -411,9 +416,42 @@ class FeasibilityChecker:
                              f'from {self._nearest_obstacle(scene, q, which)} (clearance '
                              f'{1e3 * cfg.arm_clearance_m:.0f} mm)')
 
-    def _nearest_obstacle(self, scene: CollisionScene, q: np.ndarray, which: str) -> str:
+    @staticmethod
+    def _hand_rows(scene: CollisionScene, plan: PhysicalInteractionTask) -> np.ndarray:
+        """The hand's geometries but the one at H (the link whose pad touches the part),
+        as a mask over the scene's robot geometries."""
+        arm = scene.arm
+        j_M_h = arm.joint_M_ee * plan.hand_frame.to_se3()
+        point = coal.Sphere(1e-4)
+        at_h = coal.Transform3s(np.eye(3), np.array(j_M_h.translation))
+        hand = [k for k, g in enumerate(scene.robot) if g.group == 'hand']
+        gap = [coal.distance(point, at_h, scene.robot[k].shape, coal.Transform3s(
+            np.array(scene.robot[k].placement.rotation),
+            np.array(scene.robot[k].placement.translation)), coal.DistanceRequest(),
+            coal.DistanceResult()) for k in hand]
+        rows = np.zeros(len(scene.robot), dtype=bool)
+        rows[hand] = True
+        if hand:
+            rows[hand[int(np.argmin(gap))]] = False
+        return rows
+
+    def _judge_hand(self, check: PoseCheck, scene: CollisionScene, rows: np.ndarray
+                    ) -> None:
+        """A one-finger grasp's hand (`_hand_rows`) `arm_clearance_m` clear of every box
+        but the moving part at check.q: the finger along a row of books put its proximal
+        link on the taller neighbour and the palm against the next (measured)."""
+        d = scene.min_distances(check.q)[rows]
+        gap = float(np.min(d)) if d.size else math.inf
+        if gap < self.config.arm_clearance_m:
+            check.problem = (f'{check.name}: the hand {1e3 * gap:.0f} mm from '
+                             f'{self._nearest_obstacle(scene, check.q, rows)} (clearance '
+                             f'{1e3 * self.config.arm_clearance_m:.0f} mm; one finger on '
+                             f'the part)')
+
+    def _nearest_obstacle(self, scene: CollisionScene, q: np.ndarray,
+                          which: str | np.ndarray) -> str:
         d = scene.pair_distances(q)
-        rows = self._rows(scene, which)
+        rows = self._rows(scene, which) if isinstance(which, str) else which
         best, name = math.inf, '?'
         gm = scene.geom_model
         for k in range(scene.n_pairs):
@@ -523,13 +561,17 @@ class FeasibilityChecker:
         # reach and pre-grasp: the arm, the hand and its preshaped fingers clear everything
         scene_all = self.scene(world_M_base, models, poses, {},
                                arm=self.arm_with_fingers(plan.hand_joint_targets))
+        # one finger on the part: the rest of the hand clear of everything else
+        scene_hand = self.scene(world_M_base, models, poses, moving,
+                                arm=self.arm_with_fingers(plan.hand_joint_targets)) \
+            if plan.preshape in ONE_FINGER else None
         base_M_o = world_M_base.actInv(world_M_object)
         rng = np.random.default_rng(cfg.seed)
         seeds = [q_start, PANDA_READY.copy()] + [rng.uniform(self.kin.lower, self.kin.upper)
                                                  for _ in range(max(0, cfg.ik_seeds - 2))]
         variants: dict[str, str] = {}
         best, first_problem = self._best_variant(plan, model, base_M_o, seeds, scene,
-                                                 scene_all, variants, '')
+                                                 scene_all, variants, '', scene_hand)
         closer = best is None and first_problem.startswith('pre-grasp') and \
             self._grasp_reachable(plan, base_M_o, seeds)   # else no closer one can help
         for d in cfg.short_pregrasp_m:
@@ -537,7 +579,7 @@ class FeasibilityChecker:
                 continue
             best, _ = self._best_variant(closer_pregrasp(plan, d), model, base_M_o, seeds,
                                          scene, scene_all, variants,
-                                         f', pre-grasp {1e3 * d:.0f} mm')
+                                         f', pre-grasp {1e3 * d:.0f} mm', scene_hand)
         elapsed = lambda: (time.perf_counter() - t0) * 1e3   # noqa: E731
         if best is None:
             where = f'{plan.object}/{plan.part} {plan.action}'
@@ -577,7 +619,8 @@ class FeasibilityChecker:
 
     def _best_variant(self, plan: PhysicalInteractionTask, model: ObjectModel,
                       base_M_o: pin.SE3, seeds: Sequence[np.ndarray], scene: CollisionScene,
-                      scene_all: CollisionScene, variants: dict[str, str], suffix: str
+                      scene_all: CollisionScene, variants: dict[str, str], suffix: str,
+                      scene_hand: CollisionScene | None = None
                       ) -> tuple[tuple | None, str]:
         """((comfort, variant, checks, angle) of the most comfortable feasible rotation
         about the approach, or None; the first problem met), each variant's outcome in
@@ -589,7 +632,8 @@ class FeasibilityChecker:
             if best is not None and angle not in first:
                 break              # a first choice is feasible: no fallback
             variant = rotate_about_approach(plan, angle)
-            checks = self._chain(variant, model, base_M_o, seeds, scene, scene_all)
+            checks = self._chain(variant, model, base_M_o, seeds, scene, scene_all,
+                                 scene_hand)
             problems = [c.problem for c in checks if c.problem]
             variants[f'{angle:+.0f} deg{suffix}'] = problems[0] if problems else 'ok'
             if problems:
@@ -604,12 +648,15 @@ class FeasibilityChecker:
 
     def _chain(self, plan: PhysicalInteractionTask, model: ObjectModel, base_M_o: pin.SE3,
                seeds: Sequence[np.ndarray], scene: CollisionScene,
-               scene_all: CollisionScene) -> list[PoseCheck]:
+               scene_all: CollisionScene, scene_hand: CollisionScene | None = None
+               ) -> list[PoseCheck]:
         """IK along pre-grasp -> grasp -> task samples from each pre-grasp seed in turn; the
         acceptable chain with the largest worst joint-limit margin wins (the search stops
         at the first one `comfortable_margin_rad` from every limit), else the chain that
-        got furthest (its problem is the reason)."""
+        got furthest (its problem is the reason). `scene_hand` (one-finger grasps): from
+        the grasp on, the hand but the link at H also clears every box but the part."""
         g_M_e = _g_M_e(plan)
+        hand_rows = None if scene_hand is None else self._hand_rows(scene_hand, plan)
         poses = [('pre-grasp', plan.pregrasp_frame.to_se3()), ('grasp', plan.grasp_frame.to_se3()),
                  *task_motion(model, plan, self.config.task_samples)]
         targets = [(name, base_M_o * o_M_g * g_M_e) for name, o_M_g in poses]
@@ -640,6 +687,8 @@ class FeasibilityChecker:
                     self._judge(check, scene_all, 'robot')
                 else:
                     self._judge(check, scene, 'arm')
+                    if not check.problem and hand_rows is not None:
+                        self._judge_hand(check, scene_hand, hand_rows)
                 if check.problem:
                     break
                 q_prev = q
