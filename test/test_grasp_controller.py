@@ -625,3 +625,48 @@ def test_no_edge_within_the_sweep_grasps_where_the_slide_ended(barrett):
     log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('grasping', 'failed'))
     assert log[-1][1].reason == 'no edge within 100 mm'
     assert hand.world_M_hand.translation[0] == pytest.approx(0.70, abs=0.003)
+
+
+def test_a_finger_that_meets_nothing_beyond_the_free_edge_comes_back_onto_the_part(barrett):
+    """The slab ends 45 mm short of where the model puts its free face: the finger goes
+    down beyond it and its guarded overtravel meets nothing. G moves miss_step_m (30 mm)
+    away from the free face, the hand lands on the top, the edge search finds the face,
+    and G ends its planned 20 mm from it: 45 mm back in all."""
+    plan = edge_plan(barrett)
+    ctrl = GraspController(plan, barrett)
+    hand = SlabHand(plan, start_pose(), edge_x=0.575)
+    log = run(ctrl, hand, 90.0, until=lambda o: o.phase in ('grasping', 'failed'))
+    out = log[-1][1]
+    assert out.phase == 'grasping' and out.reason == 'contact on approach', out.reason
+    missed = [o.reason for _, o, _ in log if o.reason.startswith('contact search: nothing')]
+    assert missed and all('G -30 mm along x of O' in r for r in missed)
+    assert len(set(missed)) == 1
+    assert any('the edge at x = +0.620 of O felt' in o.reason for _, o, _ in log)
+    g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
+    np.testing.assert_allclose(g_shift, [-0.045, 0.0, 0.0], atol=0.002)
+    x, _, z = hand.world_M_hand.translation
+    assert x == pytest.approx(0.555, abs=0.003) and z == pytest.approx(1.0, abs=0.003)
+
+
+def test_a_plan_without_a_free_edge_grasps_where_a_missed_overtravel_ends(barrett):
+    """Without limits.free_edge_*, nothing says which way the part is: a guarded
+    overtravel that meets nothing grasps there, as before."""
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett)
+    hand = KinematicHand(plan, start_pose(), surface_z=0.90)
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('grasping', 'failed'))
+    assert log[-1][1].reason == 'guarded overtravel done without contact'
+    assert not any(o.reason.startswith('contact search') for _, o, _ in log)
+
+
+def test_a_support_lost_at_the_end_of_the_sweep_still_finds_the_edge(barrett):
+    """The face 70 mm beyond G: the footprint's rear leaves it 90 mm into the 100 mm
+    sweep; the fall goes on past the sweep and the edge is found (it gave up 'no edge
+    within 100 mm' 10 mm into the fall: bookshelf, seed 4, trials 0 and 4)."""
+    plan = edge_plan(barrett)
+    ctrl = GraspController(plan, barrett)
+    hand = SlabHand(plan, start_pose(), edge_x=0.67)
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('grasping', 'failed'))
+    assert log[-1][1].reason == 'contact on approach', log[-1][1].reason
+    g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
+    np.testing.assert_allclose(g_shift, [0.05, 0.0, 0.0], atol=0.002)

@@ -22,7 +22,9 @@ Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
   finger slides along it toward that edge, pressing lightly, until it falls off; G is
   then put at its planned distance from the edge felt, and the hand lands again (then
   the next edge: y first, then x). A row of books, where the belief can put the finger
-  in front of the spines or on the neighbour.
+  in front of the spines or on the neighbour. A guarded overtravel of such a plan that
+  meets nothing went down beyond the free face: G moves away from it and the hand lands
+  again (`_miss_next`).
 - grasping: the arm holds the pose where the approach ended; each finger closes toward its
   `close` target until its tactile pad reports contact or its joint stalls. An enclosing
   posture (hand config `contact: enclose`) whose fingers all closed on air is a failed
@@ -222,12 +224,15 @@ class GraspController:
         'edge_drop_m': 0.02,             # fell this far below the last support = off the
         #                                  edge (the bookshelf's neighbours differ 10 mm),
         'edge_sweep_m': 0.10,            # slid this far without an edge: give up,
+        #                                  unless falling then (1.5 x edge_drop_m more)
         'edge_block_N': 4.0,             # resisted this much along the slide, with under
         #                                  1 mm of it in blocked_time_s: a step up
         'edge_friction': 1.2,            # less the pad's friction, this much times the
         #                                  press (the books: 2.2 N against a 1.9 N press,
         #                                  measured; landing on a lower book after a fall,
         #                                  12 N of press came with 9.5 N of it)
+        'miss_step_m': 0.03,             # no contact past G beside a free edge (_miss_next):
+        'miss_steps': 3,                 # G this much away from it, this many times
         'release_s': 0.5,                # a plan with limits.release_m (a step another one
         #                                  follows): fingers to the preshape this long, ...
         'release_timeout_s': 6.0,        # ... then back off along the approach axis
@@ -289,6 +294,7 @@ class GraspController:
         self.footprint_half = np.array([0.5 * length, 0.5 * width])
         self._edge: dict[str, Any] | None = None   # the edge search in progress
         self._edges_left = list(self.edges)        # edges not searched yet
+        self._misses = 0                           # approaches that met nothing (_miss_next)
         self.reach_limits = TwistLimits(prm['v_max'], prm['w_max'], prm['a_max'],
                                         prm['alpha_max'])
         self.limiter = TwistLimiter(self.reach_limits)
@@ -693,6 +699,9 @@ class GraspController:
         # guarded overtravel along the approach axis from where the approach ended
         hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
         if self._within(hMh_star, prm['grasp_tol_m'], prm['grasp_tol_deg']):
+            if self._edges_left and self._misses < int(prm['miss_steps']):
+                return self._miss_next(inputs.world_M_object, world_M_hand, axis, t,
+                                       hMg_model)
             self._world_M_hand_goal = world_M_hand
             self._enter_grasping(inputs, t, 'guarded overtravel done without contact')
             return self._out(np.zeros(6), t, hMg_model)
@@ -861,7 +870,10 @@ class GraspController:
         stuck = resist > 2.5 * prm['edge_block_N'] or (
             resist > prm['edge_block_N'] and t - e['M0_t'] > prm['blocked_time_s'] and
             s - trail[0][1] < 1e-3)
-        if s > prm['edge_sweep_m'] or stuck:
+        # falling at the sweep's end (the edge just before it): the fall decides
+        sweep = prm['edge_sweep_m'] + (1.5 * prm['edge_drop_m'] if e['lost'] is not None
+                                       else 0.0)
+        if s > sweep or stuck:
             self._edges_left = []
             why = f'no edge within {1e3 * prm["edge_sweep_m"]:.0f} mm' if not stuck else \
                 f'edge search blocked ({resist:.1f} N against the slide)'
@@ -903,6 +915,36 @@ class GraspController:
         self._set_stage('retreat', t)
         self.reason = (f'edge search: the edge at {e["name"]} felt {1e3 * s_edge:.0f} mm '
                        f'from the landing; G moved {1e3 * shift:+.0f} mm toward it')
+        return self._out(None, t, hMg_model)
+
+    def _miss_next(self, world_M_object: pin.SE3, world_M_hand: pin.SE3, axis: np.ndarray,
+                   t: float, hMg_model: pin.SE3) -> GraspOutputs:
+        """The guarded overtravel of a plan with a free edge met nothing: the finger went
+        down beyond the part's free face (the part and its taller neighbours would have
+        stopped it; the bookshelf: a believed pose 40-60 mm off along the row, measured).
+        G moves `miss_step_m` away from that face along its O axis, the hand backs off
+        above the believed top, moves across and approaches again; landed, the edge search
+        finds the face. After `miss_steps` misses, grasp where the hand is, as without
+        it. The reach's clock starts afresh, as for a contact search."""
+        prm = self.params
+        k, edge, _ = self._edges_left[0]
+        d_o = np.zeros(3)
+        d_o[k] = -math.copysign(1.0, edge - float(self.o_M_g.translation[k]))
+        shift_o = prm['miss_step_m'] * d_o
+        self.o_M_g = pin.SE3(self.o_M_g.rotation, self.o_M_g.translation + shift_o)
+        self._misses += 1
+        d = np.array(world_M_hand.rotation).T @ np.array(world_M_object.rotation) @ shift_o
+        d = d - float(d @ axis) * axis
+        back = world_M_hand * pin.SE3(
+            np.eye(3), -(prm['search_retreat_m'] + self.overtravel) * axis)
+        self._world_M_hand_goal = back
+        self._search_via = [back * pin.SE3(np.eye(3), d)]
+        self._touch_since = None
+        self._t_phase = t
+        self._set_stage('retreat', t)
+        self.reason = (f'contact search: nothing {1e3 * self.overtravel:.0f} mm past G '
+                       f'(beyond the free edge at {"xy"[k]} = {edge:+.3f} of O?); G '
+                       f'{1e3 * prm["miss_step_m"] * d_o[k]:+.0f} mm along {"xy"[k]} of O')
         return self._out(None, t, hMg_model)
 
     def _lateral_blocked(self, world_M_hand: pin.SE3, f_lateral: np.ndarray, t: float
