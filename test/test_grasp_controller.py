@@ -1,4 +1,6 @@
 """Grasp controller: two-step reaching, closing on contact, holding HMG on Sc (eq. 4)."""
+import re
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -627,25 +629,68 @@ def test_no_edge_within_the_sweep_grasps_where_the_slide_ended(barrett):
     assert hand.world_M_hand.translation[0] == pytest.approx(0.70, abs=0.003)
 
 
-def test_a_finger_that_meets_nothing_beyond_the_free_edge_comes_back_onto_the_part(barrett):
+class SideSlabHand(SlabHand):
+    """SlabHand whose slab has its side face at x = edge_x all the way down (and, with
+    front_y, a front face at y = front_y: the slab is y > front_y): a footprint (40 mm
+    along x, 20 mm along y, centred on H) inside the slab is pushed back along the
+    shallowest penetration, up (the top), +x (the side) or -y (the front)."""
+
+    def __init__(self, plan, world_M_ee, edge_x, front_y=-np.inf, **kw):
+        super().__init__(plan, world_M_ee, edge_x, **kw)
+        self.front_y = front_y
+
+    def wrench(self):
+        x, y, z = self.world_M_hand.translation
+        depth = np.array([self.edge_x - (x - 0.020), y + 0.010 - self.front_y, 1.0 - z])
+        f_world = np.zeros(3)
+        if np.all(depth > 0.0):
+            k = int(np.argmin(depth))
+            f_world[k] = (1.0, -1.0, 1.0)[k] * self.k * depth[k]
+        f_s = (self.world_M_ee * EE_M_S).rotation.T @ f_world
+        return np.concatenate([f_s, np.zeros(3)])
+
+
+def test_a_finger_that_meets_nothing_beyond_the_free_edge_feels_the_face_from_beside(
+        barrett):
     """The slab ends 45 mm short of where the model puts its free face: the finger goes
-    down beyond it and its guarded overtravel meets nothing. G moves miss_step_m (30 mm)
-    away from the free face, the hand lands on the top, the edge search finds the face,
-    and G ends its planned 20 mm from it: 45 mm back in all."""
+    down beyond it and its guarded overtravel meets nothing. Below the believed top it
+    moves toward the part until it feels the slab's side; G goes its planned 20 mm from
+    the face felt, the hand lands on the top, the edge search confirms the face, and G
+    ends 45 mm back."""
     plan = edge_plan(barrett)
     ctrl = GraspController(plan, barrett)
-    hand = SlabHand(plan, start_pose(), edge_x=0.575)
+    hand = SideSlabHand(plan, start_pose(), edge_x=0.575)
     log = run(ctrl, hand, 90.0, until=lambda o: o.phase in ('grasping', 'failed'))
     out = log[-1][1]
     assert out.phase == 'grasping' and out.reason == 'contact on approach', out.reason
-    missed = [o.reason for _, o, _ in log if o.reason.startswith('contact search: nothing')]
-    assert missed and all('G -30 mm along x of O' in r for r in missed)
-    assert len(set(missed)) == 1
+    felt = {o.reason for _, o, _ in log if 'from beside;' in o.reason}
+    assert len(felt) == 1, felt
+    at = float(re.search(r'felt the face at x = ([-+.\d]+) of O', felt.pop()).group(1))
+    assert at == pytest.approx(0.575, abs=0.002)      # 3 N into the side: 1 mm
+    assert not any('mm past G (beyond' in o.reason for _, o, _ in log)   # no blind steps
     assert any('the edge at x = +0.620 of O felt' in o.reason for _, o, _ in log)
     g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
     np.testing.assert_allclose(g_shift, [-0.045, 0.0, 0.0], atol=0.002)
     x, _, z = hand.world_M_hand.translation
     assert x == pytest.approx(0.555, abs=0.003) and z == pytest.approx(1.0, abs=0.003)
+    # the side was pressed no harder than the feel's threshold and a few mm of overshoot
+    assert max(hand.k * max(0.0, 0.575 - (w.translation[0] - 0.020)) for _, o, w in log
+               if o.stage == 'feel' and w.translation[2] < 0.99) < 15.0
+
+
+def test_nothing_felt_beside_steps_g_back_30_mm_and_lands_again(barrett):
+    """The slab's side 150 mm short of the model's face (beyond the 120 mm the feel
+    sweeps): nothing is felt, and G steps 30 mm at a time toward the part and the hand
+    lands again, three times; then it grasps where the last overtravel ended."""
+    plan = edge_plan(barrett)
+    ctrl = GraspController(plan, barrett)
+    hand = SideSlabHand(plan, start_pose(), edge_x=0.45)
+    log = run(ctrl, hand, 120.0, until=lambda o: o.phase in ('grasping', 'failed'))
+    assert log[-1][1].reason == 'guarded overtravel done without contact', log[-1][1].reason
+    steps = [o.reason for _, o, _ in log if 'mm past G (beyond' in o.reason]
+    assert len(steps) == 3 and all('G -30 mm along x of O' in r for r in steps)
+    g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
+    np.testing.assert_allclose(g_shift, [-0.09, 0.0, 0.0], atol=1e-9)
 
 
 def test_a_plan_without_a_free_edge_grasps_where_a_missed_overtravel_ends(barrett):
@@ -670,3 +715,24 @@ def test_a_support_lost_at_the_end_of_the_sweep_still_finds_the_edge(barrett):
     assert log[-1][1].reason == 'contact on approach', log[-1][1].reason
     g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
     np.testing.assert_allclose(g_shift, [0.05, 0.0, 0.0], atol=0.002)
+
+
+def test_a_finger_in_front_of_the_part_feels_along_the_row_then_into_it(barrett):
+    """The slab's front 50 mm deeper than the model's (limits.free_face_y_m, a face felt,
+    never slid to) and its side where the model has it: the finger goes down in front of
+    it. The feel along x (the free edge first) meets nothing in 120 mm; the feel into the
+    slab, from where the first began, meets the front; G goes its planned 30 mm behind
+    it (50 mm deeper), the finger lands on the top, and the edge search keeps G's x."""
+    plan = edge_plan(barrett)
+    plan.limits['free_face_y_m'] = -0.03
+    ctrl = GraspController(plan, barrett)
+    hand = SideSlabHand(plan, start_pose(), edge_x=0.62, front_y=0.02)
+    log = run(ctrl, hand, 120.0, until=lambda o: o.phase in ('grasping', 'failed'))
+    assert log[-1][1].reason == 'contact on approach', log[-1][1].reason
+    order = [o.reason for _, o, _ in log if o.reason.startswith('contact search: nothing past')]
+    assert ['x = +0.620' in order[0], 'y = -0.030' in order[1]] == [True, True], order
+    felt = [o.reason for _, o, _ in log if 'from beside;' in o.reason]
+    at = float(re.search(r'felt the face at y = ([-+.\d]+) of O', felt[0]).group(1))
+    assert len(felt) == 1 and at == pytest.approx(0.02, abs=0.002)
+    g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
+    np.testing.assert_allclose(g_shift, [0.0, 0.05, 0.0], atol=0.003)

@@ -23,6 +23,10 @@
 # planned 17.5 mm from the face felt, at most edge_room_x_m (33 mm: 2 mm short of the
 # 35 mm book, so the footprint stays off green) from it. A robot-side grasp choice from
 # the model's geometry, as the 45 mm behind the spine is: the world is unchanged.
+# free_face_y_m: the spines' face (O y = -0.14, nothing in front of it), felt from beside
+# when a landing meets nothing (GraspController._feel_step: G then goes its planned 45 mm
+# behind it), never slid to (a slide toward the spine tipped green and the palm gave false
+# support, measured).
 # Success (DESIGN.md): the book tipped by at least 15 deg (its joint, ground truth).
 name: book_grasp
 description: tip the red book out of the shelf with one finger pressing on its top
@@ -49,7 +53,8 @@ task:
   Sf: [0, 0, 1, 0, 0, 0]
   stiffness: [500, 500, 500, 20, 20, 20]
   limits: {force_cap_N: 15.0, torque_cap_Nm: 1.5, travel: 0.08, travel_joint: 0.30,
-           timeout_s: 30.0, free_edge_x_m: -0.1175, edge_room_x_m: 0.033}
+           timeout_s: 30.0, free_edge_x_m: -0.1175, edge_room_x_m: 0.033,
+           free_face_y_m: -0.14}
   pregrasp_offset_m: 0.10
   pregrasp_frame: {xyz: [-0.10, -0.095, 1.19], R: [[0, 1, 0], [1, 0, 0], [0, 0, -1]]}
   approach: -Z_G

@@ -23,8 +23,11 @@ Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
   then put at its planned distance from the edge felt, and the hand lands again (then
   the next edge: y first, then x). A row of books, where the belief can put the finger
   in front of the spines or on the neighbour. A guarded overtravel of such a plan that
-  meets nothing went down beyond the free face: G moves away from it and the hand lands
-  again (`_miss_next`).
+  meets nothing went down beyond a free face: at that depth the finger moves toward the
+  part until it feels the face from beside (`feel`; the free edges and
+  `limits.free_face_*_m`, one face at a time), G goes its planned distance from the face
+  felt and the hand lands again; nothing felt: G steps 30 mm away from the free edge
+  (`_miss_next`).
 - grasping: the arm holds the pose where the approach ended; each finger closes toward its
   `close` target until its tactile pad reports contact or its joint stalls. An enclosing
   posture (hand config `contact: enclose`) whose fingers all closed on air is a failed
@@ -233,6 +236,9 @@ class GraspController:
         #                                  12 N of press came with 9.5 N of it)
         'miss_step_m': 0.03,             # no contact past G beside a free edge (_miss_next):
         'miss_steps': 3,                 # G this much away from it, this many times
+        'feel_speed': 0.02,              # a missed landing feels for the part's faces
+        'feel_force_N': 3.0,             # from beside (_feel_step) at this speed, up to
+        'feel_sweep_m': 0.12,            # this far, until this lateral force
         'release_s': 0.5,                # a plan with limits.release_m (a step another one
         #                                  follows): fingers to the preshape this long, ...
         'release_timeout_s': 6.0,        # ... then back off along the approach axis
@@ -289,6 +295,12 @@ class GraspController:
                 room = plan.limits.get(f'edge_room_{"xy"[k]}_m',
                                        2.0 * abs(float(edge) - g_o[k]))
                 self.edges.append((k, float(edge), float(room)))
+        # faces a missed landing feels for from beside (_start_feel): the free edges and
+        # limits.free_face_<axis>_m (felt, never slid to)
+        self.faces = [(k, float(plan.limits[f'free_{w}_{"xy"[k]}_m'])) for k in (0, 1)
+                      for w in ('edge', 'face') if f'free_{w}_{"xy"[k]}_m' in plan.limits][:2]
+        self._faces_left = list(self.faces)        # faces not felt for yet
+        self._feel: dict[str, Any] | None = None   # the feel in progress
         # the finger on a top face: the distal link along X_H, the pad under H
         length, width = finger_size_from_hand(hand)
         self.footprint_half = np.array([0.5 * length, 0.5 * width])
@@ -634,6 +646,8 @@ class GraspController:
             return self._out(v_h, t, hMg_model, lim)
         if self.stage == 'edge':
             return self._edge_step(inputs, t, hMg_model, world_M_hand, w_env_h)
+        if self.stage == 'feel':
+            return self._feel_step(inputs, t, hMg_model, world_M_hand, w_env_h)
         # contact along the approach axis (the line from the pre-grasp to the grasp, in
         # H; Z_H for a pre-grasp straight behind G): the part pushes the hand back along
         # it; on the way in, more than sideways (a grazed face's friction is no contact
@@ -699,6 +713,11 @@ class GraspController:
         # guarded overtravel along the approach axis from where the approach ended
         hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
         if self._within(hMh_star, prm['grasp_tol_m'], prm['grasp_tol_deg']):
+            if self._faces_left and self._edge is None:
+                # never landed yet (after an edge search the top is known: a miss
+                # there is a believed top above the true one; the task's press finds it)
+                return self._start_feel(inputs.world_M_object, world_M_hand, axis, t,
+                                        hMg_model)
             if self._edges_left and self._misses < int(prm['miss_steps']):
                 return self._miss_next(inputs.world_M_object, world_M_hand, axis, t,
                                        hMg_model)
@@ -916,6 +935,90 @@ class GraspController:
         self.reason = (f'edge search: the edge at {e["name"]} felt {1e3 * s_edge:.0f} mm '
                        f'from the landing; G moved {1e3 * shift:+.0f} mm toward it')
         return self._out(None, t, hMg_model)
+
+    def _start_feel(self, world_M_object: pin.SE3, world_M_hand: pin.SE3,
+                    axis: np.ndarray, t: float, hMg_model: pin.SE3) -> GraspOutputs:
+        """The guarded overtravel met nothing: the finger went down beyond a free face of
+        the part (beside the row's end, or in front of the spines; the part and its taller
+        neighbours would have stopped it). At that depth, below the believed top, it moves
+        across toward the part, away from the next face in `faces` (x first: a move into
+        the shelf first put the palm on the red spine beside the finger, measured), until
+        it feels that face from beside (`_feel_step`)."""
+        k, face = self._faces_left.pop(0)
+        d_o = np.zeros(3)
+        d_o[k] = math.copysign(1.0, float(self._o_M_g0.translation[k]) - face)
+        d = np.array(world_M_hand.rotation).T @ np.array(world_M_object.rotation) @ d_o
+        d = d - float(d @ axis) * axis
+        d /= vec_norm(d)
+        # the next face from where the first feel started (12 cm along the row, in front
+        # of the spines, the move into the shelf passed the row's end: measured)
+        M0 = world_M_hand if self._feel is None else self._feel['M0']
+        self._feel = {'M0': M0, 'd': d, 'axis': np.array(axis), 'k': k, 'face': face}
+        self._touch_since = None
+        self._t_phase = t
+        self._set_stage('feel', t)
+        self.reason = (f'contact search: nothing past G; feeling for the face at '
+                       f'{"xy"[k]} = {face:+.3f} of O from beside')
+        return self._out(None, t, hMg_model)
+
+    def _feel_step(self, inputs: GraspInputs, t: float, hMg_model: pin.SE3,
+                   world_M_hand: pin.SE3, w_env_h: np.ndarray) -> GraspOutputs:
+        """Across at `feel_speed`, the depth held. A lateral force past `feel_force_N`
+        (held `contact_persist_s`) is the face, the footprint's extent beyond H along the
+        move; G goes its planned distance from it (the model's face and G) along that O
+        axis, the hand backs off above the believed top, moves across and lands again.
+        Nothing within `feel_sweep_m`: the next face from where the first feel began,
+        then the 30 mm steps (`_miss_next`)."""
+        prm = self.params
+        e = self._feel
+        axis, d = e['axis'], e['d']
+        p = np.array(e['M0'].actInv(world_M_hand).translation)
+        s = float(p @ d)
+        f_lat = w_env_h[:3] - float(w_env_h[:3] @ axis) * axis
+        if vec_norm(f_lat) <= prm['feel_force_N']:
+            self._touch_since = None
+        elif self._touch_since is None:
+            self._touch_since = t
+        if self._touch_since is not None and t - self._touch_since >= prm['contact_persist_s']:
+            k, face = e['k'], e['face']
+            h_o = np.array(inputs.world_M_object.actInv(world_M_hand).translation)
+            extent = float(self.footprint_half @ np.abs(d[:2]))
+            sign = math.copysign(1.0, float(self._o_M_g0.translation[k]) - face)
+            felt = h_o[k] + sign * extent
+            g0 = np.array(self._o_M_g0.translation)
+            target = felt + (g0[k] - face)
+            shift_o = np.zeros(3)
+            shift_o[k] = target - float(self.o_M_g.translation[k])
+            self.o_M_g = pin.SE3(self.o_M_g.rotation, self.o_M_g.translation + shift_o)
+            # off the face along the feel, up above the believed top, across to above
+            # the new G (a diagonal approach would cut the part's edge), then land
+            r = prm['search_retreat_m']
+            off = world_M_hand * pin.SE3(np.eye(3), -r * d)
+            up = off * pin.SE3(np.eye(3), -(r + self.overtravel) * axis)
+            at_g = inputs.world_M_object * self.o_M_g * self._hMg_star_inv()
+            self._world_M_hand_goal = off
+            self._search_via = [up, at_g * pin.SE3(np.eye(3), -r * axis)]
+            self._touch_since = None
+            self._set_stage('retreat', t)
+            self.reason = (f'contact search: felt the face at {"xy"[k]} = {felt:+.3f} of O '
+                           f'from beside; G {1e3 * shift_o[k]:+.0f} mm along {"xy"[k]} of O')
+            return self._out(None, t, hMg_model)
+        if s > prm['feel_sweep_m']:
+            if self._faces_left:
+                return self._start_feel(inputs.world_M_object, world_M_hand, axis, t,
+                                        hMg_model)
+            if self._edges_left and self._misses < int(prm['miss_steps']):
+                return self._miss_next(inputs.world_M_object, world_M_hand, axis, t,
+                                       hMg_model)
+            self._world_M_hand_goal = world_M_hand
+            self._enter_grasping(inputs, t, f'no face felt within '
+                                            f'{1e3 * prm["feel_sweep_m"]:.0f} mm beside')
+            return self._out(None, t, hMg_model)
+        goal = e['M0'] * pin.SE3(np.eye(3), (s + 0.01) * d)
+        v_h = self._servo(world_M_hand.actInv(goal), prm['gain'])
+        v_h[:3] += prm['feel_speed'] * d - float(v_h[:3] @ d) * d
+        lim = self._limits(prm['v_approach'], prm['w_max'], prm['a_max'], prm['alpha_max'])
+        return self._out(v_h, t, hMg_model, lim)
 
     def _miss_next(self, world_M_object: pin.SE3, world_M_hand: pin.SE3, axis: np.ndarray,
                    t: float, hMg_model: pin.SE3) -> GraspOutputs:
