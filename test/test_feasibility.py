@@ -207,28 +207,32 @@ def test_a_pregrasp_out_of_reach_comes_closer_along_the_approach(checker):
     assert closer_pregrasp(plans[0], 0.10).pregrasp_frame.to_se3().isApprox(p0, 1e-9)
 
 
+def _book_checks(checker, seed, trial):
+    """The book press checked at the believed pose of benchmark trial `trial` at --seed
+    `seed`, ±5° / ±2 cm, and at the true pose: (believed, true) Feasibility."""
+    from physint_ros.cli.bench import trial_seed
+    from physint_ros.core.episode import believed_models, Episode
+    sc = load_scenario('book_grasp')
+    plan = sc.steps()[0]
+    episode = Episode(sc, seed=trial_seed(seed, 'book_grasp', trial), rotation_deg=5.0,
+                      translation_m=0.02)
+    model = believed_models(sc.models, episode.believed_poses(sc.models))[0]
+    true = sc.object(plan.object).model
+    return tuple(checker.check(plan, m, m.world_M_object(), sc.robot.world_M_base,
+                               sc.robot.joints, others=[]) for m in (model, true))
+
+
 def test_a_one_finger_press_no_quarter_turn_fits_is_turned_30_degrees(checker):
     """The book press (hand-written, one-finger precision) at trial 15 of the benchmark at
     --seed 1, ±5° / ±2 cm: every quarter turn fails (panda_joint7 near its limit along the
     task, the others' pre-grasps out of reach), so the fallback turns the hand 30° about
     the approach and the plan goes out; at the true pose the unturned press is kept."""
-    from physint_ros.cli.bench import trial_seed
-    from physint_ros.core.episode import believed_models, Episode
-    sc = load_scenario('book_grasp')
-    plan = sc.steps()[0]
-    episode = Episode(sc, seed=trial_seed(1, 'book_grasp', 15), rotation_deg=5.0,
-                      translation_m=0.02)
-    model = believed_models(sc.models, episode.believed_poses(sc.models))[0]
-    result = checker.check(plan, model, model.world_M_object(), sc.robot.world_M_base,
-                           sc.robot.joints, others=[])
+    result, nominal = _book_checks(checker, 1, 15)
     assert result.feasible, result.variants
     assert all(result.variants[k] != 'ok' for k in ('+0 deg', '+90 deg', '-90 deg',
                                                      '+180 deg'))
     assert abs(result.variant_deg) == 30.0
     assert result.variants[f'{result.variant_deg:+.0f} deg'] == 'ok'
-    true = sc.object(plan.object).model
-    nominal = checker.check(plan, true, true.world_M_object(), sc.robot.world_M_base,
-                            sc.robot.joints, others=[])
     assert nominal.feasible and nominal.variant_deg == 0.0
     assert '+30 deg' not in nominal.variants and '-30 deg' not in nominal.variants
 
@@ -239,22 +243,11 @@ def test_a_one_finger_hand_along_a_row_of_books_is_rejected_naming_the_neighbour
     blue one (measured in the emulator: the edge search was blocked and the red book did
     not tip). The hand but the link at H must clear every box but the pressed part, so
     that variant is rejected, the neighbour named, and another is chosen."""
-    from physint_ros.cli.bench import trial_seed
-    from physint_ros.core.episode import believed_models, Episode
-    sc = load_scenario('book_grasp')
-    plan = sc.steps()[0]
-    episode = Episode(sc, seed=trial_seed(0, 'book_grasp', 1), rotation_deg=5.0,
-                      translation_m=0.02)
-    model = believed_models(sc.models, episode.believed_poses(sc.models))[0]
-    result = checker.check(plan, model, model.world_M_object(), sc.robot.world_M_base,
-                           sc.robot.joints, others=[])
+    result, nominal = _book_checks(checker, 0, 1)
     assert result.feasible, result.variants
     assert result.variants['-90 deg'].startswith('grasp: the hand')
     assert 'bookshelf/book_green' in result.variants['-90 deg']
     assert 'one finger on the part' in result.variants['-90 deg']
     assert result.variant_deg != -90.0
     # at the true pose the unturned press is still the one chosen
-    true = sc.object(plan.object).model
-    nominal = checker.check(plan, true, true.world_M_object(), sc.robot.world_M_base,
-                            sc.robot.joints, others=[])
     assert nominal.feasible and nominal.variant_deg == 0.0

@@ -101,6 +101,14 @@ def _deadband(vec: np.ndarray, width: float) -> np.ndarray:
     return vec * ((norm - width) / norm)
 
 
+def _across(world_M_object: pin.SE3, world_M_hand: pin.SE3, v_o: np.ndarray,
+            axis: np.ndarray) -> np.ndarray:
+    """A vector of O in hand axes, without its part along the approach axis (a move
+    across it, at the depth the hand is)."""
+    v = np.array(world_M_hand.rotation).T @ np.array(world_M_object.rotation) @ v_o
+    return v - float(v @ axis) * axis
+
+
 def pose_vector(iMj: pin.SE3) -> np.ndarray:
     """h = (t, uθ) of iMj: translation (m) and axis-angle rotation (rad), 001 eq. 4."""
     return np.concatenate([np.array(iMj.translation), pin.log3(np.array(iMj.rotation))])
@@ -713,17 +721,8 @@ class GraspController:
         # guarded overtravel along the approach axis from where the approach ended
         hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
         if self._within(hMh_star, prm['grasp_tol_m'], prm['grasp_tol_deg']):
-            if self._faces_left and self._edge is None:
-                # never landed yet (after an edge search the top is known: a miss
-                # there is a believed top above the true one; the task's press finds it)
-                return self._start_feel(inputs.world_M_object, world_M_hand, axis, t,
-                                        hMg_model)
-            if self._edges_left and self._misses < int(prm['miss_steps']):
-                return self._miss_next(inputs.world_M_object, world_M_hand, axis, t,
-                                       hMg_model)
-            self._world_M_hand_goal = world_M_hand
-            self._enter_grasping(inputs, t, 'guarded overtravel done without contact')
-            return self._out(np.zeros(6), t, hMg_model)
+            return self._met_nothing(inputs, t, hMg_model, world_M_hand, axis,
+                                     'guarded overtravel done without contact')
         if self._no_progress(vec_norm(np.array(hMh_star.translation)), t):
             # held short of the overtravel by what it pushes (a handle that yields on its
             # spring below the contact force): the part is there
@@ -842,8 +841,7 @@ class GraspController:
         g_o = np.array(self.o_M_g.translation)
         d_o = np.zeros(3)
         d_o[k] = math.copysign(1.0, edge - g_o[k])
-        d = np.array(world_M_hand.rotation).T @ np.array(world_M_object.rotation) @ d_o
-        d = d - float(d @ axis) * axis
+        d = _across(world_M_object, world_M_hand, d_o, axis)
         d /= vec_norm(d)
         # how far the finger's footprint reaches behind H along d (a finger turned about
         # the approach axis, fallback_variants' 30 deg, covers more of the face)
@@ -936,6 +934,21 @@ class GraspController:
                        f'from the landing; G moved {1e3 * shift:+.0f} mm toward it')
         return self._out(None, t, hMg_model)
 
+    def _met_nothing(self, inputs: GraspInputs, t: float, hMg_model: pin.SE3,
+                     world_M_hand: pin.SE3, axis: np.ndarray, why: str) -> GraspOutputs:
+        """Nothing where the part should be (a guarded overtravel, a feel's sweep): feel
+        for the next face (never once a landing started an edge search: the top is known
+        then, a miss is a believed top above the true one and the task's press finds
+        it), else the 30 mm steps, else grasp where the hand is."""
+        if self._faces_left and self._edge is None:
+            return self._start_feel(inputs.world_M_object, world_M_hand, axis, t,
+                                    hMg_model)
+        if self._edges_left and self._misses < int(self.params['miss_steps']):
+            return self._miss_next(inputs.world_M_object, world_M_hand, axis, t, hMg_model)
+        self._world_M_hand_goal = world_M_hand
+        self._enter_grasping(inputs, t, why)
+        return self._out(np.zeros(6), t, hMg_model)
+
     def _start_feel(self, world_M_object: pin.SE3, world_M_hand: pin.SE3,
                     axis: np.ndarray, t: float, hMg_model: pin.SE3) -> GraspOutputs:
         """The guarded overtravel met nothing: the finger went down beyond a free face of
@@ -947,8 +960,7 @@ class GraspController:
         k, face = self._faces_left.pop(0)
         d_o = np.zeros(3)
         d_o[k] = math.copysign(1.0, float(self._o_M_g0.translation[k]) - face)
-        d = np.array(world_M_hand.rotation).T @ np.array(world_M_object.rotation) @ d_o
-        d = d - float(d @ axis) * axis
+        d = _across(world_M_object, world_M_hand, d_o, axis)
         d /= vec_norm(d)
         # the next face from where the first feel started (12 cm along the row, in front
         # of the spines, the move into the shelf passed the row's end: measured)
@@ -1004,16 +1016,9 @@ class GraspController:
                            f'from beside; G {1e3 * shift_o[k]:+.0f} mm along {"xy"[k]} of O')
             return self._out(None, t, hMg_model)
         if s > prm['feel_sweep_m']:
-            if self._faces_left:
-                return self._start_feel(inputs.world_M_object, world_M_hand, axis, t,
-                                        hMg_model)
-            if self._edges_left and self._misses < int(prm['miss_steps']):
-                return self._miss_next(inputs.world_M_object, world_M_hand, axis, t,
-                                       hMg_model)
-            self._world_M_hand_goal = world_M_hand
-            self._enter_grasping(inputs, t, f'no face felt within '
-                                            f'{1e3 * prm["feel_sweep_m"]:.0f} mm beside')
-            return self._out(None, t, hMg_model)
+            return self._met_nothing(inputs, t, hMg_model, world_M_hand, axis,
+                                     f'no face felt within '
+                                     f'{1e3 * prm["feel_sweep_m"]:.0f} mm beside')
         goal = e['M0'] * pin.SE3(np.eye(3), (s + 0.01) * d)
         v_h = self._servo(world_M_hand.actInv(goal), prm['gain'])
         v_h[:3] += prm['feel_speed'] * d - float(v_h[:3] @ d) * d
@@ -1036,8 +1041,7 @@ class GraspController:
         shift_o = prm['miss_step_m'] * d_o
         self.o_M_g = pin.SE3(self.o_M_g.rotation, self.o_M_g.translation + shift_o)
         self._misses += 1
-        d = np.array(world_M_hand.rotation).T @ np.array(world_M_object.rotation) @ shift_o
-        d = d - float(d @ axis) * axis
+        d = _across(world_M_object, world_M_hand, shift_o, axis)
         back = world_M_hand * pin.SE3(
             np.eye(3), -(prm['search_retreat_m'] + self.overtravel) * axis)
         self._world_M_hand_goal = back
