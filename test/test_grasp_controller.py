@@ -359,7 +359,7 @@ def test_fingers_closing_on_air_search_along_the_opening_axis(barrett):
         f'G {d} mm along X_G' for d in ('-8', '+8', '-16', '+16')]
     assert 'retreat' in [o.stage for _, o, _ in log]
     assert hand.world_M_hand.translation[0] == pytest.approx(hand.part_x, abs=0.004)
-    g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
+    g_shift = ctrl.g_shift
     np.testing.assert_allclose(g_shift, 0.016 * x_g, atol=1e-9)
     hMg = ctrl.model_hMg(hand.world_M_ee, WORLD_M_O)
     assert np.linalg.norm(hMg.translation[:2]) < 0.004
@@ -586,7 +586,7 @@ def test_an_edge_search_puts_g_its_planned_distance_from_the_edge_felt(barrett, 
     assert out.phase == 'grasping' and out.reason == 'contact on approach', out.reason
     found = [o.reason for _, o, _ in log if 'felt' in o.reason]
     assert len(set(found)) == 1 and 'the edge at x = +0.620 of O' in found[0], found
-    g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
+    g_shift = ctrl.g_shift
     np.testing.assert_allclose(g_shift, [dx, 0.0, 0.0], atol=0.002)
     x, _, z = hand.world_M_hand.translation
     assert x == pytest.approx(0.60 + dx, abs=0.003) and z == pytest.approx(1.0, abs=0.003)
@@ -669,7 +669,7 @@ def test_a_finger_that_meets_nothing_beyond_the_free_edge_feels_the_face_from_be
     assert at == pytest.approx(0.575, abs=0.002)      # 3 N into the side: 1 mm
     assert not any('mm past G (beyond' in o.reason for _, o, _ in log)   # no blind steps
     assert any('the edge at x = +0.620 of O felt' in o.reason for _, o, _ in log)
-    g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
+    g_shift = ctrl.g_shift
     np.testing.assert_allclose(g_shift, [-0.045, 0.0, 0.0], atol=0.002)
     x, _, z = hand.world_M_hand.translation
     assert x == pytest.approx(0.555, abs=0.003) and z == pytest.approx(1.0, abs=0.003)
@@ -689,7 +689,7 @@ def test_nothing_felt_beside_steps_g_back_30_mm_and_lands_again(barrett):
     assert log[-1][1].reason == 'guarded overtravel done without contact', log[-1][1].reason
     steps = [o.reason for _, o, _ in log if 'mm past G (beyond' in o.reason]
     assert len(steps) == 3 and all('G -30 mm along x of O' in r for r in steps)
-    g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
+    g_shift = ctrl.g_shift
     np.testing.assert_allclose(g_shift, [-0.09, 0.0, 0.0], atol=1e-9)
 
 
@@ -713,7 +713,7 @@ def test_a_support_lost_at_the_end_of_the_sweep_still_finds_the_edge(barrett):
     hand = SlabHand(plan, start_pose(), edge_x=0.67)
     log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('grasping', 'failed'))
     assert log[-1][1].reason == 'contact on approach', log[-1][1].reason
-    g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
+    g_shift = ctrl.g_shift
     np.testing.assert_allclose(g_shift, [0.05, 0.0, 0.0], atol=0.002)
 
 
@@ -734,5 +734,5 @@ def test_a_finger_in_front_of_the_part_feels_along_the_row_then_into_it(barrett)
     felt = [o.reason for _, o, _ in log if 'from beside;' in o.reason]
     at = float(re.search(r'felt the face at y = ([-+.\d]+) of O', felt[0]).group(1))
     assert len(felt) == 1 and at == pytest.approx(0.02, abs=0.002)
-    g_shift = ctrl.o_M_g.translation - plan.grasp_frame.to_se3().translation
+    g_shift = ctrl.g_shift
     np.testing.assert_allclose(g_shift, [0.0, 0.05, 0.0], atol=0.003)

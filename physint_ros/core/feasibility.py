@@ -561,17 +561,20 @@ class FeasibilityChecker:
         # reach and pre-grasp: the arm, the hand and its preshaped fingers clear everything
         scene_all = self.scene(world_M_base, models, poses, {},
                                arm=self.arm_with_fingers(plan.hand_joint_targets))
-        # one finger on the part: the rest of the hand clear of everything else
-        scene_hand = self.scene(world_M_base, models, poses, moving,
-                                arm=self.arm_with_fingers(plan.hand_joint_targets)) \
-            if plan.preshape in ONE_FINGER else None
+        # one finger on the part: the rest of the hand clear of everything else (the
+        # hand's rows once: no variant moves H on the hand)
+        hand = None
+        if plan.preshape in ONE_FINGER:
+            scene_hand = self.scene(world_M_base, models, poses, moving,
+                                    arm=self.arm_with_fingers(plan.hand_joint_targets))
+            hand = (scene_hand, self._hand_rows(scene_hand, plan))
         base_M_o = world_M_base.actInv(world_M_object)
         rng = np.random.default_rng(cfg.seed)
         seeds = [q_start, PANDA_READY.copy()] + [rng.uniform(self.kin.lower, self.kin.upper)
                                                  for _ in range(max(0, cfg.ik_seeds - 2))]
         variants: dict[str, str] = {}
         best, first_problem = self._best_variant(plan, model, base_M_o, seeds, scene,
-                                                 scene_all, variants, '', scene_hand)
+                                                 scene_all, variants, '', hand)
         closer = best is None and first_problem.startswith('pre-grasp') and \
             self._grasp_reachable(plan, base_M_o, seeds)   # else no closer one can help
         for d in cfg.short_pregrasp_m:
@@ -579,7 +582,7 @@ class FeasibilityChecker:
                 continue
             best, _ = self._best_variant(closer_pregrasp(plan, d), model, base_M_o, seeds,
                                          scene, scene_all, variants,
-                                         f', pre-grasp {1e3 * d:.0f} mm', scene_hand)
+                                         f', pre-grasp {1e3 * d:.0f} mm', hand)
         elapsed = lambda: (time.perf_counter() - t0) * 1e3   # noqa: E731
         if best is None:
             where = f'{plan.object}/{plan.part} {plan.action}'
@@ -620,7 +623,7 @@ class FeasibilityChecker:
     def _best_variant(self, plan: PhysicalInteractionTask, model: ObjectModel,
                       base_M_o: pin.SE3, seeds: Sequence[np.ndarray], scene: CollisionScene,
                       scene_all: CollisionScene, variants: dict[str, str], suffix: str,
-                      scene_hand: CollisionScene | None = None
+                      hand: tuple[CollisionScene, np.ndarray] | None = None
                       ) -> tuple[tuple | None, str]:
         """((comfort, variant, checks, angle) of the most comfortable feasible rotation
         about the approach, or None; the first problem met), each variant's outcome in
@@ -632,8 +635,7 @@ class FeasibilityChecker:
             if best is not None and angle not in first:
                 break              # a first choice is feasible: no fallback
             variant = rotate_about_approach(plan, angle)
-            checks = self._chain(variant, model, base_M_o, seeds, scene, scene_all,
-                                 scene_hand)
+            checks = self._chain(variant, model, base_M_o, seeds, scene, scene_all, hand)
             problems = [c.problem for c in checks if c.problem]
             variants[f'{angle:+.0f} deg{suffix}'] = problems[0] if problems else 'ok'
             if problems:
@@ -648,15 +650,15 @@ class FeasibilityChecker:
 
     def _chain(self, plan: PhysicalInteractionTask, model: ObjectModel, base_M_o: pin.SE3,
                seeds: Sequence[np.ndarray], scene: CollisionScene,
-               scene_all: CollisionScene, scene_hand: CollisionScene | None = None
-               ) -> list[PoseCheck]:
+               scene_all: CollisionScene,
+               hand: tuple[CollisionScene, np.ndarray] | None = None) -> list[PoseCheck]:
         """IK along pre-grasp -> grasp -> task samples from each pre-grasp seed in turn; the
         acceptable chain with the largest worst joint-limit margin wins (the search stops
         at the first one `comfortable_margin_rad` from every limit), else the chain that
-        got furthest (its problem is the reason). `scene_hand` (one-finger grasps): from
-        the grasp on, the hand but the link at H also clears every box but the part."""
+        got furthest (its problem is the reason). `hand` (one-finger grasps: the scene
+        without the part, `_hand_rows`): from the grasp on, the hand but the link at H
+        also clears every box but the part."""
         g_M_e = _g_M_e(plan)
-        hand_rows = None if scene_hand is None else self._hand_rows(scene_hand, plan)
         poses = [('pre-grasp', plan.pregrasp_frame.to_se3()), ('grasp', plan.grasp_frame.to_se3()),
                  *task_motion(model, plan, self.config.task_samples)]
         targets = [(name, base_M_o * o_M_g * g_M_e) for name, o_M_g in poses]
@@ -687,8 +689,8 @@ class FeasibilityChecker:
                     self._judge(check, scene_all, 'robot')
                 else:
                     self._judge(check, scene, 'arm')
-                    if not check.problem and hand_rows is not None:
-                        self._judge_hand(check, scene_hand, hand_rows)
+                    if not check.problem and hand is not None:
+                        self._judge_hand(check, *hand)
                 if check.problem:
                     break
                 q_prev = q

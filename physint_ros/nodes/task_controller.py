@@ -4,9 +4,9 @@ Steps the core TaskController by a timer at `rate_hz` once a plan is latched on
 `physint/plan`. Inputs: `ft/wrench_compensated` (from the grasp controller),
 `grasp_link` (PoseStamped HMG, frame `hand`: the estimate the task runs on; its quality and
 cues stay on the grasp controller's `grasp_link/estimate` record and diagnostics),
-`grasp/status` (the grasp controller's phase, TaskStatus JSON) and `ee_pose`. Outputs: `physint/task/twist` (TwistStamped, frame
-`ee`) and `physint/task/status` (TaskStatus JSON: phase, reason, travel; phase changes at
-once, otherwise at `status_rate_hz`).
+`grasp/status` (the grasp controller's phase, TaskStatus JSON) and `ee_pose`. Outputs:
+`physint/task/twist` (TwistStamped, frame `ee`) and `physint/task/status` (TaskStatus
+JSON: phase, reason, travel; phase changes at once, otherwise at `status_rate_hz`).
 
 A pick_place plan (one with a `joint_path`) is executed by the core TransportController
 instead (path following, lower, release, retreat; its default parameters, the arm base
@@ -55,9 +55,8 @@ from physint_ros.core.control.transport import TransportController
 from physint_ros.core import pipeline
 from physint_ros.core.hands import load_hand
 from physint_ros.nodes.common import (checked_pose, checked_wrench, joint_state_msg, Latest,
-                                      now_s, positive,
-                                      QOS_COMMAND, QOS_SENSOR, QOS_STATUS, robot_base_se3,
-                                      run_node, stamp_s, string_msg, topic)
+                                      now_s, positive, QOS_COMMAND, QOS_SENSOR, QOS_STATUS,
+                                      robot_base_se3, run_node, stamp_s, string_msg, topic)
 from physint_ros.nodes.controller_base import ControllerNode, Throttle
 from physint_ros.nodes.viz import marker_array_msg, marker_publisher
 from physint_ros.viz import diagnostics as diag

@@ -306,7 +306,7 @@ class GraspController:
         # faces a missed landing feels for from beside (_start_feel): the free edges and
         # limits.free_face_<axis>_m (felt, never slid to)
         self.faces = [(k, float(plan.limits[f'free_{w}_{"xy"[k]}_m'])) for k in (0, 1)
-                      for w in ('edge', 'face') if f'free_{w}_{"xy"[k]}_m' in plan.limits][:2]
+                      for w in ('edge', 'face') if f'free_{w}_{"xy"[k]}_m' in plan.limits]
         self._faces_left = list(self.faces)        # faces not felt for yet
         self._feel: dict[str, Any] | None = None   # the feel in progress
         # the finger on a top face: the distal link along X_H, the pad under H
@@ -819,15 +819,12 @@ class GraspController:
         # back off, then across (G's axes are H's near the grasp, HMG* = I), so the next
         # approach runs straight along its axis: a diagonal one cuts the part's edge
         back = world_M_hand * pin.SE3(np.eye(3), -prm['search_retreat_m'] * axis)
-        self._world_M_hand_goal = back
-        self._search_via = [back * pin.SE3(np.eye(3), moved)]
-        self._touch_since = None
+        self._retreat(back, [back * pin.SE3(np.eye(3), moved)], t)
         self._targets = dict(self.preshape)          # open again
         self._opening_since = t if any(f.state != 'closed' for f in self._fingers.values()) \
             else None                                # a finger held by the part: wait
         self._fingers = {}
         self._set_phase('reaching', t)
-        self._set_stage('retreat', t)
         self.reason = f'contact search: {why}; G {1e3 * shift[col]:+.0f} mm along ' \
                       f'{"XYZ"[col]}_G'
         return self._out(None, t, hMg_model)
@@ -843,9 +840,7 @@ class GraspController:
         d_o[k] = math.copysign(1.0, edge - g_o[k])
         d = _across(world_M_object, world_M_hand, d_o, axis)
         d /= vec_norm(d)
-        # how far the finger's footprint reaches behind H along d (a finger turned about
-        # the approach axis, fallback_variants' 30 deg, covers more of the face)
-        extent = float(self.footprint_half @ np.abs(d[:2]))
+        extent = self._extent(d)
         self._edge = {'M0': world_M_hand, 'M0_t': t, 'axis': np.array(axis), 'd': d,
                       'd_o': d_o, 'planned': abs(edge - g_o[k]), 'room': room,
                       'extent': extent, 'top': 0.0, 'lost': None, 'trail': deque(),
@@ -923,13 +918,10 @@ class GraspController:
         # the shift of G along the edge's O axis (G's other coordinates stay)
         o_p = np.array(world_M_object.actInv(world_M_g).translation)
         shift = float((o_p - np.array(self.o_M_g.translation)) @ e['d_o'])
-        self.o_M_g = pin.SE3(self.o_M_g.rotation, self.o_M_g.translation + shift * e['d_o'])
+        self._move_g(shift * e['d_o'])
         back = world_M_hand * pin.SE3(
             np.eye(3), -(prm['search_retreat_m'] + depth - e['top']) * axis)
-        self._world_M_hand_goal = back
-        self._search_via = [back * pin.SE3(np.eye(3), (s_goal - s) * d)]
-        self._touch_since = None
-        self._set_stage('retreat', t)
+        self._retreat(back, [back * pin.SE3(np.eye(3), (s_goal - s) * d)], t)
         self.reason = (f'edge search: the edge at {e["name"]} felt {1e3 * s_edge:.0f} mm '
                        f'from the landing; G moved {1e3 * shift:+.0f} mm toward it')
         return self._out(None, t, hMg_model)
@@ -959,13 +951,14 @@ class GraspController:
         it feels that face from beside (`_feel_step`)."""
         k, face = self._faces_left.pop(0)
         d_o = np.zeros(3)
-        d_o[k] = math.copysign(1.0, float(self._o_M_g0.translation[k]) - face)
+        d_o[k] = math.copysign(1.0, float(self._o_M_g0.translation[k]) - face)   # inward
         d = _across(world_M_object, world_M_hand, d_o, axis)
         d /= vec_norm(d)
         # the next face from where the first feel started (12 cm along the row, in front
         # of the spines, the move into the shelf passed the row's end: measured)
         M0 = world_M_hand if self._feel is None else self._feel['M0']
-        self._feel = {'M0': M0, 'd': d, 'axis': np.array(axis), 'k': k, 'face': face}
+        self._feel = {'M0': M0, 'd': d, 'axis': np.array(axis), 'k': k, 'face': face,
+                      'inward': d_o[k]}
         self._touch_since = None
         self._t_phase = t
         self._set_stage('feel', t)
@@ -994,24 +987,18 @@ class GraspController:
         if self._touch_since is not None and t - self._touch_since >= prm['contact_persist_s']:
             k, face = e['k'], e['face']
             h_o = np.array(inputs.world_M_object.actInv(world_M_hand).translation)
-            extent = float(self.footprint_half @ np.abs(d[:2]))
-            sign = math.copysign(1.0, float(self._o_M_g0.translation[k]) - face)
-            felt = h_o[k] + sign * extent
-            g0 = np.array(self._o_M_g0.translation)
-            target = felt + (g0[k] - face)
+            felt = h_o[k] + e['inward'] * self._extent(d)
+            target = felt + (float(self._o_M_g0.translation[k]) - face)
             shift_o = np.zeros(3)
             shift_o[k] = target - float(self.o_M_g.translation[k])
-            self.o_M_g = pin.SE3(self.o_M_g.rotation, self.o_M_g.translation + shift_o)
+            self._move_g(shift_o)
             # off the face along the feel, up above the believed top, across to above
             # the new G (a diagonal approach would cut the part's edge), then land
             r = prm['search_retreat_m']
             off = world_M_hand * pin.SE3(np.eye(3), -r * d)
             up = off * pin.SE3(np.eye(3), -(r + self.overtravel) * axis)
             at_g = inputs.world_M_object * self.o_M_g * self._hMg_star_inv()
-            self._world_M_hand_goal = off
-            self._search_via = [up, at_g * pin.SE3(np.eye(3), -r * axis)]
-            self._touch_since = None
-            self._set_stage('retreat', t)
+            self._retreat(off, [up, at_g * pin.SE3(np.eye(3), -r * axis)], t)
             self.reason = (f'contact search: felt the face at {"xy"[k]} = {felt:+.3f} of O '
                            f'from beside; G {1e3 * shift_o[k]:+.0f} mm along {"xy"[k]} of O')
             return self._out(None, t, hMg_model)
@@ -1039,20 +1026,34 @@ class GraspController:
         d_o = np.zeros(3)
         d_o[k] = -math.copysign(1.0, edge - float(self.o_M_g.translation[k]))
         shift_o = prm['miss_step_m'] * d_o
-        self.o_M_g = pin.SE3(self.o_M_g.rotation, self.o_M_g.translation + shift_o)
+        self._move_g(shift_o)
         self._misses += 1
         d = _across(world_M_object, world_M_hand, shift_o, axis)
         back = world_M_hand * pin.SE3(
             np.eye(3), -(prm['search_retreat_m'] + self.overtravel) * axis)
-        self._world_M_hand_goal = back
-        self._search_via = [back * pin.SE3(np.eye(3), d)]
-        self._touch_since = None
+        self._retreat(back, [back * pin.SE3(np.eye(3), d)], t)
         self._t_phase = t
-        self._set_stage('retreat', t)
         self.reason = (f'contact search: nothing {1e3 * self.overtravel:.0f} mm past G '
                        f'(beyond the free edge at {"xy"[k]} = {edge:+.3f} of O?); G '
                        f'{1e3 * prm["miss_step_m"] * d_o[k]:+.0f} mm along {"xy"[k]} of O')
         return self._out(None, t, hMg_model)
+
+    def _extent(self, d: np.ndarray) -> float:
+        """How far the finger's footprint reaches from H along d (in H; a finger turned
+        about the approach axis, fallback_variants' 30 deg, covers more of the face)."""
+        return float(self.footprint_half @ np.abs(d[:2]))
+
+    def _move_g(self, shift_o: np.ndarray) -> None:
+        """Move the believed G by shift_o (m, in O), its orientation kept."""
+        self.o_M_g = pin.SE3(self.o_M_g.rotation, self.o_M_g.translation + shift_o)
+
+    def _retreat(self, goal: pin.SE3, via: list[pin.SE3], t: float) -> None:
+        """Into `retreat`: the hand to `goal`, then through `via` (backed off, then
+        across), then a fresh approach (`_reach`)."""
+        self._world_M_hand_goal = goal
+        self._search_via = via
+        self._touch_since = None
+        self._set_stage('retreat', t)
 
     def _lateral_blocked(self, world_M_hand: pin.SE3, f_lateral: np.ndarray, t: float
                          ) -> bool:
