@@ -251,3 +251,46 @@ def test_a_one_finger_hand_along_a_row_of_books_is_rejected_naming_the_neighbour
     assert result.variant_deg != -90.0
     # at the true pose the unturned press is still the one chosen
     assert nominal.feasible and nominal.variant_deg == 0.0
+
+
+def test_a_plan_with_its_own_arm_path_gets_a_reach_onto_that_path(checker):
+    """Pick and place (a joint_path from the grasp on, the selection's): the check plans
+    only the reach, to the pre-grasp on the grasp configuration's IK branch. At this draw
+    (benchmark seed 1, trial 3) the Cartesian reach from the ready posture ended with
+    panda_joint7 5.4 rad from the planned grasp's, and link4 then met the pillar."""
+    from physint_ros.cli.bench import trial_seed
+    from physint_ros.core.episode import believed_models, Episode
+    from physint_ros.core.grasp_selection import GraspSelector
+    from physint_ros.core.pick_place import plan_pick_place
+    sc = load_scenario('pick_place')
+    seed = trial_seed(1, 'pick_place', 3)
+    episode = Episode(sc, seed=seed, rotation_deg=5.0, translation_m=0.02)
+    believed = believed_models(sc.models, episode.believed_poses(sc.models))
+    plan, _ = plan_pick_place(believed, sc.request, GraspSelector(),
+                              rng=np.random.default_rng(seed),
+                              world_M_base=sc.robot.world_M_base)
+    block = next(m for m in believed if m.name == plan.object)
+    q_start = PANDA_READY.copy()                       # the scenario's start (None: ready)
+    assert sc.robot.joints is None
+    result = checker.check(plan, block, block.world_M_object(), sc.robot.world_M_base,
+                           q_start, others=[m for m in believed if m.name != plan.object])
+    assert result.feasible and result.reason == 'feasible', result.reason
+    path = np.asarray(result.plan.reach_path)
+    np.testing.assert_allclose(path[0], q_start)
+    assert result.plan.joint_path == plan.joint_path          # the selection's path stands
+    # the reach ends at the pre-grasp, on the grasp's branch
+    base_M_o = sc.robot.world_M_base.actInv(block.world_M_object())
+    g_M_e = plan.HMG_star.to_se3().inverse() * plan.hand_frame.to_se3().inverse()
+    target = base_M_o * plan.pregrasp_frame.to_se3() * g_M_e
+    reached = checker.kin.flange_pose(path[-1])
+    assert np.linalg.norm(reached.actInv(target).translation) < 1e-3
+    q_grasp = np.asarray(plan.joint_path[0])
+    assert np.max(np.abs(path[-1] - q_grasp)) < 1.0, path[-1] - q_grasp
+    assert abs(q_start[6] - q_grasp[6]) > 2.0          # a long way round from the start
+    # every configuration of the reach inside the limits and clear of the boxes
+    scene = checker.scene(sc.robot.world_M_base, believed,
+                          {m.name: m.world_M_object() for m in believed}, {},
+                          arm=checker.arm_with_fingers(plan.hand_joint_targets))
+    assert all(checker.kin.within_limits(q) for q in path)
+    assert min(checker.arm_clearance(scene, q, 'robot') for q in path) >= \
+        checker.config.arm_clearance_m

@@ -347,3 +347,28 @@ def test_consistent_scene_rests_the_block_on_a_table_through_both_bottoms():
     far = block.with_world_pose(se3_from_xyz_rpy([0.55, -0.25, 0.9], [0, 0, 0]))
     c = consistent_scene(far, goal, [table_b])
     assert c.notes == [] and c.obj is far and c.obstacles[0] is table_b
+
+
+def test_the_carried_object_keeps_beside_from_an_obstacle_that_is_no_support():
+    """A carried 10 cm box on the slide, 1 cm over a table it stands on at pick (exempt
+    there: a support) and a post ahead: from the post it keeps SafetyRadii.beside (2.5 cm,
+    as the arm does), from the table its own 5 mm (it must come close to a support)."""
+    kin = _SlideKin()
+    arm = ArmGeometry(kin, pin.GeometryModel())
+    block = object_model_from_dict({'name': 'block', 'pose': {'xyz': [0, 0, 0],
+                                                              'rpy': [0, 0, 0]},
+                                    'parts': [{'name': 'b', 'size': [0.1, 0.1, 0.1]}]})
+    table = Obstacle.box('table', [2.0, 1.0, 0.1], se3_from_xyz_rpy([0, 0, -0.11], [0, 0, 0]))
+    post = Obstacle.box('post', [0.1, 0.1, 0.1], se3_from_xyz_rpy([0.5, 0, 0], [0, 0, 0]))
+
+    def scene(exempt):
+        return CollisionScene(arm, [table, post], pin.SE3.Identity(), SafetyRadii(),
+                              obj=block, eMo=pin.SE3.Identity(), exempt=exempt)
+    carried = scene({'pick': {('b', 'table', 'table')}})
+    np.testing.assert_allclose(carried.rho, [[0.005, 0.025]])
+    # the post's face 0.4 - q from the block's: 1.5 cm is inside beside, 3 cm is not
+    assert not carried.is_valid(np.array([0.385]))
+    assert carried.is_valid(np.array([0.37]))
+    # the table no support: it gets beside too, and 1 cm over it is too close
+    assert not scene({}).is_valid(np.array([0.0]))
+    assert SafetyRadii().of('arm', support=False) == SafetyRadii().arm

@@ -65,6 +65,23 @@ def test_transport_follows_the_path_releases_and_retreats(plan, scenario):
     assert ctl.limiter.limits.v_max <= 0.15
 
 
+def test_transport_holds_the_arms_redundancy_on_the_planned_path(plan, scenario):
+    """The flange poses fix six joints; the posture reference (the tracked waypoint's
+    joint vector, whose flange pose that waypoint is) keeps the seventh on the path."""
+    ctl = TransportController(plan, scenario.robot.world_M_base)
+    world_M_ee, t, seen = ctl.waypoints[0], 0.0, set()
+    while t < 20.0 and ctl.stage != 'release':
+        out = ctl.step(TaskInputs(np.zeros(6), None, 'interacting', world_M_ee), t)
+        assert out.posture is not None, out.stage
+        fk = scenario.robot.world_M_base * ctl.kin.flange_pose(out.posture)
+        assert np.linalg.norm(fk.actInv(ctl.waypoints[out.waypoint]).translation) < 1e-9
+        seen.add(out.waypoint)
+        world_M_ee = world_M_ee * pin.exp6(pin.Motion(out.twist_ee * DT))
+        t += DT
+    assert len(seen) > len(ctl.waypoints) // 2
+    np.testing.assert_allclose(ctl.joints[0], plan.joint_path[0])
+
+
 def test_transport_stops_on_unexpected_contact(plan, scenario):
     def bump(ctl, t):                     # 20 N sideways once the transfer is under way
         return np.array([20.0, 0, 0, 0, 0, 0]) if ctl.k > len(ctl.waypoints) // 2 and \
@@ -78,9 +95,13 @@ def test_transport_stops_on_unexpected_contact(plan, scenario):
 
 def test_lockstep_reaches_and_closes_on_the_selected_grasp(plan, scenario):
     ls = Lockstep(plan, Episode(scenario, timeout_s=20.0))
+    q_grasp = np.asarray(plan.joint_path[0])
     while ls.grasp_phase not in ('interacting', 'failed') and ls.sensors.t < 20.0:
         ls.step()
+        if ls.grasp_phase in ('reaching', 'grasping'):   # the redundancy held at the path's
+            np.testing.assert_array_equal(ls.g_out.posture, q_grasp)     # grasp configuration
     assert ls.grasp_phase == 'interacting', ls.g_out.reason
+    assert np.max(np.abs(ls.sensors.arm_q - q_grasp)) < 0.1
     world_M_h = ls.sensors.world_M_ee * ls.e_M_h
     world_M_g = ls.world_M_object * plan.grasp_frame.to_se3()
     assert np.linalg.norm(world_M_g.actInv(world_M_h).translation) < 0.01
@@ -96,3 +117,18 @@ def test_pick_place_lockstep_places_the_block_within_tolerance(plan, scenario):
     assert result['placement_error_deg'] <= 10.0
     assert result['disturbed'] == {}
     assert result['success']
+
+
+def test_pick_place_under_a_drawn_error_reaches_onto_the_planned_branch():
+    """Benchmark seed 1, trial 3 (±5° / ±2 cm): the Cartesian reach ended with
+    panda_joint7 5.4 rad from the planned grasp's and the transport pressed link4 on the
+    pillar (safety stop, 28.9 N). With the planned reach onto the path's branch
+    (FeasibilityChecker, joint_path plans) the block is placed and nothing else moves."""
+    from physint_ros.cli.bench import trial_seed
+    from physint_ros.sim.lockstep import run_named_scenario
+    res = run_named_scenario('pick_place', rotation_deg=5.0, translation_m=0.02,
+                             seed=trial_seed(1, 'pick_place', 3), sensor_set='ft_tactile',
+                             record_every=50)
+    assert res['success'], res['reason']
+    assert res['disturbed'] == {}
+    assert res['feasibility']['reason'] == 'feasible'

@@ -49,6 +49,16 @@ planner asks the arm first (DESIGN.md, Planner contract; issue "every interactio
    RRT-Connect
    (`grasp_selection.path`), so the task starts in the configuration that was approved.
 
+7. A plan that carries its own arm path (pick and place: `joint_path`, the grasp
+   selection's collision-checked path from the grasp configuration on) gets only the
+   reach to it (`_reach_to_path`): the pre-grasp by continuation from the path's first
+   configuration, so on its IK branch, and the path of 6 to there. A Cartesian reach
+   picks its own branch: from the ready posture it ended with panda_joint7 5.4 rad from
+   the planned grasp's in 6 of 20 pick-and-place draws (±5° / ±2 cm, seed 1), and the
+   transport's flange poses then put link4 against the pillar or joint 7 at its limit.
+   When the pre-grasp or the reach is not clear, the plan goes as it is (the Cartesian
+   reach), with the reason in its `feasibility`.
+
 `FeasibilityChecker.check` returns a `Feasibility`: the chosen (possibly rotated) plan with
 `reach_path` and `feasibility` filled in, or `feasible=False` with a reason that names
 what is out of reach (which pose, which joint, how far). Pure numpy + pinocchio + coal.
@@ -553,6 +563,9 @@ class FeasibilityChecker:
         t0 = time.perf_counter()
         cfg = self.config
         q_start = np.asarray(PANDA_READY if q_start is None else q_start, dtype=float)
+        if plan.joint_path:
+            return self._reach_to_path(plan, model, world_M_object, world_M_base, q_start,
+                                       others, t0)
         moving_root = dof_part(model, plan) or plan.part
         moving = {model.name: {moving_root, *(p.name for p in model.descendants(moving_root))}}
         models = [model, *[m for m in others if m.name != model.name]]
@@ -603,6 +616,48 @@ class FeasibilityChecker:
         result = Feasibility(True, 'feasible', None, checks, angle, path, variants=variants)
         result.elapsed_ms = elapsed()
         result.plan = replace(variant, reach_path=[[float(v) for v in q] for q in path],
+                              feasibility=result.summary())
+        return result
+
+    PATH_PREGRASP_STEPS = 5      # continuation steps from the grasp back to the pre-grasp
+
+    def _reach_to_path(self, plan: PhysicalInteractionTask, model: ObjectModel,
+                       world_M_object: pin.SE3, world_M_base: pin.SE3, q_start: np.ndarray,
+                       others: Sequence[ObjectModel], t0: float) -> Feasibility:
+        """Step 7 of the module docstring: the reach of a plan with its own joint path."""
+        models = [model, *[m for m in others if m.name != model.name]]
+        scene_all = self.scene(world_M_base, models, {model.name: world_M_object}, {},
+                               arm=self.arm_with_fingers(plan.hand_joint_targets))
+        base_M_o = world_M_base.actInv(world_M_object)
+        g_M_e = _g_M_e(plan)
+        o_M_g, o_M_p = plan.grasp_frame.to_se3(), plan.pregrasp_frame.to_se3()
+        q = np.asarray(plan.joint_path[0], dtype=float)
+        n = self.PATH_PREGRASP_STEPS
+        for k in range(1, n + 1):        # G -> P by continuation: the grasp's IK branch
+            o_M_k = pin.SE3.Interpolate(o_M_g, o_M_p, k / n)
+            q = self.follow(base_M_o * o_M_k * g_M_e, q)
+            if q is None:
+                break
+        check = PoseCheck('pre-grasp', base_M_o * o_M_p * g_M_e, q)
+        path = None
+        if q is None:
+            reason = 'the pre-grasp has no IK solution on the planned grasp\'s branch'
+        else:       # clear of every box (the joint margins are the selection's own)
+            check.clearance_m = self.arm_clearance(scene_all, q, 'robot')
+            reason = '' if check.clearance_m >= self.config.arm_clearance_m else \
+                (f'pre-grasp: the arm or the hand {1e3 * check.clearance_m:.0f} mm from '
+                 f'{self._nearest_obstacle(scene_all, q, "robot")}')
+            if not reason:
+                path = self._reach_path(scene_all, q_start, q,
+                                        np.random.default_rng(self.config.seed))
+                reason = '' if path is not None else \
+                    'no collision-free arm path from the start configuration to the pre-grasp'
+        result = Feasibility(True, 'feasible' if path is not None else
+                             f'feasible (the selection\'s path); Cartesian reach: {reason}',
+                             checks=[check] if q is not None else [],
+                             reach_path=path or [])
+        result.elapsed_ms = (time.perf_counter() - t0) * 1e3
+        result.plan = replace(plan, reach_path=[[float(v) for v in q] for q in path or []],
                               feasibility=result.summary())
         return result
 

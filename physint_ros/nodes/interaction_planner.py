@@ -23,12 +23,14 @@ Pick and place (action `pick_place`, or `lift` with a `goal`): the task-oriented
 selection of 004 (core.pick_place) with the other object models as obstacles and the
 believed pose of the object from `physint/objects/<name>/pose` (the model's pose until
 one arrives); the plan carries the chosen grasp, the arm joint path, the goal and the
-per-candidate breakdown. No feasible candidate: a failed status with the breakdown.
+per-candidate breakdown. No feasible candidate: a failed status with the breakdown. The
+whole-task check then plans only the reach onto the path's IK branch (core.feasibility,
+step 7), as the lockstep loop does.
 
 A hand-written task (`physint/task_spec`, a PhysicalInteractionTask JSON: the book grasp)
 is not planned but goes through the same check before it is published as the plan.
 
-Every other plan passes the whole-task check (core.feasibility) on the believed pose for
+Every other plan passes the full whole-task check (core.feasibility) on the believed pose for
 the arm at `robot_base` starting from `robot_joints`: the plan that goes out carries the
 approved reach path; an infeasible one is a failed status whose reason names what is out
 of reach (parameter `check_feasibility` false skips the check).
@@ -302,7 +304,7 @@ class InteractionPlanner(Node):
             return
         start = time.perf_counter()
         try:
-            if self.get_parameter('check_feasibility').value and not task.joint_path:
+            if self.get_parameter('check_feasibility').value:
                 task = self._check([task], model)
         except ValueError as err:
             self._fail(task.request_id, str(err))
@@ -366,6 +368,8 @@ class InteractionPlanner(Node):
                 world_M_object=self._poses.get(request.object),
                 world_M_base=robot_base_se3(self),
                 params=PickPlaceParams(contact_force_N=self.get_parameter('force_cap_N').value))
+            if self.get_parameter('check_feasibility').value:     # the reach onto the path
+                task = self._check([task], self._models[request.object])
         except ValueError as err:   # PickPlaceError (with the breakdown), RecordError
             self._fail(request.request_id, str(err))
             return

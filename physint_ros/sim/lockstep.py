@@ -129,11 +129,13 @@ class Lockstep:
         self.world_M_object = episode.believed_poses(scene.objects)[model.name]
         self.rejected = ''
         self.feasibility = None
-        if self.checker is not None and not plan.joint_path and not plan.reach_path:
-            # whole-task check on the believed pose, as the planner node does it
+        if self.checker is not None and not plan.reach_path:
+            # whole-task check on the believed poses, as the planner node does it
+            believed = episode.believed_poses(scene.objects)
             self.feasibility = self.checker.choose(
                 [plan, *alternatives], model, self.world_M_object, scene.world_M_base,
-                q_start, others=[m for m in scene.objects if m.name != model.name])
+                q_start, others=[m.with_world_pose(believed[m.name]) for m in scene.objects
+                                 if m.name != model.name])
             if self.feasibility.feasible:
                 plan = self.feasibility.plan
             else:

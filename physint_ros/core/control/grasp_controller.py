@@ -333,6 +333,10 @@ class GraspController:
         self._progress: deque = deque()
         self._err_hist: deque = deque()
         self.h_M_s = self.ee_M_hand.actInv(ee_M_sensor)
+        # a plan with its own arm path (pick and place): off the reach path, the arm's
+        # redundancy is held at the path's grasp configuration (the transport's branch)
+        self.grasp_q = np.asarray(plan.joint_path[0], dtype=float) if plan.joint_path \
+            else None
         # the approved reach (plan.reach_path) needs the arm base to become flange poses
         self.path: PathFollower | None = None
         if plan.reach_path and world_M_base is not None:
@@ -405,8 +409,11 @@ class GraspController:
                 self.limiter.limits = limits
             v_h_cmd = self.limiter.step(v_h, t)
         twist_ee = cached_matrix(self, '_ee_W_h', self.ee_M_hand, 'action') @ v_h_cmd
-        return GraspOutputs(twist_ee, dict(self._targets), self.phase, self.reason, self.stage,
-                            hMg_model, v_h_cmd)
+        out = GraspOutputs(twist_ee, dict(self._targets), self.phase, self.reason, self.stage,
+                           hMg_model, v_h_cmd)
+        if self.grasp_q is not None and self.phase in ('reaching', 'grasping'):
+            out.posture = self.grasp_q       # the path stage sends its waypoint's instead
+        return out
 
     def _within(self, hMh_star: pin.SE3, tol_m: float, tol_deg: float) -> bool:
         return self._within_h(pose_vector(hMh_star), tol_m, tol_deg)

@@ -35,7 +35,7 @@ import pinocchio as pin
 
 from physint_msgs_py.records import PhysicalInteractionTask, TaskStatus
 from physint_ros.core.control.limits import TwistLimiter, TwistLimits
-from physint_ros.core.control.path_follow import flange_waypoints
+from physint_ros.core.control.path_follow import dense_path
 from physint_ros.core.control.task_controller import TaskInputs, TaskOutputs
 from physint_ros.core.kinematics import ArmKinematics
 from physint_ros.core.se3 import vec_norm
@@ -107,8 +107,8 @@ class TransportController:
         self.ee_M_sensor = ee_M_sensor
         self.ee_M_hand = plan.hand_frame.to_se3()
         self.hMg_star = plan.HMG_star.to_se3()
-        self.waypoints = flange_waypoints(plan.joint_path, self.kin, world_M_base,
-                                          prm['resample_rad'])
+        self.joints = dense_path(plan.joint_path, self.kin.nq, prm['resample_rad'])
+        self.waypoints = [world_M_base * self.kin.flange_pose(q) for q in self.joints]
         final = self.waypoints[-1].translation
         self.n_transport = next((i for i, M in enumerate(self.waypoints)
                                  if i > 0 and all(np.linalg.norm(W.translation - final)
@@ -190,8 +190,10 @@ class TransportController:
         status = TaskStatus(phase=self.phase, reason=self.reason,
                             request_id=self.plan.request_id, stamp=float(t),
                             travel=float(self.travel))
+        posture = self.joints[self.k] if self.stage not in ('wait', 'done', 'failed') \
+            else None
         return TransportOutputs(np.asarray(twist, dtype=float), status, 0.0, self.travel,
-                                stage=self.stage, finger_targets=fingers, waypoint=self.k,
+                                posture, stage=self.stage, finger_targets=fingers, waypoint=self.k,
                                 tracking_error_m=err)
 
     def _fail(self, t: float, reason: str) -> TransportOutputs:

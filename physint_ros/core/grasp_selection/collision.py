@@ -14,9 +14,12 @@ Clearance cost (eq. 6-7), one term per robot geometry l and obstacle o:
            +inf                                       otherwise.
 004 uses one safety radius rho = 2.5 cm. Here rho_l depends on what l is: the arm links
 keep 004's 2.5 cm; the hand and the carried object must come close to the table and to the
-goal box's walls at pick and place, so they get a smaller margin (`SafetyRadii`). Contacts
-the task requires (the object on its support at pick, on the goal's floor at place) are
-exempt in the matching `mode` ('pick', 'place'; 'free' checks every pair).
+goal box's walls at pick and place, so they get a smaller margin (`SafetyRadii`), but only
+from the obstacles the object touches at pick or place (its supports: the table, the goal
+box); from the others (a pillar beside the path) they keep `beside`, 004's 2.5 cm, as the
+arm does. Contacts the task requires (the object on its support at pick, on the goal's
+floor at place) are exempt in the matching `mode` ('pick', 'place'; 'free' checks every
+pair).
 
 Self-collision pairs (carried object vs. the arm, hand vs. the upper arm) only make a
 configuration invalid; they are not obstacles, so they do not add to the cost.
@@ -52,17 +55,26 @@ class SafetyRadii:
     arm: float = 0.025
     hand: float = 0.005
     object: float = 0.005
+    # the hand and the carried object from an obstacle that is no support (nothing the
+    # object touches at pick or place): the believed pose of a pillar beside the path is
+    # off by up to 3 cm at its faces under ±5° / ±2 cm, and at 5 mm a fingertip swept it
+    # 6-15 mm aside in 2 of 20 pick-and-place draws (seed 1)
+    beside: float = 0.025
 
-    def of(self, group: str) -> float:
-        return float(getattr(self, group))
+    def of(self, group: str, support: bool = True) -> float:
+        """rho of `group` from a support (`support`) or from any other obstacle."""
+        rho = float(getattr(self, group))
+        return rho if support or group == 'arm' else max(rho, float(self.beside))
 
 
 def clearance_cost(d_min: np.ndarray, rho: np.ndarray, delta: float) -> float:
     """Eq. 6-7 on a D_min matrix: `d_min[l, o]` the distance (m) from robot part l to
-    obstacle o (+inf: not counted), `rho[l]` its safety radius (m). Returns
-    sum 1 / (d^2 + delta) over the finite entries, +inf if any d_min[l, o] < rho[l]."""
+    obstacle o (+inf: not counted), `rho[l]` its safety radius (m), or `rho[l, o]` one per
+    obstacle. Returns sum 1 / (d^2 + delta) over the finite entries, +inf if any
+    d_min[l, o] < rho."""
     d_min = np.asarray(d_min, dtype=float)
-    rho = np.asarray(rho, dtype=float).reshape(-1, 1)
+    rho = np.asarray(rho, dtype=float)
+    rho = rho.reshape(-1, 1) if rho.ndim == 1 else rho
     if np.any(d_min < rho):
         return float('inf')
     finite = np.isfinite(d_min)
@@ -212,13 +224,16 @@ class CollisionScene:
                     f'obstacle/{obs.name}/{bname}', 0, 0, base_M_world * wMb,
                     coal.Box(*map(float, size))))
                 obstacle_ids.append((gid, oi, obs.name, bname))
+        supports = {key[1] for pairs in (exempt or {}).values() for key in pairs}
+        rho = np.array([[radii.of(g.group, obs.name in supports) for obs in self.obstacles]
+                        for g in robot]).reshape(len(robot), len(self.obstacles))
         pair_robot, pair_obstacle, pair_rho, pair_self, keys = [], [], [], [], []
         for li, g in enumerate(robot):
             for gid, oi, oname, bname in obstacle_ids:
                 gm.addCollisionPair(pin.CollisionPair(li, gid))
                 pair_robot.append(li)
                 pair_obstacle.append(oi)
-                pair_rho.append(radii.of(g.group))
+                pair_rho.append(rho[li, oi])
                 pair_self.append(False)
                 keys.append((g.obj_part, oname, bname))
         by_link = {}
@@ -262,7 +277,7 @@ class CollisionScene:
         self._attached_pairs = self._obstacle_pairs & attached[self.pair_robot]
         self.n_robot = len(robot)
         self.n_obstacles = len(self.obstacles)
-        self.robot_rho = np.array([radii.of(g.group) for g in robot])
+        self.rho = rho                  # (n_robot, n_obstacles) safety radii (m)
 
     # --- eq. 4-5 --------------------------------------------------------------------------
     def pair_distances(self, q: np.ndarray) -> np.ndarray:
@@ -295,7 +310,7 @@ class CollisionScene:
         active = self.active[_mode(mode)]
         if np.any(d[self.pair_self & active] < 0.0):
             return float('inf')
-        return clearance_cost(self._dmin(d, mode), self.robot_rho, self.delta)
+        return clearance_cost(self._dmin(d, mode), self.rho, self.delta)
 
     def is_valid(self, q: np.ndarray, mode: str = 'free') -> bool:
         """True when C(q) is finite: joint limits, every d_min >= rho, no self collision
