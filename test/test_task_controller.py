@@ -205,6 +205,31 @@ def test_travel_done_from_the_motion_of_the_grasp_frame():
     assert ctrl.params['turn_travel_margin'] == pytest.approx(1.5)
 
 
+def test_a_straight_task_counts_its_displacement_not_its_path_length():
+    """limits.straight_travel (the planner's, for lifts and prismatic parts): the flange
+    zigzags 2 mm sideways on each 1 mm step along the task direction (world -Z here); the
+    path of T is sqrt(5) x longer than its displacement, which alone counts."""
+    from dataclasses import replace
+    base = make_plan(travel=0.03, force_cap=15.0)
+    travels = {}
+    for straight in (False, True):
+        limits = {**base.limits, **({'straight_travel': 1.0} if straight else {})}
+        ctrl = TaskController(replace(base, limits=limits), EE_M_S, travel_margin=1.0)
+        world_M_ee, out = WORLD_M_EE, None
+        for k in range(20):
+            side = 0.002 if k % 2 else -0.002
+            world_M_ee = pin.SE3(WORLD_M_EE.rotation, WORLD_M_EE.translation +
+                                 np.array([side, 0.0, -0.001 * (k + 1)]))
+            out = step(ctrl, [0, 0, 3.0, 0, 0, 0], 0.01 * k, world_M_ee=world_M_ee)
+            if out.status.phase != 'interacting':
+                break
+        travels[straight] = (out.travel, k, out.status.phase)
+    # the path length ended the task early (after 13 of 30 mm), the displacement did not
+    assert travels[False][2] == 'done' and travels[False][1] < 15, travels
+    assert travels[True][2] == 'interacting', travels
+    assert travels[True][0] == pytest.approx(0.019, abs=1e-3)
+
+
 def test_timeout_lost_contact_and_safety_fail():
     ctrl = TaskController(make_plan(timeout=1.0), EE_M_S)
     step(ctrl, [0, 0, 1.0, 0, 0, 0], 0.0)

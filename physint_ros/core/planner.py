@@ -850,6 +850,9 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
         # knob yields and slides off the rigid prediction: measured, a door handle at 17 deg
         # of yaw then stopped 0.02 rad short of its stop)
         limits['follow_approved_postures'] = 1.0
+        # ... and its travel is a displacement along the direction it starts in
+        # (TaskController._update_travel), not a path length
+        limits['straight_travel'] = 1.0
     if joint is not None and joint.range is not None and travel_joint >= travel_range - 1e-12:
         # the planned travel runs to the end of the joint's range: the task ends at the
         # stop (the force cap), the travel estimate only past it (TaskController)

@@ -200,6 +200,13 @@ class TaskController:
             self.kind, self.dir_t = 'angular', v_rot / np.linalg.norm(v_rot)
         elif np.linalg.norm(f_lin) > 1e-9:
             self.kind, self.dir_t = 'force', f_lin / np.linalg.norm(f_lin)
+        # a straight task motion (limits.straight_travel: a lift, a prismatic part, the
+        # planner says) counts its travel as the displacement along the direction it
+        # started in, not as a path length: the path of the estimated T also counts the
+        # lateral compliance and the jitter (a lift's T went 114 mm for 99 mm of rise,
+        # and the box stayed 3 mm short of its 0.10 m)
+        self.straight = self.kind == 'linear' and bool(limits.get('straight_travel', 0.0))
+        self._travel_origin: tuple[np.ndarray, np.ndarray, float] | None = None
         self.limits = TwistLimits(prm['v_max'], prm['w_max'], prm['a_max'], prm['alpha_max'],
                                   prm['a_brake'], prm['alpha_brake'])
         self.limiter = TwistLimiter(self.limits)
@@ -349,12 +356,19 @@ class TaskController:
         axis) from the last counted pose, signed by the task direction: an arc (a door on
         its hinge) counts its length, not its chord projected on the initial direction
         (short by 1 - sin(θ)/θ), while jitter of the pose and of the estimate below a step
-        counts nothing."""
+        counts nothing. A straight motion (`straight`) counts T's displacement along the
+        task direction it started in."""
         last = self._last_world_M_task
         if last is None or self.kind == 'none':
             self._last_world_M_task = world_M_task
             return
         d_w = np.array(world_M_task.rotation) @ self.dir_t
+        if self.straight:
+            if self._travel_origin is None:      # from the first counted pose on
+                self._travel_origin = (np.array(last.translation), d_w, self.travel)
+            p0, d0, base = self._travel_origin
+            self.travel = base + float((np.array(world_M_task.translation) - p0) @ d0)
+            return
         if self.kind == 'angular':
             w = pin.log3(np.array(world_M_task.rotation) @ np.array(last.rotation).T)
             if vec_norm(w) >= self.TRAVEL_STEP_RAD - 1e-9:
