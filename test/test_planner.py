@@ -741,6 +741,20 @@ def test_a_pinch_at_the_parent_face_asks_for_the_guarded_overtravel(config_dir):
     assert 'tips_at_parent_face' not in lift.limits
 
 
+def test_a_lift_is_straight_and_holds_the_hanging_part_stiffly(config_dir):
+    """A lift: its travel is a displacement (straight_travel), and neither the torque nor
+    the lateral force of the part hanging in the grasp is yielded to; a sliding door's
+    pinch (prismatic) is straight too, and keeps its lateral compliance."""
+    lift = _plan(box((0.05, 0.05, 0.05)), 'box', 'lift', hand='barrett')
+    assert lift.limits['straight_travel'] == 1.0
+    assert lift.limits['rotational_compliance'] == 0.0
+    assert lift.limits['lateral_compliance'] == 0.0
+    door = load_object_model(config_dir / 'objects' / 'sliding_cabinet.yaml')
+    push = _plan(door, 'handle_left', 'push', sense_unknown=True, hand='barrett')
+    assert push.limits['straight_travel'] == 1.0          # a prismatic door
+    assert 'lateral_compliance' not in push.limits
+
+
 # --- object actions: open / close (DESIGN.md, Object tasks) ---------------------------------
 def test_open_a_door_pushes_its_handle_away_from_the_closed_stop():
     for part in ('door', 'handle'):        # on the door, or on its handle: the same plan

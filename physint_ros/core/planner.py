@@ -863,6 +863,14 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
         # handle at its stop, 12-15 N: 2 of 20 draws at bench seed 1, measured)
         limits['lateral_compliance'] = 0.0
         notes.append('no lateral compliance: a palm pushing a lever')
+    if request.action == 'lift':
+        # a lifted part hangs in the grasp: the torque and the lateral force at T are its
+        # weight off T and its inertia, nothing to yield to; the compliances integrated
+        # them (the 0.6 kg box: the hand turned 40 deg, went 15 cm aside and sank 6 cm)
+        limits['rotational_compliance'] = 0.0
+        limits['lateral_compliance'] = 0.0
+        notes.append('lift: no rotational or lateral compliance (the part hangs in the '
+                     'grasp)')
     if task.tips_at_face:
         # the pinch is made with the fingertips at the parent face: the grasp controller
         # goes on along the approach until they touch it (a face further than believed
