@@ -657,7 +657,7 @@ class FeasibilityChecker:
                              checks=[check] if q is not None else [],
                              reach_path=path or [])
         result.elapsed_ms = (time.perf_counter() - t0) * 1e3
-        result.plan = replace(plan, reach_path=[[float(v) for v in q] for q in path or []],
+        result.plan = replace(plan, reach_path=[[float(v) for v in qk] for qk in path or []],
                               feasibility=result.summary())
         return result
 

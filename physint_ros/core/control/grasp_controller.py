@@ -14,7 +14,10 @@ Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
   path's stand-off at approach speed), fingers preshaped; then along the approach axis
   (the line from the pre-grasp to G) to the grasp (`approach`), and on hook and
   one-finger preshapes a guarded overtravel until the F/T feels the part (`guarded`).
-  Reaching uses the model grasp link from the believed object pose. Contact search
+  Reaching uses the model grasp link from the believed object pose; a plan with its own
+  arm path (pick and place, `plan.joint_path`) holds the arm's redundancy at the path's
+  first configuration off the reach path (`GraspOutputs.posture`), so the transport
+  starts on the branch the selection planned. Contact search
   (`retreat`): a hook pushed back on its way in, or an enclosing grasp closed on air,
   backs off, moves the believed G by a search step and approaches again. Edge search
   (`edge`, plans with `limits.free_edge_y_m` and / or `free_edge_x_m`: a free face of

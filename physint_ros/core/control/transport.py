@@ -3,7 +3,9 @@
 The task phase of a plan with a `joint_path` (core.pick_place): once the grasp controller
 has closed on the selected grasp (`grasp_phase == 'interacting'`), follow the flange poses
 FK(q_i) of the planned joint path (resampled in joint space at `resample_rad`, so the
-Cartesian references stay on the collision-checked path), then release and retreat.
+Cartesian references stay on the collision-checked path), with q_i as the arm's null-space
+posture reference (`TaskOutputs.posture`, as core.control.path_follow does), then release
+and retreat.
 
 Stages (TransportOutputs.stage):
 - wait: the grasp is not closed yet; zero twist.
@@ -190,11 +192,13 @@ class TransportController:
         status = TaskStatus(phase=self.phase, reason=self.reason,
                             request_id=self.plan.request_id, stamp=float(t),
                             travel=float(self.travel))
+        # the tracked waypoint's joints: the null-space posture that keeps the elbow on
+        # the checked path (the flange poses fix six of the seven joints)
         posture = self.joints[self.k] if self.stage not in ('wait', 'done', 'failed') \
             else None
         return TransportOutputs(np.asarray(twist, dtype=float), status, 0.0, self.travel,
-                                posture, stage=self.stage, finger_targets=fingers, waypoint=self.k,
-                                tracking_error_m=err)
+                                posture, stage=self.stage, finger_targets=fingers,
+                                waypoint=self.k, tracking_error_m=err)
 
     def _fail(self, t: float, reason: str) -> TransportOutputs:
         self.phase = 'failed'
