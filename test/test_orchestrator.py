@@ -28,6 +28,10 @@ IGNORE_INT = 'import signal, time; signal.signal(signal.SIGINT, signal.SIG_IGN);
              'print("up", flush=True); time.sleep(60)'
 IGNORE_INT_TERM = 'import signal, time; [signal.signal(s, signal.SIG_IGN) for s in ' \
                   '(signal.SIGINT, signal.SIGTERM)]; print("up", flush=True); time.sleep(60)'
+# SIGINT handled as rclpy nodes handle it: a Python started from a non-interactive shell's
+# background job inherits SIGINT ignored and would never see the polite signal
+POLITE = 'import signal, time; signal.signal(signal.SIGINT, signal.default_int_handler); ' \
+         'print("up", flush=True); time.sleep(60)'
 WITH_GRANDCHILD = 'import subprocess, sys, time; subprocess.Popen([sys.executable, "-c", ' \
                   '"import time; time.sleep(60)"]); print("up", flush=True); time.sleep(60)'
 
@@ -41,8 +45,7 @@ def _wait_up(child, timeout=20.0):
 
 def test_stop_all_escalates_and_reaps_the_whole_group(tmp_path):
     env = dict(os.environ)
-    polite = procs.start('polite', [sys.executable, '-c', 'import time; print("up", '
-                                    'flush=True); time.sleep(60)'], env, tmp_path)
+    polite = procs.start('polite', [sys.executable, '-c', POLITE], env, tmp_path)
     deaf = procs.start('deaf', [sys.executable, '-c', IGNORE_INT], env, tmp_path)
     stubborn = procs.start('stubborn', [sys.executable, '-c', IGNORE_INT_TERM], env, tmp_path)
     parent = procs.start('parent', [sys.executable, '-c', WITH_GRANDCHILD], env, tmp_path)
