@@ -30,9 +30,9 @@ step 7), as the lockstep loop does.
 A hand-written task (`physint/task_spec`, a PhysicalInteractionTask JSON: the book grasp)
 is not planned but goes through the same check before it is published as the plan.
 
-Every other plan passes the full whole-task check (core.feasibility) on the believed pose for
-the arm at `robot_base` starting from `robot_joints`: the plan that goes out carries the
-approved reach path; an infeasible one is a failed status whose reason names what is out
+Every other plan passes the full whole-task check (core.feasibility) on the believed pose
+for the arm at `robot_base` starting from `robot_joints`: the plan that goes out carries
+the approved reach path; an infeasible one is a failed status whose reason names what is out
 of reach (parameter `check_feasibility` false skips the check).
 
 Markers (physint_ros.viz.markers) on `physint/markers` (visualization_msgs/MarkerArray,

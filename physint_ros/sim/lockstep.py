@@ -126,16 +126,16 @@ class Lockstep:
         if model is None:
             raise ValueError(f'Lockstep: the plan is for object {plan.object!r}, the scene has '
                              f'{[m.name for m in scene.objects]}')
-        self.world_M_object = episode.believed_poses(scene.objects)[model.name]
+        believed = episode.believed_poses(scene.objects)
+        self.world_M_object = believed[model.name]
         self.rejected = ''
         self.feasibility = None
         if self.checker is not None and not plan.reach_path:
             # whole-task check on the believed poses, as the planner node does it
-            believed = episode.believed_poses(scene.objects)
             self.feasibility = self.checker.choose(
                 [plan, *alternatives], model, self.world_M_object, scene.world_M_base,
-                q_start, others=[m.with_world_pose(believed[m.name]) for m in scene.objects
-                                 if m.name != model.name])
+                q_start, others=believed_models(
+                    [m for m in scene.objects if m.name != model.name], believed))
             if self.feasibility.feasible:
                 plan = self.feasibility.plan
             else:
