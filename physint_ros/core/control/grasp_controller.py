@@ -200,7 +200,10 @@ class GraspController:
         'guarded_overtravel_m': None,    # None: 0.02 on hook/one-finger preshapes, else 0
         'contact_force_N': 3.0,          # push back along the approach axis = contact ...
         'contact_persist_s': 0.02,       # ... seen that long without a break, and more than
-        'contact_cone': 1.5,             # this times the lateral force (not a face's friction)
+        'contact_cone': 2.5,             # this times the lateral force: not a face's friction,
+        #                                  which holds up to the pads' 1.2 times the normal
+        #                                  force (a hook finger stuck on the drawer front
+        #                                  read 9.6 N of push with 6.3 N lateral, measured)
         'reach_compliance': 0.01,        # m/s per N of environment force while reaching
         'reach_deadband_N': 1.0,
         'blocked_time_s': 0.3,           # lateral contact without motion = goal blocked
