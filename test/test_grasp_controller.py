@@ -29,9 +29,11 @@ class KinematicHand:
     contact on the hand frame origin), and fingers that follow their targets and stop
     on the part at `touch` radians of the proximal joint."""
 
-    def __init__(self, plan, world_M_ee, surface_z=1.0, touch=1.0, k=3000.0, wall_x=None):
+    def __init__(self, plan, world_M_ee, surface_z=1.0, touch=1.0, k=3000.0, wall_x=None,
+                 wall_mu=0.0):
         self.plan = plan
         self.wall_x = wall_x        # a face at world x = wall_x (hand origin must stay below)
+        self.wall_mu = wall_mu      # its friction on a hand sliding down it (x the normal)
         self.e_M_h = plan.hand_frame.to_se3()
         self.world_M_ee = world_M_ee
         self.surface_z = surface_z
@@ -48,6 +50,7 @@ class KinematicHand:
         f_world = np.array([0.0, 0.0, self.k * max(0.0, self.surface_z - z)])
         if self.wall_x is not None and x > self.wall_x:
             f_world[0] = -self.k * (x - self.wall_x)
+            f_world[2] += self.wall_mu * abs(f_world[0])
         f_s = (self.world_M_ee * EE_M_S).rotation.T @ f_world
         return np.concatenate([f_s, np.zeros(3)])
 
@@ -143,6 +146,27 @@ def test_a_face_in_the_way_is_followed_not_pushed(barrett):
     wall_force = [abs(hand.k * (w.translation[0] - 0.59)) for _, _, w in log
                   if w.translation[0] > 0.59]
     assert wall_force and max(wall_force) < 8.0
+
+
+def test_a_hook_sliding_down_a_face_with_friction_has_not_landed(barrett):
+    """A hook finger beside a face it rubs on (a drawer front behind its bar pull, the
+    belief 1 cm too far): the face's friction pushes back along the approach, up to 1.8
+    times its normal force (the emulator's F/T read 1.53 on the drawer front, pads mu
+    1.2). That is no landing on the part's top (contact_cone 2.5): the hook goes on down
+    to the part without a contact search (with the cone at 1.5 it searched at every
+    offset, drawer_pull seed 1 trials 8 and 16)."""
+    barrett['postures']['hook_power']['contact'] = 'hook'
+    plan = make_plan()
+    ctrl = GraspController(plan, barrett)
+    hand = KinematicHand(plan, start_pose(), surface_z=1.0, wall_x=0.59, wall_mu=1.8)
+    log = run(ctrl, hand, 30.0, until=lambda o: o.phase != 'reaching')
+    assert not [o for _, o, _ in log if o.stage == 'retreat']
+    assert log[-1][1].phase == 'grasping', log[-1][1].reason
+    assert hand.world_M_hand.translation[2] == pytest.approx(1.0, abs=0.003)
+    # it did rub on the face on the way down, with more push back than contact_force_N
+    rub = [hand.wall_mu * hand.k * (w.translation[0] - 0.59) for _, o, w in log
+           if o.stage == 'approach' and w.translation[0] > 0.59]
+    assert rub and max(rub) > ctrl.params['contact_force_N']
 
 
 def test_early_contact_stops_the_approach(barrett):
