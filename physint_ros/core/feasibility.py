@@ -44,9 +44,9 @@ planner asks the arm first (DESIGN.md, Planner contract; issue "every interactio
    passed the check above).
 6. The reach: a joint-space path from the start configuration to the approved pre-grasp
    configuration (or its stand-off), straight when the arm and the hand (flange and
-   palm) stay `path_clearance_m` clear of every box (`arm_clearance_m` when no path
-   keeps that much) (the pre-grasp itself is checked so, the grasped part included), else
-   RRT-Connect
+   palm) stay clear of every box by the first of `path_clearance_m` (5, then 3 cm) that
+   some path keeps (`arm_clearance_m` when none does) (the pre-grasp itself is checked
+   so, the grasped part included), else RRT-Connect
    (`grasp_selection.path`), so the task starts in the configuration that was approved.
 
 7. A plan that carries its own arm path (pick and place: `joint_path`, the grasp
@@ -105,7 +105,11 @@ class FeasibilityConfig:
     pregrasp_shifts_m: tuple[float, ...] = (0.02, 0.04)   # tried along each axis of G
     short_pregrasp_m: tuple[float, ...] = (0.08, 0.06, 0.05)   # the pre-grasp distance when
     #                                     the planned one (0.10 m) is out of reach
-    path_clearance_m: float = 0.03      # the robot along the reach path, where it can be
+    # the robot along the reach path, the widest first where it can be: under ±5° / ±2 cm
+    # the shelf's books and the cabinet's other door sit up to 6 cm from where they are
+    # believed; at 3 cm a finger struck them at path speed (52 N, book_grasp seed 1
+    # trial 11; 27 N, sliding_door trial 16)
+    path_clearance_m: tuple[float, ...] = (0.05, 0.03)
     task_samples: int = 4               # points of the task motion (besides its start)
     ik_seeds: int = 16                  # pre-grasp IK seeds (start, ready, seeded draws)
     comfortable_margin_rad: float = 0.3  # a chain this far from every limit ends the search
@@ -798,15 +802,15 @@ class FeasibilityChecker:
     def _reach_path(self, scene: CollisionScene, q_start: np.ndarray, q_goal: np.ndarray,
                     rng: np.random.Generator) -> list[np.ndarray] | None:
         """Straight joint-space segment when the robot stays clear, else RRT-Connect: first
-        `path_clearance_m` off every box (the believed pose is centimetres off; a finger
-        that passes 2 mm over a book in the belief strikes it), or as much as the ends
-        have; then, when no such path is found, `arm_clearance_m`."""
+        each of `path_clearance_m` off every box in turn (the believed pose is centimetres
+        off; a finger that passes 2 mm over a book in the belief strikes it), or as much
+        as the ends have; then, when no such path is found, `arm_clearance_m`."""
         cfg = self.config
         ends = min(self.arm_clearance(scene, q, 'robot') for q in (q_start, q_goal))
-        wide = min(cfg.path_clearance_m, ends)
+        wide = sorted({min(c, ends) for c in cfg.path_clearance_m
+                       if min(c, ends) > cfg.arm_clearance_m}, reverse=True)
         pts = interpolate(q_start, q_goal, cfg.path_resolution_rad)
-        for clearance in ((wide, cfg.arm_clearance_m) if wide > cfg.arm_clearance_m
-                          else (cfg.arm_clearance_m,)):
+        for clearance in (*wide, cfg.arm_clearance_m):
             space = _ArmSpace(self, scene, clearance)
             if all(space.is_valid(q) for q in pts[1:]):
                 return [q_start.copy(), q_goal.copy()]
