@@ -294,3 +294,47 @@ def test_a_plan_with_its_own_arm_path_gets_a_reach_onto_that_path(checker):
     assert all(checker.kin.within_limits(q) for q in path)
     assert min(checker.arm_clearance(scene, q, 'robot') for q in path) >= \
         checker.config.arm_clearance_m
+
+
+def test_the_reach_path_keeps_the_widest_clearance_some_path_keeps(checker, door):
+    """A box 4 cm from the straight reach (the door's pre-grasp from the ready posture):
+    the straight segment keeps 3 cm but not 5, so the reach goes round it with 5 cm
+    (`path_clearance_m`, widest first: the believed neighbours are up to 6 cm off); with
+    3 cm alone the straight segment stands."""
+    from physint_ros.core.grasp_selection.path import interpolate
+    sc, model, plan = door
+    ok = checker.check(plan, model, model.world_M_object(), sc.robot.world_M_base, None)
+    q_start, q_goal = PANDA_READY.copy(), ok.checks[0].q
+    arm = checker.arm_with_fingers(plan.hand_joint_targets)
+    mid = sc.robot.world_M_base * checker.kin.flange_pose(0.5 * (q_start + q_goal))
+
+    def scene_with_box(up):
+        box = object_model_from_dict({
+            'name': 'box_over_the_path',
+            'pose': {'xyz': [float(v) for v in mid.translation + [0.0, 0.0, up]],
+                     'rpy': [0, 0, 0]},
+            'parts': [{'name': 'box', 'size': [0.04, 0.04, 0.04]}]}, '<test>')
+        return checker.scene(sc.robot.world_M_base, [box], {}, {}, arm=arm)
+
+    def straight_clearance(scene):
+        return min(checker.arm_clearance(scene, q, 'robot')
+                   for q in interpolate(q_start, q_goal, checker.config.path_resolution_rad))
+
+    lo, hi = 0.0, 0.4                  # the box's height over the mid flange for 4 cm
+    for _ in range(30):
+        up = 0.5 * (lo + hi)
+        lo, hi = (up, hi) if straight_clearance(scene_with_box(up)) < 0.04 else (lo, up)
+    scene = scene_with_box(hi)
+    assert 0.035 < straight_clearance(scene) < 0.045
+    ends = min(checker.arm_clearance(scene, q, 'robot') for q in (q_start, q_goal))
+    assert ends > 0.05
+    path = checker._reach_path(scene, q_start, q_goal, np.random.default_rng(0))
+    assert path is not None and len(path) > 2
+    np.testing.assert_allclose(path[0], q_start)
+    np.testing.assert_allclose(path[-1], q_goal)
+    for a, b in zip(path[:-1], path[1:]):
+        for q in interpolate(a, b, checker.config.path_resolution_rad):
+            assert checker.arm_clearance(scene, q, 'robot') >= 0.05 - 1e-9
+    narrow = FeasibilityChecker(checker.kin, FeasibilityConfig(path_clearance_m=(0.03,)))
+    straight = narrow._reach_path(scene, q_start, q_goal, np.random.default_rng(0))
+    assert len(straight) == 2
