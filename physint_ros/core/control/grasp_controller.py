@@ -213,6 +213,7 @@ class GraspController:
         'reach_collision_persist_s': 0.03,  # ... held this long: the inertial spike of a
                                             # watchdog stop at 0.15 m/s is 18 N for 8 ms
         'close_speed': 1.0,              # finger closing rate (rad/s)
+        'close_compliance': 0.01,        # m/s per N of environment force while closing
         'tactile_contact_kpa': 5.0,      # a pad taxel above this = finger contact
         'squeeze_rad': 0.08,             # extra closing past the contact (grip force)
         'stall_error_rad': 0.12, 'stall_time_s': 0.15,
@@ -572,7 +573,11 @@ class GraspController:
                     self._set_stage('holding', t)
             hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
             lim = self._limits(prm['v_hold'], prm['w_hold'], prm['a_max'], prm['alpha_max'])
-            return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model, lim)
+            # the squeeze's own push on the part (fingers curling round a box on a table
+            # press it into the table: 42 N on the F/T, measured) is yielded to, not held
+            v_h = self._servo(hMh_star, prm['gain'])
+            v_h[:3] += prm['close_compliance'] * _deadband(w_env_h[:3], prm['reach_deadband_N'])
+            return self._out(v_h, t, hMg_model, lim)
 
         if self.stage in ('release', 'depart'):
             return self._release(t, hMg_model, world_M_hand, w_env_h)
