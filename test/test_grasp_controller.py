@@ -232,6 +232,50 @@ def test_stale_wrench_and_missing_tactile_give_zero_twist(barrett):
     assert out.finger_targets == targets
 
 
+class SqueezeHand(KinematicHand):
+    """Fingers that, once on the part, curl round it and press it into its table: up to
+    40 N up on the hand, built over 0.2 s of squeeze (one wrench read per 2 ms step) while
+    the hand holds its height, relieved as the hand rises with the part (3000 N/m: the
+    part comes off the table's compression in 13 mm)."""
+
+    def __init__(self, plan, world_M_ee, **kw):
+        super().__init__(plan, world_M_ee, **kw)
+        self.z_touch, self.reads, self.up = None, 0, 0.0
+
+    def wrench(self):
+        w = super().wrench()
+        if any(self.joints.get(f'{f}_prox', 0.0) >= self.touch - 1e-3 for f in ('f1', 'f2')):
+            z = self.world_M_hand.translation[2]
+            self.z_touch = z if self.z_touch is None else self.z_touch
+            self.reads += 1
+            squeeze = 40.0 * min(1.0, self.reads / 100)
+            up = self.up = max(0.0, squeeze - 3000.0 * (z - self.z_touch))
+            w[:3] += (self.world_M_ee * EE_M_S).rotation.T @ np.array([0.0, 0.0, up])
+        return w
+
+
+def test_the_arm_yields_to_the_squeeze_pressing_the_part_into_its_support(barrett):
+    """While the fingers close, the arm yields to the environment's force on the hand
+    (close_compliance) instead of holding the approach's end: it rises, at the hold
+    speed limit (v_hold), while the squeeze builds, so the push into the table ends the
+    closing well under the 40 N it reaches when held stiffly (close_compliance 0; the
+    lift's 45 N safety stop fired on it at the task's first step, lift_large seed 1
+    trial 5)."""
+    def closed(compliance):
+        plan = make_plan()
+        ctrl = GraspController(plan, barrett, close_compliance=compliance)
+        hand = SqueezeHand(plan, start_pose(), surface_z=1.0)
+        log = run(ctrl, hand, 30.0, until=lambda o: o.phase == 'interacting')
+        assert ctrl.phase == 'interacting', log[-1][1].reason
+        return hand.up, hand.world_M_hand.translation[2] - hand.z_touch
+
+    force, rise = closed(0.01)
+    stiff, stiff_rise = closed(0.0)
+    assert stiff == pytest.approx(40.0, abs=0.5) and abs(stiff_rise) < 1e-4
+    assert 0.004 < rise < 0.013 and force < 30.0
+    assert force == pytest.approx(40.0 - 3000.0 * rise, abs=0.5)
+
+
 def test_stall_stops_a_finger_without_tactile(barrett):
     plan = make_plan()
     ctrl = GraspController(plan, barrett, use_tactile=False)

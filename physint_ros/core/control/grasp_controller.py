@@ -31,7 +31,9 @@ Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
   `limits.free_face_*_m`, one face at a time), G goes its planned distance from the face
   felt and the hand lands again; nothing felt: G steps 30 mm away from the free edge
   (`_miss_next`).
-- grasping: the arm holds the pose where the approach ended; each finger closes toward its
+- grasping: the arm holds the pose where the approach ended, yielding to the environment's
+  force on the hand (`close_compliance`: a squeeze must not press the part into its
+  support); each finger closes toward its
   `close` target until its tactile pad reports contact or its joint stalls. An enclosing
   posture (hand config `contact: enclose`) whose fingers all closed on air is a failed
   grasp, not an interaction. Hook, face and point postures (and hook / one-finger
