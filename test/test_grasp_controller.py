@@ -255,15 +255,14 @@ class SqueezeHand(KinematicHand):
 
 
 def test_a_lift_yields_to_the_squeeze_pressing_the_part_into_its_support(barrett):
-    """While a lift's fingers close, the arm yields back along the approach axis to the
-    push on the hand (close_compliance) instead of holding the approach's end: it rises,
+    """While a lift's fingers close (`limits.yield_while_closing`, the planner's), the arm
+    yields back along the approach axis to the push on the hand (close_compliance)
+    instead of holding the approach's end: it rises,
     at the hold speed limit (v_hold), while the squeeze builds, so the push into the
     table ends the closing well under the 40 N it reaches when held (the lift's 45 N
     safety stop fired on it at the task's first step, lift_large seed 1 trial 5). Other
-    actions hold their pose: a pinch whose tips must reach the parent face yielded off
-    it and closed on air (sliding_door_unknown_sense seed 7, 4 of 20)."""
-    from dataclasses import replace
-
+    plans hold their pose: a pinch whose tips must reach the parent face yielded off it
+    and closed on air (sliding_door_unknown_sense seed 7, 4 of 20)."""
     def closed(plan):
         ctrl = GraspController(plan, barrett)
         hand = SqueezeHand(plan, start_pose(), surface_z=1.0)
@@ -271,7 +270,9 @@ def test_a_lift_yields_to_the_squeeze_pressing_the_part_into_its_support(barrett
         assert ctrl.phase == 'interacting', log[-1][1].reason
         return hand.up, hand.world_M_hand.translation[2] - hand.z_touch
 
-    force, rise = closed(replace(make_plan(), action='lift'))
+    lift = make_plan()
+    lift.limits['yield_while_closing'] = 1.0
+    force, rise = closed(lift)
     held, held_rise = closed(make_plan())                       # a handle turn
     assert held == pytest.approx(40.0, abs=0.5) and abs(held_rise) < 1e-4
     assert 0.004 < rise < 0.013 and force < 30.0

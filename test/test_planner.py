@@ -749,10 +749,12 @@ def test_a_lift_is_straight_and_holds_the_hanging_part_stiffly(config_dir):
     assert lift.limits['straight_travel'] == 1.0
     assert lift.limits['rotational_compliance'] == 0.0
     assert lift.limits['lateral_compliance'] == 0.0
+    assert lift.limits['yield_while_closing'] == 1.0      # not pressed into its support
     door = load_object_model(config_dir / 'objects' / 'sliding_cabinet.yaml')
     push = _plan(door, 'handle_left', 'push', sense_unknown=True, hand='barrett')
     assert push.limits['straight_travel'] == 1.0          # a prismatic door
     assert 'lateral_compliance' not in push.limits
+    assert 'yield_while_closing' not in push.limits       # its tips must reach the face
 
 
 # --- object actions: open / close (DESIGN.md, Object tasks) ---------------------------------

@@ -871,6 +871,11 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
         limits['lateral_compliance'] = 0.0
         notes.append('lift: no rotational or lateral compliance (the part hangs in the '
                      'grasp)')
+        # the part stands on its support: fingers curling round it while the arm holds
+        # its height press it into the support (the 0.6 kg box on the table: 42 N on the
+        # F/T, and the 45 N safety stop at the lift's first step); the grasp controller
+        # backs off along the approach while they close
+        limits['yield_while_closing'] = 1.0
     if task.tips_at_face:
         # the pinch is made with the fingertips at the parent face: the grasp controller
         # goes on along the approach until they touch it (a face further than believed

@@ -31,9 +31,10 @@ Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
   `limits.free_face_*_m`, one face at a time), G goes its planned distance from the face
   felt and the hand lands again; nothing felt: G steps 30 mm away from the free edge
   (`_miss_next`).
-- grasping: the arm holds the pose where the approach ended (a lift's yields back along
-  the approach axis to the push on the hand, `close_compliance`: the squeeze must not
-  press the part into its support); each finger closes toward its
+- grasping: the arm holds the pose where the approach ended (with
+  `limits.yield_while_closing`, a lift's, it backs off along the approach axis by
+  `close_compliance` per N of push on the hand: the squeeze must not press the part into
+  its support); each finger closes toward its
   `close` target until its tactile pad reports contact or its joint stalls. An enclosing
   posture (hand config `contact: enclose`) whose fingers all closed on air is a failed
   grasp, not an interaction. Hook, face and point postures (and hook / one-finger
@@ -215,7 +216,8 @@ class GraspController:
         'reach_collision_persist_s': 0.03,  # ... held this long: the inertial spike of a
                                             # watchdog stop at 0.15 m/s is 18 N for 8 ms
         'close_speed': 1.0,              # finger closing rate (rad/s)
-        'close_compliance': 0.01,        # m/s per N of push back while a lift's fingers close
+        'close_compliance': 0.01,        # m/s per N of push back while closing, on plans
+        #                                  with limits.yield_while_closing (lifts)
         'tactile_contact_kpa': 5.0,      # a pad taxel above this = finger contact
         'squeeze_rad': 0.08,             # extra closing past the contact (grip force)
         'stall_error_rad': 0.12, 'stall_time_s': 0.15,
@@ -302,6 +304,7 @@ class GraspController:
             overtravel = 0.02 if pushes or at_face else 0.0
         self.overtravel = float(overtravel)
         self.release_m = float(plan.limits.get('release_m', 0.0))
+        self.yield_while_closing = bool(plan.limits.get('yield_while_closing'))
         # the edge search: (O axis, the free face's coordinate on it, how far from it the
         # finger may reach: limits.edge_room_<axis>_m, default twice G's distance to it)
         g_o = np.array(self.o_M_g.translation)
@@ -576,12 +579,11 @@ class GraspController:
             hMh_star = world_M_hand.actInv(self._world_M_hand_goal)
             lim = self._limits(prm['v_hold'], prm['w_hold'], prm['a_max'], prm['alpha_max'])
             v_h = self._servo(hMh_star, prm['gain'])
-            if self.plan.action == 'lift':
-                # the squeeze's own push of the part into its support (fingers curling
-                # round a box on a table: 42 N on the F/T, measured) is yielded to, back
-                # along the approach axis; not where the tips must reach a parent face
-                # (a pinch on a door face closed on air) nor across (a block to be placed
-                # turned further in the grasp: pick_place seed 7, 3 of 20)
+            if self.yield_while_closing:
+                # the squeeze's own push of the part into its support is yielded to, back
+                # along the approach axis only; not for every plan: a pinch whose tips
+                # must reach a parent face closed on air, and a block to be placed turned
+                # further in the grasp (seed 7, 4 and 3 of 20, yielding everywhere)
                 push = -float(w_env_h[:3] @ self._axis)
                 v_h[:3] -= prm['close_compliance'] * max(0.0, push - prm['reach_deadband_N']) \
                     * self._axis
