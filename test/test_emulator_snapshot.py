@@ -116,7 +116,30 @@ def test_snapshot_with_the_plan_differs_only_near_the_plan_frames(tmp_path):
     assert changed.mean() < 0.05                  # only the arrows, not the whole frame
     rows, cols = np.nonzero(changed)
     assert np.ptp(rows) < 120 and np.ptp(cols) < 160     # in one region (the handle's)
-    assert np.array_equal(np.asarray(Image.open(shown)), np.asarray(Image.open(drawn)))
+    # --show-plan draws what --plan draws; pixel for pixel up to the GL driver's rasterizing
+    # (a CI machine's EGL drew two renders of the same markers a few pixels apart)
+    c = np.asarray(Image.open(shown)).astype(int)
+    assert (np.abs(c - b).sum(axis=2) > 30).mean() < 0.1 * changed.mean()
+
+
+def test_show_plan_gives_the_markers_of_the_plan_physint_plan_prints(tmp_path):
+    """No GL: --show-plan plans the scenario's first step in the snapshot's own process;
+    --plan reads physint-plan's JSON. Both must give the same marker records."""
+    import json
+    import numpy as np
+    from physint_ros.cli.snapshot import _parser, load_plan_markers
+    from physint_ros.sim.scenario_scene import resolve_scene
+    _, plan = _door_plan()
+    plan_file = tmp_path / 'plan.json'
+    plan_file.write_text(json.dumps(plan.to_dict()))
+    setup = resolve_scene('door_handle_turn')
+    read, made = (load_plan_markers(_parser().parse_args(['door_handle_turn', 'x.png', *extra]),
+                                    setup)
+                  for extra in (('--plan', str(plan_file)), ('--show-plan',)))
+    assert len(read) == len(made) == 13
+    for r, m in zip(read, made):
+        assert (r.ns, r.id, r.kind) == (m.ns, m.id, m.kind)
+        assert np.allclose(r.points, m.points, atol=1e-9) and r.scale == m.scale
 
 
 def test_snapshot_plan_for_an_object_not_in_the_scene_is_an_error(tmp_path):
