@@ -480,6 +480,11 @@ def run_with_fault(fault: str, tmp: Path, domain: int = DOMAIN, run_args=(),
         assert proc.poll() is None, (tmp / 'stderr').read_text()[-3000:]
     try:
         wait_status('grasp/status', lambda s: s.phase == phase, 'the hand never interacted')
+        # the checks read the emulator's status and the wrench: the probe must have matched
+        # them before the fault (a kill in `reaching` ended a loaded run before it had)
+        assert g.wait_for(lambda: bool(seen['emulator/status'].items and
+                                       seen['ft/wrench'].items) or proc.poll() is not None,
+                          INTERACT_DEADLINE_S), 'the probe never heard the emulator'
         if at_travel is None:
             g.spin_for(delay_s)
         else:
