@@ -807,3 +807,56 @@ def test_a_finger_in_front_of_the_part_feels_along_the_row_then_into_it(barrett)
     assert len(felt) == 1 and at == pytest.approx(0.02, abs=0.002)
     g_shift = ctrl.g_shift
     np.testing.assert_allclose(g_shift, [0.0, 0.05, 0.0], atol=0.003)
+
+
+class StripOnAFace(KinematicHand):
+    """The hand origin is a fingertip that side-pushes a strip standing on a parent face:
+    the face at world x = wall_x (normal -x, X_G toward it), the strip 12 mm deep off it,
+    its side (facing the approach, +z) at z = surface_z and 20 mm long below it."""
+
+    def wrench(self):
+        x, _, z = self.world_M_hand.translation
+        f_world = np.zeros(3)
+        if x > self.wall_x:
+            f_world[0] = -self.k * (x - self.wall_x)
+        into_x, into_z = x - (self.wall_x - 0.012), self.surface_z - z
+        if into_x > 0.0 and 0.0 < into_z < 0.02:         # inside the strip: its nearest face
+            if into_x < into_z:
+                f_world[0] = -self.k * into_x
+            else:
+                f_world[2] = self.k * into_z
+        f_s = (self.world_M_ee * EE_M_S).rotation.T @ f_world
+        return np.concatenate([f_s, np.zeros(3)])
+
+
+@pytest.mark.parametrize('probe', [True, False])
+def test_a_side_push_that_passed_in_front_of_the_part_feels_for_the_parent_face(barrett,
+                                                                                 probe):
+    """The parent face 30 mm deeper than believed (the sliding door's strip, 5 degrees of
+    yaw at 0.36 m from O): the planned tip, 3 mm off the believed face, passes 18 mm in
+    front of the 12 mm strip and its guarded overtravel meets nothing. With the planner's
+    `parent_face_probe_m` it feels along X_G for the face where it is (the strip's front,
+    22 mm: 1 mm into the spring at contact_force_N) and 30 mm on (the face, 34 mm), takes
+    the deeper, and approaches again 3 mm off the face felt: the fingertip lands on the
+    strip's side. Without it the hand starts the task in front of the strip (sliding_door
+    seed 7 trial 13: lost contact)."""
+    barrett['postures']['side_push'] = {'contact': 'point', 'close': {},
+                                        'joints': dict(barrett['postures']['hook_power']
+                                                       ['joints'])}
+    plan = make_plan(posture='side_push', preshape='one_finger_precision')
+    if probe:
+        plan.limits.update(parent_face_probe_m=0.06, tip_clearance_m=0.003)
+    ctrl = GraspController(plan, barrett)
+    hand = StripOnAFace(plan, start_pose(), surface_z=1.0, wall_x=0.633)
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase != 'reaching')
+    x, _, z = hand.world_M_hand.translation
+    if not probe:
+        assert log[-1][1].reason == 'guarded overtravel done without contact'
+        assert x == pytest.approx(0.6, abs=0.002)
+        return
+    assert 'probe' in [o.stage for _, o, _ in log]
+    assert log[-1][1].phase == 'grasping', log[-1][1].reason
+    assert log[-1][1].reason == 'contact on approach'
+    assert x == pytest.approx(0.63, abs=0.002)             # 3 mm off the face felt
+    assert z == pytest.approx(1.0, abs=0.003)              # on the strip's side
+    assert ctrl.g_shift[0] == pytest.approx(0.030, abs=0.002)

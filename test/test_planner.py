@@ -17,7 +17,8 @@ from physint_ros.core import geometry as geo
 from physint_ros.core.classify import classify
 from physint_ros.core.hands import load_hand
 from physint_ros.core.object_model import load_object_model, object_model_from_dict
-from physint_ros.core.planner import ACTIONS, plan, PlannerParams, PlanningError
+from physint_ros.core.planner import (ACTIONS, plan, plan_alternatives, PlannerParams,
+                                      PlanningError)
 from physint_ros.core.preshapes import IDEAL_PRESHAPES
 
 X, Y, Z = np.eye(3)
@@ -755,6 +756,22 @@ def test_a_lift_is_straight_and_holds_the_hanging_part_stiffly(config_dir):
     assert push.limits['straight_travel'] == 1.0          # a prismatic door
     assert 'lateral_compliance' not in push.limits
     assert 'yield_while_closing' not in push.limits       # its tips must reach the face
+    assert 'parent_face_probe_m' not in push.limits       # (a pinch: its overtravel finds it)
+
+
+def test_a_side_push_beside_a_parent_face_feels_for_it_and_nothing_else_does(config_dir):
+    """The sliding door's side push: its fingertip is planned 3 mm off the door face, whose
+    depth a 5 degree yaw moves 31 mm at the strip; the plan tells the grasp controller to
+    feel for it (GraspController._start_probe) and the clearance to keep."""
+    door = load_object_model(config_dir / 'objects' / 'sliding_cabinet.yaml')
+    request = TaskRequest(object=door.name, part='handle_left', action='push', sense='+',
+                          hand='barrett')
+    plans = {p.hand_posture: p for p in plan_alternatives(door, request)}
+    side = plans['side_push']
+    assert side.limits['parent_face_probe_m'] == pytest.approx(0.06)
+    assert side.limits['tip_clearance_m'] == pytest.approx(0.003)
+    assert all('parent_face_probe_m' not in p.limits for name, p in plans.items()
+               if name not in ('side_push', 'side_push_low'))
 
 
 # --- object actions: open / close (DESIGN.md, Object tasks) ---------------------------------

@@ -80,6 +80,8 @@ PLANNERS = ('full', 'barrett4')
 _IDENTITY = Frame([0.0, 0.0, 0.0], [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
 _SIDES = (('+X_G', 0, 1.0), ('-X_G', 0, -1.0), ('+Y_G', 1, 1.0), ('-Y_G', 1, -1.0))
 TIP_CLEARANCE_M = 0.003        # a side-pushing fingertip off the parent face (m)
+PARENT_FACE_PROBE_M = 0.06     # how far past the believed parent face it is felt for (m):
+#                                2 cm of translation and 5 degrees at 0.4 m from O
 PATCH_CLEARANCE_M = 0.03       # a pushing palm off the parent face: the believed pose is
 #                                2-5 cm off at a handle (±5° about O, ±2 cm); the palm
 #                                centred on the door handle was 5 mm off the door (m)
@@ -891,6 +893,13 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
         # task controller's rotational compliance) turns the finger off the part
         limits['rotational_compliance'] = 0.0
         notes.append('side push: no rotational compliance (a point contact)')
+        if g.support is not None:
+            # the fingertip must overlap the part's side, 3 mm off a parent face whose
+            # depth the pose error moves (5 degrees of yaw put the sliding door's strip,
+            # 0.36 m from O, 31 mm deeper, and the tip passed in front of it): the grasp
+            # controller feels for the face along X_G from the pre-grasp first
+            limits['parent_face_probe_m'] = PARENT_FACE_PROBE_M
+            limits['tip_clearance_m'] = TIP_CLEARANCE_M
     approach, p_origin = _pregrasp(model, g, oRg, origin, params.pregrasp_offset_m, notes,
                                    where)
     eMh = posture.eMh

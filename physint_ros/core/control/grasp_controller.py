@@ -305,6 +305,10 @@ class GraspController:
         self.overtravel = float(overtravel)
         self.release_m = float(plan.limits.get('release_m', 0.0))
         self.yield_while_closing = bool(plan.limits.get('yield_while_closing'))
+        # a side push beside a parent face feels for that face from the pre-grasp first
+        self.face_probe_m = float(plan.limits.get('parent_face_probe_m', 0.0))
+        self.tip_clearance_m = float(plan.limits.get('tip_clearance_m', 0.0))
+        self._probe: dict[str, Any] | None = None  # the face probe in progress (or done)
         # the edge search: (O axis, the free face's coordinate on it, how far from it the
         # finger may reach: limits.edge_room_<axis>_m, default twice G's distance to it)
         g_o = np.array(self.o_M_g.translation)
@@ -684,6 +688,8 @@ class GraspController:
             return self._edge_step(inputs, t, hMg_model, world_M_hand, w_env_h)
         if self.stage == 'feel':
             return self._feel_step(inputs, t, hMg_model, world_M_hand, w_env_h)
+        if self.stage == 'probe':
+            return self._probe_step(inputs, t, hMg_model, world_M_hand, w_env_h)
         # contact along the approach axis (the line from the pre-grasp to the grasp, in
         # H; Z_H for a pre-grasp straight behind G): the part pushes the hand back along
         # it; on the way in, more than sideways (a grazed face's friction is no contact
@@ -959,7 +965,10 @@ class GraspController:
         """Nothing where the part should be (a guarded overtravel, a feel's sweep): feel
         for the next face (never once a landing started an edge search: the top is known
         then, a miss is a believed top above the true one and the task's press finds
-        it), else the 30 mm steps, else grasp where the hand is."""
+        it), else the 30 mm steps, else grasp where the hand is. A side push beside a
+        parent face passed in front of the part: feel for the face's depth first."""
+        if self.face_probe_m > 0.0 and self._probe is None:
+            return self._start_probe(world_M_hand, t, hMg_model)
         if self._faces_left and self._edge is None:
             return self._start_feel(inputs.world_M_object, world_M_hand, axis, t,
                                     hMg_model)
@@ -968,6 +977,105 @@ class GraspController:
         self._world_M_hand_goal = world_M_hand
         self._enter_grasping(inputs, t, why)
         return self._out(np.zeros(6), t, hMg_model)
+
+    PROBE_SPACING_M = 0.03        # the second probe this far on along the approach
+    PROBE_LIFT_M = 0.005          # between the probes, this far back from the first's start
+
+    def _start_probe(self, world_M_hand: pin.SE3, t: float, hMg_model: pin.SE3
+                     ) -> GraspOutputs:
+        """The guarded overtravel of a side push (plan `limits.parent_face_probe_m`) met
+        nothing: the fingertip, planned `tip_clearance_m` off the parent face, passed in
+        front of the part (5 degrees of yaw put the sliding door's strip, 0.36 m from O,
+        31 mm deeper: measured). Where it is, past the part's believed side, and
+        PROBE_SPACING_M on, it moves along X_H (toward the face: the grasp frame rule
+        signs X_G toward it) until it feels a face (`_probe_step`). The deeper of the two
+        is the parent face (one may land on the part's top)."""
+        # (up and across 5 mm back from the face: the tip may rest on it already, and the
+        # face tilted into the way pressed it at 16 N, measured)
+        back = pin.SE3(np.eye(3), np.array([-self.PROBE_LIFT_M, 0.0, 0.0]))
+        ahead = world_M_hand * pin.SE3(np.eye(3), self.PROBE_SPACING_M * self._axis)
+        self._probe = {'at': [world_M_hand, ahead], 'up': [world_M_hand * back, ahead * back],
+                       'k': 0, 'leg': 'down', 'felt': []}
+        self._touch_since = None
+        self._t_phase = t                        # the reach's clock starts afresh
+        self._set_stage('probe', t)
+        self.reason = 'contact search: nothing past G; feeling for the parent face'
+        return self._out(None, t, hMg_model)
+
+    def _probe_step(self, inputs: GraspInputs, t: float, hMg_model: pin.SE3,
+                    world_M_hand: pin.SE3, w_env_h: np.ndarray) -> GraspOutputs:
+        """The probes of `_start_probe`: down along X_H at `feel_speed` until a push back
+        along it past `contact_force_N` (held `contact_persist_s`) or
+        `parent_face_probe_m`, back up, across to the next point. Then G moves along X_G
+        by how much deeper than believed the face is, and the hand goes back up, to the
+        pre-grasp, down to the new depth and approaches again. No face felt: grasp where
+        the hand is, as without the probe. A push back along the approach on the way
+        across is the part's side: grasp there."""
+        prm = self.params
+        e = self._probe
+        x = np.array([1.0, 0.0, 0.0])
+        at = e['at'][e['k']]
+        lim = self._limits(prm['v_approach'], prm['w_max'], prm['a_max'], prm['alpha_max'])
+        if e['leg'] == 'across' and -float(w_env_h[:3] @ self._axis) > prm['contact_force_N']:
+            # on along the approach at the depth it came: what it meets is the part's side
+            self._touch_since = t if self._touch_since is None else self._touch_since
+            if t - self._touch_since >= prm['contact_persist_s']:
+                self._world_M_hand_goal = world_M_hand
+                self._enter_grasping(inputs, t, 'contact on approach (probing)')
+                return self._out(None, t, hMg_model)
+        elif e['leg'] == 'across':
+            self._touch_since = None
+        if e['leg'] in ('up', 'across'):
+            hMh_star = world_M_hand.actInv(e['up'][e['k']])
+            if self._within(hMh_star, prm['pregrasp_tol_m'], prm['pregrasp_tol_deg']) or \
+                    t - self._t_stage > prm['search_leg_timeout_s']:
+                if e['leg'] == 'up' and e['k'] + 1 < len(e['at']):
+                    e['k'], e['leg'] = e['k'] + 1, 'across'
+                elif e['leg'] == 'across':
+                    e['leg'] = 'down'
+                else:
+                    return self._probed(inputs, t, hMg_model, world_M_hand)
+                self._t_stage = t
+                return self._out(np.zeros(6), t, hMg_model)
+            return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model, lim)
+        s = float(np.array(at.actInv(world_M_hand).translation) @ x)
+        if -float(w_env_h[0]) <= prm['contact_force_N']:
+            self._touch_since = None
+        elif self._touch_since is None:
+            self._touch_since = t
+        felt = self._touch_since is not None and \
+            t - self._touch_since >= prm['contact_persist_s']
+        if felt or s > self.face_probe_m:
+            if felt:
+                e['felt'].append(s)
+            e['leg'] = 'up'
+            self._touch_since = None
+            self._t_stage = t
+            return self._out(None, t, hMg_model)
+        goal = at * pin.SE3(np.eye(3), (s + 0.01) * x)
+        v_h = self._servo(world_M_hand.actInv(goal), prm['gain'])
+        v_h[:3] += prm['feel_speed'] * x - float(v_h[0]) * x
+        return self._out(v_h, t, hMg_model, lim)
+
+    def _probed(self, inputs: GraspInputs, t: float, hMg_model: pin.SE3,
+                world_M_hand: pin.SE3) -> GraspOutputs:
+        """The probes' end (`_probe_step`)."""
+        e = self._probe
+        if not e['felt']:
+            self._world_M_hand_goal = world_M_hand
+            self._enter_grasping(inputs, t, 'no parent face felt past G')
+            return self._out(np.zeros(6), t, hMg_model)
+        shift = max(e['felt']) - self.tip_clearance_m
+        x = np.array([1.0, 0.0, 0.0])
+        pre = inputs.world_M_object * self.o_M_p * self._hMg_star_inv()
+        self.o_M_g = self.o_M_g * pin.SE3(np.eye(3), shift * x)
+        self.o_M_p = self.o_M_p * pin.SE3(np.eye(3), shift * x)
+        self._retreat(pre, [pre * pin.SE3(np.eye(3), shift * x)], t)
+        self._t_phase = t
+        self.reason = (f'contact search: the parent face felt {1e3 * shift:+.0f} mm along '
+                       f'X_G from where it was believed (probes: '
+                       f'{", ".join(f"{1e3 * v:.0f}" for v in e["felt"])} mm)')
+        return self._out(None, t, hMg_model)
 
     def _start_feel(self, world_M_object: pin.SE3, world_M_hand: pin.SE3,
                     axis: np.ndarray, t: float, hMg_model: pin.SE3) -> GraspOutputs:
