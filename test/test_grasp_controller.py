@@ -860,3 +860,93 @@ def test_a_side_push_that_passed_in_front_of_the_part_feels_for_the_parent_face(
     assert x == pytest.approx(0.63, abs=0.002)             # 3 mm off the face felt
     assert z == pytest.approx(1.0, abs=0.003)              # on the strip's side
     assert ctrl.g_shift[0] == pytest.approx(0.030, abs=0.002)
+
+
+class TipsOverAStrip(KinematicHand):
+    """A two-finger pinch (tips 20 mm wide, 15-35 mm either side of H along X_H = world
+    +x, ending at H's height) over a 20 mm strip standing 12 mm on a parent face tilted
+    5 degrees about Y (its +x side higher): each tip stops on the strip's top where it
+    overlaps it, else on the face; the F/T reads their forces and the torque about H."""
+
+    def __init__(self, plan, world_M_ee, strip_x, face_z, **kw):
+        super().__init__(plan, world_M_ee, **kw)
+        self.strip_x, self.face_z, self.slope = strip_x, face_z, np.tan(np.radians(5.0))
+
+    def wrench(self):
+        x, _, z = self.world_M_hand.translation
+        f_h, m_h = np.zeros(3), np.zeros(3)
+        for side in (1.0, -1.0):
+            lo, hi = sorted((x + side * 0.015, x + side * 0.035))
+            centre = 0.5 * (lo + hi)
+            floor = self.face_z + self.slope * centre
+            if hi > self.strip_x - 0.01 and lo < self.strip_x + 0.01:
+                floor = self.face_z + self.slope * self.strip_x + 0.012
+            p = self.k * max(0.0, floor - z)            # up on the tip: back along Z_H
+            f_h[2] -= p
+            m_h[1] += (centre - x) * p                  # m_y = x·p about H (X_H = +x)
+        s_M_h = EE_M_S.actInv(self.e_M_h)
+        w = s_M_h.act(pin.Force(f_h, m_h))
+        return np.concatenate([w.linear, w.angular])
+
+
+@pytest.mark.parametrize('step', [0.006, 1.0])
+def test_a_landing_deeper_than_one_on_the_parts_top_is_the_parent_face(barrett, step):
+    """The strip 10 mm along +X_G: the f1 tip lands on its top and G moves 8 mm toward it;
+    the tips now straddle it, but the face is 3 mm nearer than believed and tilted, so f1
+    meets it first, off H on the same side. 10 mm deeper than the landing on the top, it
+    is the face (landed_top_step_m): close here, the strip between the tips. Read as
+    another landing (the step out of reach), G went on past the strip (sliding door seed
+    7 trial 0)."""
+    barrett['postures']['tip_pinch'] = {'contact': 'enclose', 'joints': dict(
+        barrett['postures']['hook_power']['joints']), 'close': dict(
+        barrett['postures']['hook_power']['close'])}
+    plan = make_plan(posture='tip_pinch', preshape='cylindrical_precision')
+    plan.limits['tips_at_parent_face'] = 1.0
+    ctrl = GraspController(plan, barrett, landed_top_step_m=step)
+    hand = TipsOverAStrip(plan, start_pose(), strip_x=0.610, face_z=1.003 - 0.6 * np.tan(
+        np.radians(5.0)))
+    log = run(ctrl, hand, 40.0, until=lambda o: o.phase == 'grasping')
+    reasons = [o.reason for _, o, _ in log if o.reason.startswith('contact search')]
+    assert reasons and 'a fingertip landed on the part' in reasons[0]
+    offset = hand.strip_x - hand.world_M_hand.translation[0]     # strip centre from H
+    if step < 1.0:
+        assert log[-1][1].reason == 'contact on approach'
+        assert abs(offset) < 0.005                               # between the tips
+        assert ctrl.g_shift[0] == pytest.approx(0.008, abs=1e-6)
+    else:
+        assert ctrl.g_shift[0] == pytest.approx(0.016, abs=1e-6)     # on, past the strip
+
+
+def _pinch_at_face(barrett, **params):
+    barrett['postures']['tip_pinch'] = {'contact': 'enclose', 'joints': dict(
+        barrett['postures']['hook_power']['joints']), 'close': dict(
+        barrett['postures']['hook_power']['close'])}
+    plan = make_plan(posture='tip_pinch', preshape='cylindrical_precision')
+    plan.limits['tips_at_parent_face'] = 1.0
+    return plan, GraspController(plan, barrett, **params)
+
+
+def test_a_pinch_at_the_face_goes_on_50_mm_past_g_for_it(barrett):
+    """The face 40 mm deeper than believed (the sliding door's strip was 37 mm deeper,
+    seed 7 trial 17, and 20 mm of overtravel closed the tips in front of it): the guarded
+    overtravel reaches it with the strip between the tips."""
+    plan, ctrl = _pinch_at_face(barrett)
+    slope = np.tan(np.radians(5.0))
+    hand = TipsOverAStrip(plan, start_pose(), strip_x=0.6, face_z=0.96 - 0.6 * slope)
+    log = run(ctrl, hand, 40.0, until=lambda o: o.phase != 'reaching')
+    assert log[-1][1].reason == 'contact on approach'
+    assert hand.world_M_hand.translation[2] < 0.965          # down at the face
+
+
+def test_a_pinch_closed_on_air_after_a_tip_stopped_on_the_top_searches_that_side_first(
+        barrett):
+    """The overtravel past G stopped on the strip's top under f1 (+X_G), the fingers
+    closed on air: the contact search's first step is toward f1 (+8 mm), not the fixed
+    -8 mm first (sliding door seed 7 trial 12 went the wrong way first)."""
+    plan, ctrl = _pinch_at_face(barrett)
+    slope = np.tan(np.radians(5.0))
+    hand = TipsOverAStrip(plan, start_pose(), strip_x=0.61, face_z=0.983 - 0.6 * slope,
+                          touch=5.0)                         # the fingers never touch
+    log = run(ctrl, hand, 40.0, until=lambda o: o.stage == 'retreat')
+    assert 'every finger closed on air' in log[-1][1].reason, log[-1][1].reason
+    assert ctrl.g_shift[0] == pytest.approx(0.008, abs=1e-6)

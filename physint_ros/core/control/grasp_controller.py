@@ -236,6 +236,8 @@ class GraspController:
         'enclose_search_steps': 6,       # in 30 mm, +-5 mm, so the windows must overlap
         'search_leg_timeout_s': 2.0,     # a back-off or across move held this long: go on
         'landed_short_m': 0.004,         # an enclosing approach stopped this far short of
+        'landed_top_step_m': 0.006,      # a landing this much deeper than one before is
+        #                                  on the parent face (half the 12 mm door strip)
         'landed_offset_m': 0.008,        # the grasp by a contact this far off H along X_G:
         #                                  a fingertip on the part (_landed_side; 4 mm, not
         #                                  10: a tip on the 12 mm handle strip of the
@@ -281,6 +283,9 @@ class GraspController:
         self._search_k = 0
         self._search_tried: list[float] = []       # the G offsets the search tried (m)
         self._landed_side_last = 0.0               # the side of the last landed move
+        self._stop_x = 0.0       # where along X_H the contact that ended the approach was
+        self._search_first = -1.0                  # the side the contact search tries first
+        self._top_depth: float | None = None       # the shallowest landing on the part's top
         self._search_via: list[pin.SE3] = []
         self._opening_since: float | None = None   # a search waits for the hand to open
         self.o_M_p = plan.pregrasp_frame.to_se3()
@@ -294,14 +299,15 @@ class GraspController:
         # is a grasp only once fingers touch the part: closing on air is a failed grasp.
         self.needs_finger_contact = self.contact == 'enclose' or (
             self.contact is None and bool(self.close))
+        self.at_face = bool(plan.limits.get('tips_at_parent_face'))
         overtravel = prm['guarded_overtravel_m']
         if overtravel is None:
             # pushes, and a pinch made at the parent face (the planner's
             # `tips_at_parent_face`: a door further than believed leaves the fingertips
-            # closing in front of the part)
+            # closing in front of the part; 50 mm: the sliding door's strip, 5 degrees
+            # and 2 cm off, was 37 mm deeper than believed, seed 7 trial 17)
             pushes = plan.preshape in HOOK_LIKE or self.contact in ('hook', 'face', 'point')
-            at_face = bool(plan.limits.get('tips_at_parent_face'))
-            overtravel = 0.02 if pushes or at_face else 0.0
+            overtravel = 0.05 if self.at_face else 0.02 if pushes else 0.0
         self.overtravel = float(overtravel)
         self.release_m = float(plan.limits.get('release_m', 0.0))
         self.yield_while_closing = bool(plan.limits.get('yield_while_closing'))
@@ -572,6 +578,16 @@ class GraspController:
                 if t - self._settle_since >= prm['settle_s']:
                     states = ', '.join(f'{k}: {v}' for k, v in self.finger_states.items())
                     if self._closed_on_air():
+                        if self.at_face and self._search_k == 0 and \
+                                abs(self._stop_x) > prm['landed_offset_m']:
+                            # a pinch at the parent face stopped off centre by a tip on
+                            # the part's top (a 12 mm strip under f1, measured): search
+                            # that side first
+                            self._search_first = math.copysign(1.0, self._stop_x)
+                        if self.at_face and abs(self._stop_x) > prm['landed_offset_m']:
+                            depth = self._depth(inputs.world_M_object, world_M_hand)
+                            self._top_depth = depth if self._top_depth is None else \
+                                min(self._top_depth, depth)
                         return self._search_next(world_M_hand, self._axis, t, hMg_model,
                                                  f'every finger closed on air ({states})')
                     if self._pinch_off_centre():
@@ -712,7 +728,14 @@ class GraspController:
         if touching and t - self._touch_since >= prm['contact_persist_s'] and \
                 self.stage == 'approach' and self.contact == 'enclose':
             side = self._landed_side(w_env_h, push, hMg_model, axis)
-            if side and side == -self._landed_side_last:
+            depth = self._depth(inputs.world_M_object, world_M_hand)
+            if side and self._top_depth is not None and \
+                    depth > self._top_depth + prm['landed_top_step_m']:
+                # deeper than a tip on the part's top went: the tips straddle the part and
+                # one met the parent face first (tilted by the pose error; sliding door
+                # seed 7 trial 0 read it as a landing and moved off the strip): close here
+                side = 0.0
+            elif side and side == -self._landed_side_last:
                 # felt on the other side after a move toward the first: the part is
                 # between the fingers (a tip pinch round a 20 mm strip, one tip on the door
                 # face beside it, swung G -8, 0, -8, 0 mm, measured): close here
@@ -720,6 +743,8 @@ class GraspController:
             if side:
                 # a fingertip stopped on the part's top, off H along X_G: the part lies
                 # under that finger, so G moves toward it (closing there grasps air)
+                self._top_depth = depth if self._top_depth is None else \
+                    min(self._top_depth, depth)
                 return self._search_next(world_M_hand, axis, t, hMg_model,
                                          'a fingertip landed on the part', toward=side)
         if touching and t - self._touch_since >= prm['contact_persist_s']:
@@ -727,6 +752,7 @@ class GraspController:
                 return self._start_edge(inputs.world_M_object, world_M_hand, axis, t,
                                         hMg_model)
             self._world_M_hand_goal = world_M_hand
+            self._stop_x = float(w_env_h[4]) / push       # (_landed_side)
             self._enter_grasping(inputs, t, 'contact on approach')
             return self._out(None, t, hMg_model)   # guarded move: stop at once
         lateral = prm['reach_compliance'] * (f_env - float(f_env @ axis) * axis)
@@ -801,9 +827,16 @@ class GraspController:
         """Into the approach: its axis is the line from where the hand is to the grasp
         (in H), and the stall window starts afresh."""
         self._set_stage('approach', t)
+        self._stop_x = 0.0
         self._axis = _unit_or(np.array((hMg_model * self._hMg_star_inv()).translation), _Z)
         self._err_hist.clear()
         self._err_window_full = False
+
+    def _depth(self, world_M_object: pin.SE3, world_M_hand: pin.SE3) -> float:
+        """How far along the planned approach axis Z_G the hand is, in O (m): the
+        believed pose is the same between approaches, so landings compare on it."""
+        return float(np.asarray(world_M_object.actInv(world_M_hand).translation)
+                     @ self._o_M_g0.rotation[:, 2])
 
     def _landed_side(self, w_env_h: np.ndarray, push: float, hMg_model: pin.SE3,
                      axis: np.ndarray) -> float:
@@ -834,7 +867,8 @@ class GraspController:
         col = 2 if self.contact == 'hook' else 0
         step, n = (prm['search_step_m'], int(prm['search_steps'])) if col == 2 else \
             (prm['enclose_search_step_m'], int(prm['enclose_search_steps']))
-        offsets = [sign * step * (1 + k // 2) for k, sign in zip(range(n), (-1.0, 1.0) * n)]
+        first = self._search_first
+        offsets = [sign * step * (1 + k // 2) for k, sign in zip(range(n), (first, -first) * n)]
         k = self._search_k
         if k >= len(offsets):
             tried = ', '.join(f'{1e3 * o:+.0f}' for o in self._search_tried)
