@@ -236,8 +236,8 @@ class GraspController:
         'enclose_search_steps': 6,       # in 30 mm, +-5 mm, so the windows must overlap
         'search_leg_timeout_s': 2.0,     # a back-off or across move held this long: go on
         'landed_short_m': 0.004,         # an enclosing approach stopped this far short of
-        'landed_top_step_m': 0.006,      # a landing this much deeper than one before is
-        #                                  on the parent face (half the 12 mm door strip)
+        'landed_top_step_m': 0.006,      # a pinch at the face landing this much deeper than
+        #                                  one before is on the face (half the 12 mm strip)
         'landed_offset_m': 0.008,        # the grasp by a contact this far off H along X_G:
         #                                  a fingertip on the part (_landed_side; 4 mm, not
         #                                  10: a tip on the 12 mm handle strip of the
@@ -729,7 +729,7 @@ class GraspController:
                 self.stage == 'approach' and self.contact == 'enclose':
             side = self._landed_side(w_env_h, push, hMg_model, axis)
             depth = self._depth(inputs.world_M_object, world_M_hand)
-            if side and self._top_depth is not None and \
+            if side and self.at_face and self._top_depth is not None and \
                     depth > self._top_depth + prm['landed_top_step_m']:
                 # deeper than a tip on the part's top went: the tips straddle the part and
                 # one met the parent face first (tilted by the pose error; sliding door
