@@ -30,7 +30,10 @@ Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
   part until it feels the face from beside (`feel`; the free edges and
   `limits.free_face_*_m`, one face at a time), G goes its planned distance from the face
   felt and the hand lands again; nothing felt: G steps 30 mm away from the free edge
-  (`_miss_next`).
+  (`_miss_next`). Face probe (`probe`, side pushes with `limits.parent_face_probe_m`): a
+  guarded overtravel that met nothing passed in front of the part; the fingertip feels
+  toward the parent face at two points, G takes the deeper face's depth and the hand
+  approaches again from the pre-grasp.
 - grasping: the arm holds the pose where the approach ended (with
   `limits.yield_while_closing`, a lift's, it backs off along the approach axis by
   `close_compliance` per N of push on the hand: the squeeze must not press the part into
@@ -311,7 +314,8 @@ class GraspController:
         self.overtravel = float(overtravel)
         self.release_m = float(plan.limits.get('release_m', 0.0))
         self.yield_while_closing = bool(plan.limits.get('yield_while_closing'))
-        # a side push beside a parent face feels for that face from the pre-grasp first
+        # a side push beside a parent face whose overtravel met nothing feels for that
+        # face's depth (_start_probe)
         self.face_probe_m = float(plan.limits.get('parent_face_probe_m', 0.0))
         self.tip_clearance_m = float(plan.limits.get('tip_clearance_m', 0.0))
         self._probe: dict[str, Any] | None = None  # the face probe in progress (or done)
