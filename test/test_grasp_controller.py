@@ -950,3 +950,44 @@ def test_a_pinch_closed_on_air_after_a_tip_stopped_on_the_top_searches_that_side
     log = run(ctrl, hand, 40.0, until=lambda o: o.stage == 'retreat')
     assert 'every finger closed on air' in log[-1][1].reason, log[-1][1].reason
     assert ctrl.g_shift[0] == pytest.approx(0.008, abs=1e-6)
+
+
+class BodyBesideADoor(KinematicHand):
+    """What a side push's fingertip meets on its way (down, along the approach) when the
+    parent face is nearer than believed: beyond x = 0.595 the cabinet's fixed body (its
+    end at z = 1.03, 12 kN/m: 7 N at contact, the emulator read 6.1-8.1 N), before it the
+    sliding door's edge (also at z = 1.03), which gives way at 3.3 N (it slides: the
+    emulator read 3.3-3.4 N at contact)."""
+
+    def wrench(self):
+        x, _, z = self.world_M_hand.translation
+        into = max(0.0, 1.03 - z)
+        f_up = 12000.0 * into if x > 0.595 else min(3.3, self.k * into) if x > 0.565 else 0.0
+        f_s = (self.world_M_ee * EE_M_S).rotation.T @ np.array([0.0, 0.0, f_up])
+        return np.concatenate([f_s, np.zeros(3)])
+
+
+@pytest.mark.parametrize('rigid_N', [5.0, 1e9])
+def test_a_side_push_stopped_by_what_does_not_give_way_lifts_off_the_face(barrett,
+                                                                          rigid_N):
+    """The planned tip depth is beyond the door's thickness: the approach meets the
+    cabinet's fixed body (sliding_door seed 8 trials 7, 9, 17: the task's force cap fired
+    at once). Past rigid_contact_N at contact it lifts 25 mm off the face and approaches
+    again: it meets the door's edge, which gives way, and grasps there. Without the rule
+    it grasps the body."""
+    barrett['postures']['side_push'] = {'contact': 'point', 'close': {},
+                                        'joints': dict(barrett['postures']['hook_power']
+                                                       ['joints'])}
+    plan = make_plan(posture='side_push', preshape='one_finger_precision')
+    plan.limits.update(parent_face_probe_m=0.06, tip_clearance_m=0.003)
+    ctrl = GraspController(plan, barrett, rigid_contact_N=rigid_N)
+    hand = BodyBesideADoor(plan, start_pose())
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase != 'reaching')
+    assert log[-1][1].reason == 'contact on approach', log[-1][1].reason
+    x = hand.world_M_hand.translation[0]
+    lifted = any('does not give way' in o.reason for _, o, _ in log)
+    if rigid_N < 1e9:
+        assert lifted and x == pytest.approx(0.575, abs=0.002)     # on the door's edge
+        assert ctrl.g_shift[0] == pytest.approx(-0.025, abs=1e-6)
+    else:
+        assert not lifted and x == pytest.approx(0.6, abs=0.002)   # on the body

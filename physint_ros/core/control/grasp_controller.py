@@ -260,6 +260,10 @@ class GraspController:
         #                                  12 N of press came with 9.5 N of it)
         'miss_step_m': 0.03,             # no contact past G beside a free edge (_miss_next):
         'miss_steps': 3,                 # G this much away from it, this many times
+        'rigid_contact_N': 5.0,          # a side push's approach stopped this hard did
+        'rigid_lift_m': 0.025,           # not meet a part that gives way: lift this much
+        #                                  (_lift_off_rigid; the sliding door gave 3.3-3.4 N
+        #                                  at contact, the cabinet's fixed body 6.1-8.1 N)
         'feel_speed': 0.02,              # a missed landing feels for the part's faces
         'feel_force_N': 3.0,             # from beside (_feel_step) at this speed, up to
         'feel_sweep_m': 0.12,            # this far, until this lateral force
@@ -319,6 +323,7 @@ class GraspController:
         self.face_probe_m = float(plan.limits.get('parent_face_probe_m', 0.0))
         self.tip_clearance_m = float(plan.limits.get('tip_clearance_m', 0.0))
         self._probe: dict[str, Any] | None = None  # the face probe in progress (or done)
+        self._lifted = False                       # _lift_off_rigid done
         # the edge search: (O axis, the free face's coordinate on it, how far from it the
         # finger may reach: limits.edge_room_<axis>_m, default twice G's distance to it)
         g_o = np.array(self.o_M_g.translation)
@@ -755,6 +760,9 @@ class GraspController:
             if self._edges_left:
                 return self._start_edge(inputs.world_M_object, world_M_hand, axis, t,
                                         hMg_model)
+            if self.face_probe_m > 0.0 and self._probe is None and not self._lifted and \
+                    push > prm['rigid_contact_N']:
+                return self._lift_off_rigid(world_M_hand, axis, t, hMg_model, push)
             self._world_M_hand_goal = world_M_hand
             self._stop_x = float(w_env_h[4]) / push       # (_landed_side)
             self._enter_grasping(inputs, t, 'contact on approach')
@@ -1015,6 +1023,29 @@ class GraspController:
         self._world_M_hand_goal = world_M_hand
         self._enter_grasping(inputs, t, why)
         return self._out(np.zeros(6), t, hMg_model)
+
+    def _lift_off_rigid(self, world_M_hand: pin.SE3, axis: np.ndarray, t: float,
+                        hMg_model: pin.SE3, push: float) -> GraspOutputs:
+        """A side push's approach (plan `limits.parent_face_probe_m`) stopped by what does
+        not give way (past `rigid_contact_N` within `contact_persist_s`; the part slides or
+        turns at the contact force): the parent face is nearer than believed, and the tip,
+        planned 3 mm off it, met the fixed body beyond the part's parent (the sliding
+        door's cabinet: the task's force cap fired at once, seed 8 trials 7, 9 and 17).
+        Back off, lift `rigid_lift_m` away from the face (G with it) and approach again:
+        the tip meets the part's side or the door's edge, or passes in front of them and
+        its guarded overtravel feels for the face (`_start_probe`)."""
+        prm = self.params
+        self._lifted = True
+        lift = np.array([-prm['rigid_lift_m'], 0.0, 0.0])
+        self.o_M_g = self.o_M_g * pin.SE3(np.eye(3), lift)
+        self.o_M_p = self.o_M_p * pin.SE3(np.eye(3), lift)
+        back = world_M_hand * pin.SE3(np.eye(3), -prm['search_retreat_m'] * axis)
+        self._retreat(back, [back * pin.SE3(np.eye(3), lift)], t)
+        self._t_phase = t
+        self.reason = (f'contact search: the approach met something that does not give way '
+                       f'({push:.1f} N); lifting {1e3 * prm["rigid_lift_m"]:.0f} mm off the '
+                       f'face')
+        return self._out(None, t, hMg_model)
 
     PROBE_SPACING_M = 0.03        # the second probe this far on along the approach
     PROBE_LIFT_M = 0.005          # between the probes, this far back from the first's start
