@@ -896,8 +896,8 @@ def _finish(model: ObjectModel, request: TaskRequest, cls: str, hand: HandAdapto
         if g.support is not None:
             # the fingertip must overlap the part's side, 3 mm off a parent face whose
             # depth the pose error moves (5 degrees of yaw put the sliding door's strip,
-            # 0.36 m from O, 31 mm deeper, and the tip passed in front of it): the grasp
-            # controller feels for the face along X_G from the pre-grasp first
+            # 0.36 m from O, 31 mm deeper, and the tip passed in front of it): a guarded
+            # overtravel of the grasp controller that meets nothing feels along X_G for it
             limits['parent_face_probe_m'] = PARENT_FACE_PROBE_M
             limits['tip_clearance_m'] = TIP_CLEARANCE_M
     approach, p_origin = _pregrasp(model, g, oRg, origin, params.pregrasp_offset_m, notes,

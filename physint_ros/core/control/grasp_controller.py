@@ -94,6 +94,7 @@ class GraspOutputs:
     posture: np.ndarray | None = None       # arm null-space reference (rad) on the reach path
 
 
+_X = np.array([1.0, 0.0, 0.0])
 _Z = np.array([0.0, 0.0, 1.0])
 
 
@@ -587,16 +588,13 @@ class GraspController:
                 if t - self._settle_since >= prm['settle_s']:
                     states = ', '.join(f'{k}: {v}' for k, v in self.finger_states.items())
                     if self._closed_on_air():
-                        if self.at_face and self._search_k == 0 and \
-                                abs(self._stop_x) > prm['landed_offset_m']:
+                        if self.at_face and abs(self._stop_x) > prm['landed_offset_m']:
                             # a pinch at the parent face stopped off centre by a tip on
                             # the part's top (a 12 mm strip under f1, measured): search
-                            # that side first
-                            self._search_first = math.copysign(1.0, self._stop_x)
-                        if self.at_face and abs(self._stop_x) > prm['landed_offset_m']:
-                            depth = self._depth(inputs.world_M_object, world_M_hand)
-                            self._top_depth = depth if self._top_depth is None else \
-                                min(self._top_depth, depth)
+                            # that side first, and remember how deep the top is
+                            if self._search_k == 0:
+                                self._search_first = math.copysign(1.0, self._stop_x)
+                            self._note_top(self._depth(inputs.world_M_object, world_M_hand))
                         return self._search_next(world_M_hand, self._axis, t, hMg_model,
                                                  f'every finger closed on air ({states})')
                     if self._pinch_off_centre():
@@ -752,8 +750,7 @@ class GraspController:
             if side:
                 # a fingertip stopped on the part's top, off H along X_G: the part lies
                 # under that finger, so G moves toward it (closing there grasps air)
-                self._top_depth = depth if self._top_depth is None else \
-                    min(self._top_depth, depth)
+                self._note_top(depth)
                 return self._search_next(world_M_hand, axis, t, hMg_model,
                                          'a fingertip landed on the part', toward=side)
         if touching and t - self._touch_since >= prm['contact_persist_s']:
@@ -850,6 +847,10 @@ class GraspController:
         return float(np.asarray(world_M_object.actInv(world_M_hand).translation)
                      @ self._o_M_g0.rotation[:, 2])
 
+    def _note_top(self, depth: float) -> None:
+        """A tip stopped on the part's top at `depth` (`_depth`): keep the shallowest."""
+        self._top_depth = depth if self._top_depth is None else min(self._top_depth, depth)
+
     def _landed_side(self, w_env_h: np.ndarray, push: float, hMg_model: pin.SE3,
                      axis: np.ndarray) -> float:
         """+1 / -1 when the approach of an enclosing grasp is stopped short of the grasp
@@ -898,8 +899,7 @@ class GraspController:
         self.o_M_g = self._o_M_g0 * pin.SE3(np.eye(3), shift)
         # back off, then across (G's axes are H's near the grasp, HMG* = I), so the next
         # approach runs straight along its axis: a diagonal one cuts the part's edge
-        back = world_M_hand * pin.SE3(np.eye(3), -prm['search_retreat_m'] * axis)
-        self._retreat(back, [back * pin.SE3(np.eye(3), moved)], t)
+        self._back_off_across(world_M_hand, axis, prm['search_retreat_m'], moved, t)
         self._targets = dict(self.preshape)          # open again
         self._opening_since = t if any(f.state != 'closed' for f in self._fingers.values()) \
             else None                                # a finger held by the part: wait
@@ -1039,8 +1039,7 @@ class GraspController:
         lift = np.array([-prm['rigid_lift_m'], 0.0, 0.0])
         self.o_M_g = self.o_M_g * pin.SE3(np.eye(3), lift)
         self.o_M_p = self.o_M_p * pin.SE3(np.eye(3), lift)
-        back = world_M_hand * pin.SE3(np.eye(3), -prm['search_retreat_m'] * axis)
-        self._retreat(back, [back * pin.SE3(np.eye(3), lift)], t)
+        self._back_off_across(world_M_hand, axis, prm['search_retreat_m'], lift, t)
         self._t_phase = t
         self.reason = (f'contact search: the approach met something that does not give way '
                        f'({push:.1f} N); lifting {1e3 * prm["rigid_lift_m"]:.0f} mm off the '
@@ -1082,7 +1081,6 @@ class GraspController:
         across is the part's side: grasp there."""
         prm = self.params
         e = self._probe
-        x = np.array([1.0, 0.0, 0.0])
         at = e['at'][e['k']]
         lim = self._limits(prm['v_approach'], prm['w_max'], prm['a_max'], prm['alpha_max'])
         if e['leg'] == 'across' and -float(w_env_h[:3] @ self._axis) > prm['contact_force_N']:
@@ -1107,7 +1105,7 @@ class GraspController:
                 self._t_stage = t
                 return self._out(np.zeros(6), t, hMg_model)
             return self._out(self._servo(hMh_star, prm['gain']), t, hMg_model, lim)
-        s = float(np.array(at.actInv(world_M_hand).translation) @ x)
+        s = float(np.array(at.actInv(world_M_hand).translation) @ _X)
         if -float(w_env_h[0]) <= prm['contact_force_N']:
             self._touch_since = None
         elif self._touch_since is None:
@@ -1121,9 +1119,9 @@ class GraspController:
             self._touch_since = None
             self._t_stage = t
             return self._out(None, t, hMg_model)
-        goal = at * pin.SE3(np.eye(3), (s + 0.01) * x)
+        goal = at * pin.SE3(np.eye(3), (s + 0.01) * _X)
         v_h = self._servo(world_M_hand.actInv(goal), prm['gain'])
-        v_h[:3] += prm['feel_speed'] * x - float(v_h[0]) * x
+        v_h[:3] += prm['feel_speed'] * _X - float(v_h[0]) * _X
         return self._out(v_h, t, hMg_model, lim)
 
     def _probed(self, inputs: GraspInputs, t: float, hMg_model: pin.SE3,
@@ -1135,11 +1133,10 @@ class GraspController:
             self._enter_grasping(inputs, t, 'no parent face felt past G')
             return self._out(np.zeros(6), t, hMg_model)
         shift = max(e['felt']) - self.tip_clearance_m
-        x = np.array([1.0, 0.0, 0.0])
         pre = inputs.world_M_object * self.o_M_p * self._hMg_star_inv()
-        self.o_M_g = self.o_M_g * pin.SE3(np.eye(3), shift * x)
-        self.o_M_p = self.o_M_p * pin.SE3(np.eye(3), shift * x)
-        self._retreat(pre, [pre * pin.SE3(np.eye(3), shift * x)], t)
+        self.o_M_g = self.o_M_g * pin.SE3(np.eye(3), shift * _X)
+        self.o_M_p = self.o_M_p * pin.SE3(np.eye(3), shift * _X)
+        self._retreat(pre, [pre * pin.SE3(np.eye(3), shift * _X)], t)
         self._t_phase = t
         self.reason = (f'contact search: the parent face felt {1e3 * shift:+.0f} mm along '
                        f'X_G from where it was believed (probes: '
@@ -1234,9 +1231,8 @@ class GraspController:
         self._move_g(shift_o)
         self._misses += 1
         d = _across(world_M_object, world_M_hand, shift_o, axis)
-        back = world_M_hand * pin.SE3(
-            np.eye(3), -(prm['search_retreat_m'] + self.overtravel) * axis)
-        self._retreat(back, [back * pin.SE3(np.eye(3), d)], t)
+        self._back_off_across(world_M_hand, axis, prm['search_retreat_m'] + self.overtravel,
+                              d, t)
         self._t_phase = t
         self.reason = (f'contact search: nothing {1e3 * self.overtravel:.0f} mm past G '
                        f'(beyond the free edge at {"xy"[k]} = {edge:+.3f} of O?); G '
@@ -1259,6 +1255,13 @@ class GraspController:
         self._search_via = via
         self._touch_since = None
         self._set_stage('retreat', t)
+
+    def _back_off_across(self, world_M_hand: pin.SE3, axis: np.ndarray, back_m: float,
+                         across: np.ndarray, t: float) -> None:
+        """`_retreat` back `back_m` along the approach axis, then across by `across` (m, in
+        H), so the next approach runs straight along its axis."""
+        back = world_M_hand * pin.SE3(np.eye(3), -back_m * axis)
+        self._retreat(back, [back * pin.SE3(np.eye(3), across)], t)
 
     def _lateral_blocked(self, world_M_hand: pin.SE3, f_lateral: np.ndarray, t: float
                          ) -> bool:
