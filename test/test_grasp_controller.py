@@ -51,7 +51,11 @@ class KinematicHand:
         if self.wall_x is not None and x > self.wall_x:
             f_world[0] = -self.k * (x - self.wall_x)
             f_world[2] += self.wall_mu * abs(f_world[0])
-        f_s = (self.world_M_ee * EE_M_S).rotation.T @ f_world
+        return self.sensor_wrench(f_world)
+
+    def sensor_wrench(self, f_world):
+        """A force on the hand (world axes, N, no torque) as the F/T reads it."""
+        f_s = (self.world_M_ee * EE_M_S).rotation.T @ np.asarray(f_world, dtype=float)
         return np.concatenate([f_s, np.zeros(3)])
 
     def tactile(self):
@@ -630,8 +634,7 @@ class SlabHand(KinematicHand):
             f_world[2] = self.k * max(0.0, 1.0 - z)
         if self.slab_wall_x is not None and x + 0.020 > self.slab_wall_x:
             f_world[0] = -self.k * (x + 0.020 - self.slab_wall_x)
-        f_s = (self.world_M_ee * EE_M_S).rotation.T @ f_world
-        return np.concatenate([f_s, np.zeros(3)])
+        return self.sensor_wrench(f_world)
 
 
 def edge_plan(barrett, edge_o_x=0.62):
@@ -717,8 +720,7 @@ class SideSlabHand(SlabHand):
         if np.all(depth > 0.0):
             k = int(np.argmin(depth))
             f_world[k] = (1.0, -1.0, 1.0)[k] * self.k * depth[k]
-        f_s = (self.world_M_ee * EE_M_S).rotation.T @ f_world
-        return np.concatenate([f_s, np.zeros(3)])
+        return self.sensor_wrench(f_world)
 
 
 def test_a_finger_that_meets_nothing_beyond_the_free_edge_feels_the_face_from_beside(
@@ -825,8 +827,7 @@ class StripOnAFace(KinematicHand):
                 f_world[0] = -self.k * into_x
             else:
                 f_world[2] = self.k * into_z
-        f_s = (self.world_M_ee * EE_M_S).rotation.T @ f_world
-        return np.concatenate([f_s, np.zeros(3)])
+        return self.sensor_wrench(f_world)
 
 
 @pytest.mark.parametrize('probe', [True, False])
@@ -963,8 +964,7 @@ class BodyBesideADoor(KinematicHand):
         x, _, z = self.world_M_hand.translation
         into = max(0.0, 1.03 - z)
         f_up = 12000.0 * into if x > 0.595 else min(3.3, self.k * into) if x > 0.565 else 0.0
-        f_s = (self.world_M_ee * EE_M_S).rotation.T @ np.array([0.0, 0.0, f_up])
-        return np.concatenate([f_s, np.zeros(3)])
+        return self.sensor_wrench(np.array([0.0, 0.0, f_up]))
 
 
 @pytest.mark.parametrize('rigid_N', [5.0, 1e9])
