@@ -352,7 +352,8 @@ def test_consistent_scene_rests_the_block_on_a_table_through_both_bottoms():
 def test_the_carried_object_keeps_beside_from_an_obstacle_that_is_no_support():
     """A carried 10 cm box on the slide, 1 cm over a table it stands on at pick (exempt
     there: a support) and a post ahead: from the post it keeps SafetyRadii.beside (2.5 cm,
-    as the arm does), from the table its own 5 mm (it must come close to a support)."""
+    as the arm does), from the table its own 5 mm at pick (it must come close to a
+    support) and `beside` in a transfer."""
     kin = _SlideKin()
     arm = ArmGeometry(kin, pin.GeometryModel())
     block = object_model_from_dict({'name': 'block', 'pose': {'xyz': [0, 0, 0],
@@ -365,10 +366,14 @@ def test_the_carried_object_keeps_beside_from_an_obstacle_that_is_no_support():
         return CollisionScene(arm, [table, post], pin.SE3.Identity(), SafetyRadii(),
                               obj=block, eMo=pin.SE3.Identity(), exempt=exempt)
     carried = scene({'pick': {('b', 'table', 'table')}})
-    np.testing.assert_allclose(carried.rho, [[0.005, 0.025]])
+    np.testing.assert_allclose(carried.rho['pick'], [[0.005, 0.025]])
     # the post's face 0.4 - q from the block's: 1.5 cm is inside beside, 3 cm is not
-    assert not carried.is_valid(np.array([0.385]))
-    assert carried.is_valid(np.array([0.37]))
+    assert not carried.is_valid(np.array([0.385]), 'pick')
+    assert carried.is_valid(np.array([0.37]), 'pick')
+    # in a transfer between two lifts the table is no support: 1 cm over it is too close
+    np.testing.assert_allclose(carried.rho['transfer'], [[0.025, 0.025]])
+    assert carried.is_valid(np.array([0.0]), 'free')
+    assert not carried.is_valid(np.array([0.0]), 'transfer')
     # the table no support: it gets beside too, and 1 cm over it is too close
     assert not scene({}).is_valid(np.array([0.0]))
     assert SafetyRadii().of('arm', support=False) == SafetyRadii().arm

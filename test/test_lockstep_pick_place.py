@@ -93,6 +93,29 @@ def test_transport_stops_on_unexpected_contact(plan, scenario):
     assert np.allclose(out.twist_ee, 0.0)
 
 
+def test_transport_places_where_the_support_takes_the_weight(plan, scenario):
+    """The hand still presses the block on the pick support when the transport starts
+    (that wrench is no reference for the place), carries its 1.2 N weight (+Z_H: the
+    hand points down), and the support takes the weight 15 mm above the planned place
+    pose (the block hangs lower in the grasp): the hand releases there, not at the
+    descent's start and not after pressing on to the planned pose."""
+    final, reasons = None, {}
+
+    def weight(ctl, t):
+        nonlocal final
+        final = ctl.waypoints[-1].translation
+        reasons.setdefault(ctl.stage, ctl.reason)
+        if ctl.k < 3:
+            return np.array([2.9, 0.5, -4.3, 0, 0, 0])
+        return np.zeros(6) if ctl._last_p is not None and \
+            ctl._last_p[2] - final[2] < 0.015 else np.array([0, 0, 1.2, 0, 0, 0])
+    ctl, out, stages, _, _ = _ideal_run(plan, scenario, weight)
+    assert stages == ['transport', 'lower', 'release', 'retreat', 'done'], out.status.reason
+    assert 'support felt' in reasons['release']
+    above = ctl._hold.translation[2] - final[2]
+    assert 0.01 < above < 0.015
+
+
 def test_lockstep_reaches_and_closes_on_the_selected_grasp(plan, scenario):
     ls = Lockstep(plan, Episode(scenario, timeout_s=20.0))
     q_grasp = np.asarray(plan.joint_path[0])

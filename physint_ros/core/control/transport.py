@@ -18,7 +18,11 @@ Stages (TransportOutputs.stage):
   plan's `force_cap_N` (`torque_cap_Nm`) is an unexpected contact: stop, `failed`.
 - lower: the waypoints within `lower_zone_m` of the place pose (the straight descent
   onto the support): the same tracking at `v_lower`; the support is expected, so a force
-  change beyond `place_force_N` ends the descent early (placed on the support).
+  change beyond `place_force_N` from the wrench at the descent's start (the object
+  hanging free; the one at the transport's start may still hold the hand's press on
+  the pick support: 6 N of it released on the way read as the support and dropped a
+  block from 3 cm, measured), or `place_offload` of the held weight taken off the hand,
+  ends the descent early (placed on the support).
 - release: the arm holds the place pose, the fingers go back to the preshape
   (`finger_targets`, overriding the grasp controller's) for `release_s`.
 - retreat: the hand moves back along -Z_H by `retreat_m`; then `done`.
@@ -84,6 +88,8 @@ class TransportController:
         # table peaks at 4-5.3 N (measured); 6 N (set on a 60 Hz signal) was never reached
         # and the hand hunted 3-5 mm above the place pose until the transport timeout.
         'place_force_N': 4.0,
+        'place_offload': 0.8,           # ... or this fraction of the held weight left the hand
+        'min_weight_N': 0.5,            # (only a weight the F/T resolves)
         'contact_persist_s': 0.02,      # an unexpected contact must last this long
         'release_s': 1.0, 'retreat_m': 0.08,
         'char_length_m': 0.1,           # rotation -> length in the feed-forward (m/rad)
@@ -240,12 +246,15 @@ class TransportController:
         if self._last_p is not None:
             self.travel += float(np.linalg.norm(p - self._last_p))
         self._last_p = np.array(p)
-        dw = np.asarray(inputs.wrench_hand, dtype=float) - self._w0
-        df, dm = float(np.linalg.norm(dw[:3])), float(np.linalg.norm(dw[3:]))
-
+        w = np.asarray(inputs.wrench_hand, dtype=float)
         if self.stage in ('transport', 'lower'):
             if self.k >= self.n_transport and self.stage == 'transport':
                 self._set_stage('lower', t, 'lowering onto the support')
+                self._w0 = w.copy()
+        dw = w - self._w0
+        df, dm = float(np.linalg.norm(dw[:3])), float(np.linalg.norm(dw[3:]))
+
+        if self.stage in ('transport', 'lower'):
             if self.stage == 'transport':
                 self.peak_contact_force = max(self.peak_contact_force, df)
                 if df > self.force_cap or dm > self.torque_cap:
@@ -258,7 +267,8 @@ class TransportController:
                                              f'at waypoint {self.k}/{len(self.waypoints) - 1}')
                 else:
                     self._contact_since = None
-            elif df > prm['place_force_N'] and self.k >= len(self.waypoints) - 3:
+            elif self.k >= len(self.waypoints) - 3 and (
+                    df > prm['place_force_N'] or self._offloaded(dw)):
                 self._hold = world_M_ee
                 self._set_stage('release', t, f'placed: support felt ({df:.1f} N)')
                 return self._out(self.limiter.stop(t), t, dict(self.plan.hand_joint_targets))
@@ -316,6 +326,18 @@ class TransportController:
             return self._out(self._track(world_M_ee, self._retreat, np.zeros(6), t), t,
                              fingers)
         return self._out(self.limiter.stop(t), t)
+
+    def _offloaded(self, dw: np.ndarray) -> bool:
+        """The support carries the object: the force change cancels `place_offload`
+        of the weight the hand held at the descent's start (the compensated wrench then,
+        at least `min_weight_N`). A part that settles without a press never reaches
+        `place_force_N`: a block resting on the table took 1.3 N of its 1.2 N weight off
+        the hand and the hand hunted above the place pose until the timeout (measured)."""
+        held = np.asarray(self._w0[:3], dtype=float)
+        weight = vec_norm(held)
+        if weight < self.params['min_weight_N']:
+            return False
+        return float(-np.dot(dw[:3], held)) / weight >= self.params['place_offload'] * weight
 
     def _distance(self, world_M_ee: pin.SE3, k: int) -> float:
         """Pose distance to waypoint k: metres + char_length_m x radians."""

@@ -17,9 +17,10 @@ keep 004's 2.5 cm; the hand and the carried object must come close to the table 
 goal box's walls at pick and place, so they get a smaller margin (`SafetyRadii`), but only
 from the obstacles the object touches at pick or place (its supports: the table, the goal
 box); from the others (a pillar beside the path) they keep `beside`, 004's 2.5 cm, as the
-arm does. Contacts the task requires (the object on its support at pick, on the goal's
-floor at place) are exempt in the matching `mode` ('pick', 'place'; 'free' checks every
-pair).
+arm does, and in mode 'transfer' (the path between two lifts that end clear of the
+supports) from the supports too. Contacts the task requires (the object on its support
+at pick, on the goal's floor at place) are exempt in the matching `mode` ('pick',
+'place'; 'free' and 'transfer' check every pair).
 
 Self-collision pairs (carried object vs. the arm, hand vs. the upper arm) only make a
 configuration invalid; they are not obstacles, so they do not add to the cost.
@@ -37,7 +38,7 @@ from physint_ros.core.grasp_selection.hand_geometry import HandGeometry
 from physint_ros.core.kinematics import ArmKinematics
 from physint_ros.core.object_model import ObjectModel
 
-MODES = ('free', 'pick', 'place')
+MODES = ('free', 'transfer', 'pick', 'place')
 # Model-file geometries that belong to the hand (the rest of the file's geoms are the arm;
 # the file's finger geoms are replaced by HandGeometry's closed fingers).
 _HAND_FRAMES = ('link8', 'palm')
@@ -225,15 +226,19 @@ class CollisionScene:
                     coal.Box(*map(float, size))))
                 obstacle_ids.append((gid, oi, obs.name, bname))
         supports = {key[1] for pairs in (exempt or {}).values() for key in pairs}
-        rho = np.array([[radii.of(g.group, obs.name in supports) for obs in self.obstacles]
-                        for g in robot]).reshape(len(robot), len(self.obstacles))
-        pair_robot, pair_obstacle, pair_rho, pair_self, keys = [], [], [], [], []
+        # 'transfer': 'free' with the supports no longer supports, so the hand and the
+        # carried object keep `beside` from them too, as between two lifts that end clear
+        # of them (the object creeps and tilts in the soft grip: a path planned 5 mm over
+        # the table carried a block's bottom 11 mm over it into it, pick_place, measured)
+        rho = {mode: np.array([[radii.of(g.group, obs.name in supports and mode != 'transfer')
+                                for obs in self.obstacles] for g in robot]
+                              ).reshape(len(robot), len(self.obstacles)) for mode in MODES}
+        pair_robot, pair_obstacle, pair_self, keys = [], [], [], []
         for li, g in enumerate(robot):
             for gid, oi, oname, bname in obstacle_ids:
                 gm.addCollisionPair(pin.CollisionPair(li, gid))
                 pair_robot.append(li)
                 pair_obstacle.append(oi)
-                pair_rho.append(rho[li, oi])
                 pair_self.append(False)
                 keys.append((g.obj_part, oname, bname))
         by_link = {}
@@ -247,14 +252,16 @@ class CollisionScene:
                     gm.addCollisionPair(pin.CollisionPair(lj, li))
                     pair_robot.append(li)
                     pair_obstacle.append(-1)
-                    pair_rho.append(0.0)
                     pair_self.append(True)
                     keys.append((None, None, None))
         self.geom_model = gm
         self.pair_robot = np.asarray(pair_robot, dtype=int)
         self.pair_obstacle = np.asarray(pair_obstacle, dtype=int)
-        self.pair_rho = np.asarray(pair_rho, dtype=float)
         self.pair_self = np.asarray(pair_self, dtype=bool)
+        # per mode, each pair's safety radius (0 for the self-collision pairs)
+        self.pair_rho = {mode: np.where(self.pair_self, 0.0,
+                                        r[self.pair_robot, np.maximum(self.pair_obstacle, 0)])
+                         for mode, r in rho.items()}
         self.n_pairs = len(pair_robot)
         exempt = {m: set(v) for m, v in (exempt or {}).items()}
         unknown = sorted(set(exempt) - set(MODES))
@@ -263,12 +270,13 @@ class CollisionScene:
         self.active = {}
         self.gdata = {}
         for mode in MODES:
-            mask = np.array([k[0] is not None and k in exempt.get(mode, set()) for k in keys],
+            allowed = exempt.get('free' if mode == 'transfer' else mode, set())
+            mask = np.array([k[0] is not None and k in allowed for k in keys],
                             dtype=bool)
             self.active[mode] = ~mask
             gd = pin.GeometryData(gm)
             for k in range(self.n_pairs):
-                gd.collisionRequests[k].security_margin = float(self.pair_rho[k])
+                gd.collisionRequests[k].security_margin = float(self.pair_rho[mode][k])
                 if mask[k]:
                     gd.deactivateCollisionPair(k)
             self.gdata[mode] = gd
@@ -277,7 +285,7 @@ class CollisionScene:
         self._attached_pairs = self._obstacle_pairs & attached[self.pair_robot]
         self.n_robot = len(robot)
         self.n_obstacles = len(self.obstacles)
-        self.rho = rho                  # (n_robot, n_obstacles) safety radii (m)
+        self.rho = rho                  # mode -> (n_robot, n_obstacles) safety radii (m)
 
     # --- eq. 4-5 --------------------------------------------------------------------------
     def pair_distances(self, q: np.ndarray) -> np.ndarray:
@@ -310,7 +318,7 @@ class CollisionScene:
         active = self.active[_mode(mode)]
         if np.any(d[self.pair_self & active] < 0.0):
             return float('inf')
-        return clearance_cost(self._dmin(d, mode), self.rho, self.delta)
+        return clearance_cost(self._dmin(d, mode), self.rho[_mode(mode)], self.delta)
 
     def is_valid(self, q: np.ndarray, mode: str = 'free') -> bool:
         """True when C(q) is finite: joint limits, every d_min >= rho, no self collision
@@ -342,7 +350,7 @@ class CollisionScene:
             d = coal.distance(shape, tf, ob.geometry,
                               coal.Transform3s(ob.placement.rotation, ob.placement.translation),
                               req, res)
-            if d < self.pair_rho[k]:
+            if d < self.pair_rho[mode][k]:
                 return False
         return True
 

@@ -301,8 +301,11 @@ class GraspSelector:
                 out.time_s = time.perf_counter() - t0
                 return out
             lifts[which] = seg
-        space = SceneSpace(scene, 'free')
-        res = plan_path(space, lifts['pick'][-1], lifts['place'][-1], rng, cfg.path)
+        ends = (lifts['pick'][-1], lifts['place'][-1])
+        # `beside` from the supports too when both lifts end that far from them (a lift
+        # straight up does; a slide out of a cubby ends on the support)
+        mode = 'transfer' if all(scene.is_valid(q, 'transfer') for q in ends) else 'free'
+        res = plan_path(SceneSpace(scene, mode), *ends, rng, cfg.path)
         out.time_path_s = time.perf_counter() - t
         if not res.found:
             out.status, out.detail = 'no_path', f'RRT-Connect: no path in {res.iterations} ' \
