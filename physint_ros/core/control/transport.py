@@ -247,10 +247,9 @@ class TransportController:
             self.travel += float(np.linalg.norm(p - self._last_p))
         self._last_p = np.array(p)
         w = np.asarray(inputs.wrench_hand, dtype=float)
-        if self.stage in ('transport', 'lower'):
-            if self.k >= self.n_transport and self.stage == 'transport':
-                self._set_stage('lower', t, 'lowering onto the support')
-                self._w0 = w.copy()
+        if self.stage == 'transport' and self.k >= self.n_transport:
+            self._set_stage('lower', t, 'lowering onto the support')
+            self._w0 = w.copy()
         dw = w - self._w0
         df, dm = float(np.linalg.norm(dw[:3])), float(np.linalg.norm(dw[3:]))
 
@@ -333,7 +332,7 @@ class TransportController:
         at least `min_weight_N`). A part that settles without a press never reaches
         `place_force_N`: a block resting on the table took 1.3 N of its 1.2 N weight off
         the hand and the hand hunted above the place pose until the timeout (measured)."""
-        held = np.asarray(self._w0[:3], dtype=float)
+        held = self._w0[:3]
         weight = vec_norm(held)
         if weight < self.params['min_weight_N']:
             return False

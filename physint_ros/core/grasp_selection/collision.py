@@ -264,9 +264,10 @@ class CollisionScene:
                          for mode, r in rho.items()}
         self.n_pairs = len(pair_robot)
         exempt = {m: set(v) for m, v in (exempt or {}).items()}
-        unknown = sorted(set(exempt) - set(MODES))
+        own = tuple(m for m in MODES if m != 'transfer')      # 'transfer' takes 'free's
+        unknown = sorted(set(exempt) - set(own))
         if unknown:
-            raise ValueError(f'CollisionScene: exempt modes must be in {MODES}, got {unknown}')
+            raise ValueError(f'CollisionScene: exempt modes must be in {own}, got {unknown}')
         self.active = {}
         self.gdata = {}
         for mode in MODES:
