@@ -1037,8 +1037,7 @@ class GraspController:
         prm = self.params
         self._lifted = True
         lift = np.array([-prm['rigid_lift_m'], 0.0, 0.0])
-        self.o_M_g = self.o_M_g * pin.SE3(np.eye(3), lift)
-        self.o_M_p = self.o_M_p * pin.SE3(np.eye(3), lift)
+        self._move_g_and_p(lift)
         self._back_off_across(world_M_hand, axis, prm['search_retreat_m'], lift, t)
         self._t_phase = t
         self.reason = (f'contact search: the approach met something that does not give way '
@@ -1134,8 +1133,7 @@ class GraspController:
             return self._out(np.zeros(6), t, hMg_model)
         shift = max(e['felt']) - self.tip_clearance_m
         pre = inputs.world_M_object * self.o_M_p * self._hMg_star_inv()
-        self.o_M_g = self.o_M_g * pin.SE3(np.eye(3), shift * _X)
-        self.o_M_p = self.o_M_p * pin.SE3(np.eye(3), shift * _X)
+        self._move_g_and_p(shift * _X)
         self._retreat(pre, [pre * pin.SE3(np.eye(3), shift * _X)], t)
         self._t_phase = t
         self.reason = (f'contact search: the parent face felt {1e3 * shift:+.0f} mm along '
@@ -1247,6 +1245,13 @@ class GraspController:
     def _move_g(self, shift_o: np.ndarray) -> None:
         """Move the believed G by shift_o (m, in O), its orientation kept."""
         self.o_M_g = pin.SE3(self.o_M_g.rotation, self.o_M_g.translation + shift_o)
+
+    def _move_g_and_p(self, shift: np.ndarray) -> None:
+        """Move G and the pre-grasp P together by `shift` (m), each along its own axes
+        (P stands straight behind G: the approach is kept)."""
+        M = pin.SE3(np.eye(3), shift)
+        self.o_M_g = self.o_M_g * M
+        self.o_M_p = self.o_M_p * M
 
     def _retreat(self, goal: pin.SE3, via: list[pin.SE3], t: float) -> None:
         """Into `retreat`: the hand to `goal`, then through `via` (backed off, then
