@@ -22,6 +22,10 @@ geometry:
   distal_length: 0.056
   finger_width: 0.022
   pad: {rows: 8, cols: 5, pitch: 0.0045, stiffness_kpa_per_mm: 68.0}   # emulator-calibrated
+# The fingers splayed outward (the lift postures' proximal range): a regrasp opens to this
+# before the hand turns or moves round a part it let go (straight fingers leave 4.5 mm
+# each side of a 2.6 cm block, and a 9 deg turn dragged it round, measured)
+splay: {f1_prox: -0.6, f2_prox: -0.6, f3_prox: -0.6}
 joint_limits:
   spread: [0.0, 3.1416]
   prox: [-0.6, 2.44]            # extends 0.6 rad outward: the lift postures open over 5-8 cm boxes

@@ -179,6 +179,9 @@ class HandAdaptor:
     pad: PadSpec | None = None                    # geometry.pad; None: a hand without pads
     finger_width: float = 0.0                     # geometry.finger_width (m); 0: not given
     distal_length: float = 0.0                    # geometry.distal_length (m); 0: not given
+    # joints (rad) that turn the fingers outward past any preshape, clear of a part the
+    # hand moves round (the grasp controller's regrasp); empty: the preshape's opening
+    splay: Mapping[str, float] = field(default_factory=dict)
 
     def posture_names(self, preshape: str, action: str | None = None) -> tuple[str, ...]:
         """The postures this hand may adopt for an ideal preshape, in preference order (for
@@ -426,9 +429,10 @@ def hand_from_dict(data: Any, source: str = '<dict>') -> HandAdaptor:
         raw = geometry.get(key) if isinstance(geometry, Mapping) else None
         if raw is not None:
             finger[k] = _number(source, raw, f'geometry.{key}', positive=True)
+    splay = _targets(source, data.get('splay') or {}, 'splay')
     return HandAdaptor(name, source, thickness, thresholds, mass, com, adaptor,
                        postures, ft_sensor, max_turn, action_mapping, _pad(source, data),
-                       *finger)
+                       *finger, splay)
 
 
 def _pad(source: str, data: Mapping) -> PadSpec | None:

@@ -104,6 +104,12 @@ def describe_failure(result: SelectionResult) -> str:
            f'({counts}): {per}'
 
 
+def _extent_along(model: ObjectModel, part: str, d_o: np.ndarray) -> float:
+    """The extent (m) of the box `part` along the direction `d_o` (in O)."""
+    d_part = np.array(model.object_M_part(part).rotation).T @ np.asarray(d_o, dtype=float)
+    return float(np.abs(d_part) @ model.part(part).size)
+
+
 def task_from_selection(request: TaskRequest, model: ObjectModel, result: SelectionResult,
                         world_M_goal: pin.SE3, selector: GraspSelector,
                         params: PickPlaceParams = PickPlaceParams(),
@@ -144,7 +150,10 @@ def task_from_selection(request: TaskRequest, model: ObjectModel, result: Select
         stiffness=[float(v) for v in params.stiffness],
         limits={'force_cap_N': params.contact_force_N, 'torque_cap_Nm': params.torque_cap_Nm,
                 'travel': float(norm), 'travel_joint_rad': travel_rad,
-                'timeout_s': float(math.ceil(timeout))},
+                'timeout_s': float(math.ceil(timeout)),
+                # the place is as good as the part's pose in the hand: the grasp controller
+                # squares and centres it along Y_G by touch (core.control.in_hand)
+                'part_extent_y_m': _extent_along(model, part, oMg.rotation[:, 1])},
         pregrasp_offset_m=params.pregrasp_offset_m, pregrasp_frame=_frame(oMp),
         approach='-Z_G', direction=[float(v) + 0.0 for v in direction_o], sense_known=True,
         gap=True, size_class='large', planner='full', task_frame_placement='grasp_frame',

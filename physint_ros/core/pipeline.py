@@ -183,11 +183,12 @@ def estimator(plan: PhysicalInteractionTask, hand: HandAdaptor, params: Pipeline
 
 
 def grasp_controller(plan: PhysicalInteractionTask, hand: HandAdaptor, params: PipelineParams,
-                     world_M_base: pin.SE3, kin=None) -> GraspController:
-    """The grasp controller of the plan (eq. 4 of 000), tactile terms with `ft_tactile`."""
+                     world_M_base: pin.SE3, kin=None, pad_frames=None) -> GraspController:
+    """The grasp controller of the plan (eq. 4 of 000), tactile terms with `ft_tactile`;
+    `pad_frames` (the estimator's) lets it read where the part sits in the hand."""
     return GraspController(plan, hand, ee_M_sensor=hand.ft_sensor, world_M_base=world_M_base,
                            kin=kin, use_tactile=params.sensor_set == 'ft_tactile',
-                           **params.group('grasp'))
+                           pad_frames=pad_frames, **params.group('grasp'))
 
 
 def task_controller(plan: PhysicalInteractionTask, hand: HandAdaptor, params: PipelineParams,

@@ -162,10 +162,10 @@ class GraspControllerNode(ControllerNode):
         hand = load_hand(plan.hand, self._hands_dir) if plan.hand != self._hand.name \
             else self._hand
         params = self.pipeline_params()
+        pads = PadFrames(plan.hand_frame.to_se3())
         grasp = pipeline.grasp_controller(plan, hand, params, robot_base_se3(self),
-                                          kin=self._kinematics(plan))
-        estimator = pipeline.estimator(plan, hand, params,
-                                       pad_frames=PadFrames(plan.hand_frame.to_se3()))
+                                          kin=self._kinematics(plan), pad_frames=pads)
+        estimator = pipeline.estimator(plan, hand, params, pad_frames=pads)
         return hand, params, grasp, estimator
 
     def _adopt_plan(self, plan: PhysicalInteractionTask, core) -> None:

@@ -154,9 +154,10 @@ class Lockstep:
                            'joint_travel': 0.0, '_q0': joints.get(own)})
         hand, prm = self.hand, self.params
         self.e_M_h = plan.hand_frame.to_se3()
-        self.estimator = pipeline.estimator(plan, hand, prm,
-                                            pad_frames=PadFrames(self.e_M_h))
-        self.grasp = pipeline.grasp_controller(plan, hand, prm, scene.world_M_base)
+        pads = PadFrames(self.e_M_h)
+        self.estimator = pipeline.estimator(plan, hand, prm, pad_frames=pads)
+        self.grasp = pipeline.grasp_controller(plan, hand, prm, scene.world_M_base,
+                                               pad_frames=pads)
         self.task = pipeline.task_controller(plan, hand, prm, scene.world_M_base)
         self.grasp_phase, self.task_phase, self.phase = 'idle', 'idle', 'idle'
         self.state = None

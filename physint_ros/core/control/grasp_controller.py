@@ -55,12 +55,13 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass, field
 import math
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
 import numpy as np
 import pinocchio as pin
 
 from physint_msgs_py.records import PhysicalInteractionTask
+from physint_ros.core.control.in_hand import finger_roles, pad_turn, pair_offset
 from physint_ros.core.control.limits import TwistLimiter, TwistLimits
 from physint_ros.core.control.path_follow import dense_path, PathFollower
 from physint_ros.core.estimation.grasp_link import GraspLinkState
@@ -172,6 +173,25 @@ def finger_size_from_hand(hand: Any) -> tuple[float, float]:
             float(geometry.get('finger_width') or 0.0))
 
 
+def pad_spec_from_hand(hand: Any) -> tuple[float, float] | None:
+    """(pitch (m), stiffness (kPa/mm)) of the fingertip pads from a HandAdaptor (`pad`)
+    or a hand config mapping (`geometry.pad`); None for a hand without pads."""
+    if isinstance(hand, Mapping):
+        geometry = hand.get('geometry')
+        pad = geometry.get('pad') if isinstance(geometry, Mapping) else None
+        if not isinstance(pad, Mapping):
+            return None
+        return float(pad['pitch']), float(pad['stiffness_kpa_per_mm'])
+    pad = getattr(hand, 'pad', None)
+    return None if pad is None else (float(pad.pitch), float(pad.stiffness_kpa_per_mm))
+
+
+def splay_from_hand(hand: Any) -> dict[str, float]:
+    """The hand's `splay` joints (rad) from a HandAdaptor or a hand config mapping."""
+    splay = hand.get('splay') if isinstance(hand, Mapping) else getattr(hand, 'splay', None)
+    return {k: float(v) for k, v in (splay or {}).items()}
+
+
 @dataclass
 class _Finger:
     joints: list[str]
@@ -271,12 +291,19 @@ class GraspController:
         'release_s': 0.5,                # a plan with limits.release_m (a step another one
         #                                  follows): fingers to the preshape this long, ...
         'release_timeout_s': 6.0,        # ... then back off along the approach axis
+        'regrasps': 2,                   # a plan with limits.part_extent_y_m (pick and
+        'regrasp_turn_deg': 2.5,         # place): the part read this far turned about the
+        'regrasp_offset_m': 0.006,       # approach axis or off centre along the finger
+        'regrasp_back_m': 0.02,          # pair (core.control.in_hand) is grasped again,
+        'regrasp_clear_m': 0.008,        # the hand backed off this much, turned and moved
+        #                                  onto it (_regrasp), at most `regrasps` times
     }
 
     def __init__(self, plan: PhysicalInteractionTask, hand: Any = None, *,
                  ee_M_sensor: pin.SE3 = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.03])),
                  world_M_base: pin.SE3 | None = None, kin: ArmKinematics | None = None,
-                 **params):
+                 pad_frames: Callable[[Mapping[str, float] | None], Mapping[str, pin.SE3]]
+                 | None = None, **params):
         unknown = set(params) - set(self.DEFAULTS)
         if unknown:
             raise ValueError(f'GraspController: unknown parameters {sorted(unknown)}; '
@@ -295,6 +322,7 @@ class GraspController:
         self._search_first = -1.0                  # the side the contact search tries first
         self._top_depth: float | None = None       # the shallowest landing on the part's top
         self._search_via: list[pin.SE3] = []
+        self._via_open: list[dict[str, float] | None] = []  # finger targets at each via
         self._opening_since: float | None = None   # a search waits for the hand to open
         self.o_M_p = plan.pregrasp_frame.to_se3()
         self.Sc = np.asarray(plan.Sc, dtype=float)
@@ -344,6 +372,18 @@ class GraspController:
         # the finger on a top face: the distal link along X_H, the pad under H
         length, width = finger_size_from_hand(hand)
         self.footprint_half = np.array([0.5 * length, 0.5 * width])
+        # the part squared and centred in the hand by touch before the task (_in_hand_fix):
+        # a plan that gives the part's extent along Y_G, with the pads' poses and model
+        extent = plan.limits.get('part_extent_y_m')
+        self.part_extent_y = None if extent is None else float(extent)
+        self.pad_frames = pad_frames
+        self._pad = pad_spec_from_hand(hand)
+        # the planned approach axis in H (P is straight behind G along Z_G): the axis the
+        # part is squared about (the last approach's can be tilted by a short leg)
+        self._approach_h = np.array(self.hMg_star.rotation[:, 2])
+        self.splay = splay_from_hand(hand)
+        self._first_touch: dict[str, tuple[np.ndarray, dict[str, float]]] = {}
+        self._regrasps = 0
         self._edge: dict[str, Any] | None = None   # the edge search in progress
         self._edges_left = list(self.edges)        # edges not searched yet
         self._misses = 0                           # approaches that met nothing (_miss_next)
@@ -461,6 +501,7 @@ class GraspController:
             finger = name.split('_')[0]
             groups.setdefault(finger, []).append(name)
         self._fingers = {}
+        self._first_touch = {}
         for finger, names in groups.items():
             start = {n: float(self._targets.get(n, joints_now.get(n, 0.0))) for n in names}
             self._fingers[finger] = _Finger(names, start, {n: self.close[n] for n in names},
@@ -487,6 +528,8 @@ class GraspController:
             stalled = f.stall_since is not None and t - f.stall_since >= prm['stall_time_s']
             if touched or stalled:
                 f.state = 'contact' if touched else 'stalled'
+                if touched:             # where the pad first met the part (_in_hand_fix)
+                    self._first_touch[finger] = (np.array(pad, dtype=float), dict(joints))
                 for n in f.joints:
                     q = joints.get(n, f.command[n])
                     sense = np.sign(f.goal[n] - f.start[n]) or 1.0
@@ -513,10 +556,10 @@ class GraspController:
     HAND_OPEN_TOL_RAD = 0.1
 
     def _hand_open(self, joints: dict[str, float]) -> bool:
-        """Every finger joint within HAND_OPEN_TOL_RAD of its preshape target (joints
-        not reported count as open)."""
+        """Every finger joint within HAND_OPEN_TOL_RAD of its opening target (the
+        preshape's, or the splay of a regrasp; joints not reported count as open)."""
         return all(abs(joints.get(k, v) - v) <= self.HAND_OPEN_TOL_RAD
-                   for k, v in self.preshape.items())
+                   for k, v in self._targets.items() if k in self.preshape)
 
     def _pinch_off_centre(self) -> bool:
         """A two-finger pinch (an enclosing posture that closes two opposing fingers, the
@@ -526,6 +569,84 @@ class GraspController:
         states = [f.state for f in self._fingers.values()]
         return (self.needs_finger_contact and len(states) == 2 and 'closed' in states
                 and any(s != 'closed' for s in states))
+
+    def _in_hand_fix(self, inputs: GraspInputs
+                     ) -> tuple[float, np.ndarray, str, str | None] | None:
+        """(turn about the approach axis (rad), shift across it (m, in H), why, the pair
+        finger closed on air or None) that
+        squares and centres the part in the hand, read from the pads (core.control.in_hand:
+        the lone finger's pad for the turn; the pair's first touches, or a pair finger
+        closed on air, for the offset along the pair, read only when the part is square:
+        a turned face also touches a pad on one side); None when it sits within
+        `regrasp_turn_deg` / `regrasp_offset_m`, the plan gives no extent or no regrasp
+        is left."""
+        prm = self.params
+        if self.part_extent_y is None or self.pad_frames is None or self._pad is None \
+                or not prm['use_tactile'] or inputs.tactile is None \
+                or self._regrasps >= prm['regrasps']:
+            return None
+        # which finger is which, from the pads as preshaped (a finger of the pair closed
+        # on air has turned its pad away)
+        opened = self.pad_frames(self.preshape)
+        roles = finger_roles({f: opened[f] for f in self._fingers if f in opened})
+        if roles is None or roles.lone not in inputs.tactile:
+            return None
+        frames = self.pad_frames(inputs.hand_joints)
+        pitch, stiffness = self._pad
+        threshold = prm['tactile_contact_kpa']
+        axis = self._approach_h
+        turn = pad_turn(np.asarray(inputs.tactile[roles.lone], dtype=float), frames[roles.lone],
+                        axis, threshold, pitch, stiffness) or 0.0
+        a, b = roles.pair
+        spread = np.array(opened[a].translation - opened[b].translation)
+        spread = _unit_or(spread - float(spread @ axis) * axis, np.array([0.0, 1.0, 0.0]))
+        on_air = [f for f in roles.pair if self._fingers[f].state == 'closed']
+        square = abs(turn) <= math.radians(prm['regrasp_turn_deg'])
+        offset = None
+        if len(on_air) == 1 or square:
+            touches = {f: (image, self.pad_frames(joints)[f])
+                       for f, (image, joints) in self._first_touch.items() if f in roles.pair}
+            lone = (np.asarray(inputs.tactile[roles.lone], dtype=float), frames[roles.lone])
+            offset = pair_offset(touches, on_air[0] if len(on_air) == 1 else None, opened, roles,
+                                 self.part_extent_y, spread, threshold, pitch, lone)
+        offset = 0.0 if offset is None else offset
+        if square and abs(offset) <= prm['regrasp_offset_m']:
+            return None
+        why = (f'the part sits {math.degrees(turn):+.1f} deg about the approach axis and '
+               f'{1e3 * offset:+.0f} mm along {a}-{b} in the hand')
+        return turn, offset * spread, why, on_air[0] if len(on_air) == 1 else None
+
+    def _regrasp(self, world_M_hand: pin.SE3, turn: float, shift: np.ndarray, why: str,
+                 on_air: str | None, t: float, hMg_model: pin.SE3) -> GraspOutputs:
+        """Let go and grasp again `turn` about the approach axis and `shift` across it (H):
+        the fingers splay (the hand's `splay`), the hand backs off `regrasp_back_m`, turns
+        and moves, approaches and closes; G moves with it (HMG* kept), so the new grasp
+        holds the part where the plan's does. A finger of the pair that closed on air is
+        curled beside the part's end: it opens only once the hand has moved
+        `regrasp_clear_m` away from the part (swept through the end's corner, it turned
+        the block 40 deg, measured), and the move across makes that up."""
+        prm = self.params
+        self._regrasps += 1
+        axis = self._approach_h
+        splayed = {**self.preshape, **{k: v for k, v in self.splay.items() if k in self.preshape}}
+        if on_air is not None:
+            side = _unit_or(np.asarray(shift, dtype=float), np.zeros(3), 1e-9)
+            away = world_M_hand * pin.SE3(np.eye(3), -prm['regrasp_clear_m'] * side)
+            shift = np.asarray(shift, dtype=float) + prm['regrasp_clear_m'] * side
+            curled = {k: v for k, v in self._targets.items() if k.startswith(on_air)}
+        else:
+            away, curled = world_M_hand, {}
+        M = pin.SE3(pin.exp3(turn * axis), np.asarray(shift, dtype=float))
+        self.o_M_g = self.o_M_g * self._hMg_star_inv() * M * self.hMg_star
+        back = away * pin.SE3(np.eye(3), -prm['regrasp_back_m'] * axis)
+        self._retreat(away, [away, back, back * M], t)
+        self._via_open = [splayed if curled else None, None, None]
+        self._targets = {**splayed, **curled}
+        self._opening_since = t
+        self._fingers = {}
+        self._set_phase('reaching', t)
+        self.reason = f'regrasp {self._regrasps}: {why}'
+        return self._out(None, t, hMg_model)
 
     @property
     def finger_states(self) -> dict[str, str]:
@@ -600,6 +721,9 @@ class GraspController:
                     if self._pinch_off_centre():
                         return self._search_next(world_M_hand, self._axis, t, hMg_model,
                                                  f'a pinch finger closed on air ({states})')
+                    fix = self._in_hand_fix(inputs)
+                    if fix is not None:
+                        return self._regrasp(world_M_hand, *fix, t, hMg_model)
                     self._set_phase('interacting', t, f'grasped ({states})' if states
                                     else 'grasped')
                     self._set_stage('holding', t)
@@ -699,6 +823,10 @@ class GraspController:
                     t - self._t_stage > prm['search_leg_timeout_s']:
                 if self._search_via:               # backed off: now across
                     self._world_M_hand_goal = self._search_via.pop(0)
+                    targets = self._via_open.pop(0) if self._via_open else None
+                    if targets is not None:        # open these fingers there first
+                        self._targets = dict(targets)
+                        self._opening_since = t
                     self._t_stage = t
                     return self._out(np.zeros(6), t, hMg_model)
                 self._start_approach(hMg_model, t)
@@ -1258,6 +1386,7 @@ class GraspController:
         across), then a fresh approach (`_reach`)."""
         self._world_M_hand_goal = goal
         self._search_via = via
+        self._via_open = []
         self._touch_since = None
         self._set_stage('retreat', t)
 

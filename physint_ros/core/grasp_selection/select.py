@@ -61,6 +61,10 @@ class SelectionConfig:
     lift_alternatives: int = 4     # next-best comfort configurations tried when q*'s retreat
                                    # is blocked
     support_tol: float = 0.003     # object-obstacle distance (m) that counts as support
+    end_margin_rad: float = 0.2    # the pick and place configurations keep this from every
+                                   # joint limit: the grasp controller turns the hand up to
+                                   # 10 deg about its axis to square a part (joint 7 at
+                                   # 2.897 of 2.8973 rad could not, seed 8 trial 18)
     n_candidates: int = 10         # asked from the synthesiser when none are given
     path_weight: float = 1.0
 
@@ -259,17 +263,23 @@ class GraspSelector:
             first = _posture_seeds(base_M_e)
             seeds = first + ik_seeds(self.kin, rng, cfg.comfort.ik_attempts - 1)[1:]
             alternatives = []
+            lo, hi = self.kin.lower + cfg.end_margin_rad, self.kin.upper - cfg.end_margin_rad
+
+            def roomy(q: np.ndarray) -> bool:
+                return bool(np.all(q >= lo) and np.all(q <= hi))
+
             if comfort:
-                res = comfort_search(self.ik, base_M_e, lambda q: scene.cost(q, which), rng,
-                                     cfg.comfort, seeds)
+                res = comfort_search(self.ik, base_M_e,
+                                     lambda q: scene.cost(q, which) if roomy(q)
+                                     else float('inf'), rng, cfg.comfort, seeds)
                 q, c, n_sol = res.q_best, res.cost_best, res.ik_solutions
                 alternatives = _runners_up(res.visited, res.costs, cfg.lift_alternatives)
                 if res.q0 is not None:
                     out.cost_ik[which] = res.cost0
             else:
                 q, n_sol = first_valid_ik(self.ik, base_M_e,
-                                          lambda q: scene.is_valid(q, which), rng,
-                                          cfg.comfort, seeds)
+                                          lambda q: roomy(q) and scene.is_valid(q, which),
+                                          rng, cfg.comfort, seeds)
                 c = scene.cost(q, which) if q is not None else float('inf')
             out.search_time_s[which] = time.perf_counter() - t
             setattr(out, f'time_{which}_s', getattr(out, f'time_{which}_s') +
@@ -277,7 +287,8 @@ class GraspSelector:
             setattr(out, f'ik_solutions_{which}', n_sol)
             if q is None or not np.isfinite(c):
                 out.status = f'ik_failed_{which}'
-                out.detail = 'unreachable' if n_sol == 0 else 'no collision-free configuration'
+                out.detail = 'unreachable' if n_sol == 0 else \
+                    f'no collision-free configuration {cfg.end_margin_rad:g} rad inside the joint limits'
                 out.time_s = time.perf_counter() - t0
                 return out
             setattr(out, f'q_{which}', q)
