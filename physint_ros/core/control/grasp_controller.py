@@ -296,6 +296,7 @@ class GraspController:
         'regrasp_offset_m': 0.006,       # approach axis or off centre along the finger
         'regrasp_back_m': 0.02,          # pair (core.control.in_hand) is grasped again,
         'regrasp_clear_m': 0.008,        # the hand backed off this much, turned and moved
+        'regrasp_settle_rad': 0.02,      # (the fingers back at the preshape to this)
         #                                  onto it (_regrasp), at most `regrasps` times
     }
 
@@ -315,6 +316,8 @@ class GraspController:
         self.hMg_star = plan.HMG_star.to_se3()
         self.o_M_g = plan.grasp_frame.to_se3()
         self._o_M_g0 = self.o_M_g               # the planned G (the hook search moves G)
+        self._search_origin = self.o_M_g        # what the contact search's steps are from
+        #                                         (the planned G; a regrasp's, once made)
         self._search_k = 0
         self._search_tried: list[float] = []       # the G offsets the search tried (m)
         self._landed_side_last = 0.0               # the side of the last landed move
@@ -324,6 +327,7 @@ class GraspController:
         self._search_via: list[pin.SE3] = []
         self._via_open: list[dict[str, float] | None] = []  # finger targets at each via
         self._opening_since: float | None = None   # a search waits for the hand to open
+        self._open_tol = self.HAND_OPEN_TOL_RAD    # ... to within this of its targets
         self.o_M_p = plan.pregrasp_frame.to_se3()
         self.Sc = np.asarray(plan.Sc, dtype=float)
         self.preshape = {k: float(v) for k, v in plan.hand_joint_targets.items()}
@@ -556,9 +560,10 @@ class GraspController:
     HAND_OPEN_TOL_RAD = 0.1
 
     def _hand_open(self, joints: dict[str, float]) -> bool:
-        """Every finger joint within HAND_OPEN_TOL_RAD of its opening target (the
-        preshape's, or the splay of a regrasp; joints not reported count as open)."""
-        return all(abs(joints.get(k, v) - v) <= self.HAND_OPEN_TOL_RAD
+        """Every finger joint within `_open_tol` (HAND_OPEN_TOL_RAD unless a regrasp says)
+        of its opening target (the preshape's, or the splay of a regrasp; joints not
+        reported count as open)."""
+        return all(abs(joints.get(k, v) - v) <= self._open_tol
                    for k, v in self._targets.items() if k in self.preshape)
 
     def _pinch_off_centre(self) -> bool:
@@ -572,8 +577,8 @@ class GraspController:
 
     def _in_hand_fix(self, inputs: GraspInputs
                      ) -> tuple[float, np.ndarray, str, str | None] | None:
-        """(turn about the approach axis (rad), shift across it (m, in H), why, the pair
-        finger closed on air or None) that
+        """(turn about the approach axis (rad), shift along the pair (m, in H), why, the
+        pair finger closed on air or None) that
         squares and centres the part in the hand, read from the pads (core.control.in_hand:
         the lone finger's pad for the turn; the pair's first touches, or a pair finger
         closed on air, for the offset along the pair, read only when the part is square:
@@ -618,9 +623,10 @@ class GraspController:
 
     def _regrasp(self, world_M_hand: pin.SE3, turn: float, shift: np.ndarray, why: str,
                  on_air: str | None, t: float, hMg_model: pin.SE3) -> GraspOutputs:
-        """Let go and grasp again `turn` about the approach axis and `shift` across it (H):
-        the fingers splay (the hand's `splay`), the hand backs off `regrasp_back_m`, turns
-        and moves, approaches and closes; G moves with it (HMG* kept), so the new grasp
+        """Let go and grasp again `turn` about the approach axis and `shift` across it
+        (H): the fingers splay (the hand's `splay`), the hand backs off
+        `regrasp_back_m`, turns and moves, the fingers come back to the preshape, the hand
+        approaches and closes; G moves with it (HMG* kept), so the new grasp
         holds the part where the plan's does. A finger of the pair that closed on air is
         curled beside the part's end: it opens only once the hand has moved
         `regrasp_clear_m` away from the part (swept through the end's corner, it turned
@@ -629,18 +635,22 @@ class GraspController:
         self._regrasps += 1
         axis = self._approach_h
         splayed = {**self.preshape, **{k: v for k, v in self.splay.items() if k in self.preshape}}
+        shift = np.asarray(shift, dtype=float)
         if on_air is not None:
-            side = _unit_or(np.asarray(shift, dtype=float), np.zeros(3), 1e-9)
+            side = _unit_or(shift, np.zeros(3), 1e-9)
             away = world_M_hand * pin.SE3(np.eye(3), -prm['regrasp_clear_m'] * side)
-            shift = np.asarray(shift, dtype=float) + prm['regrasp_clear_m'] * side
+            shift = shift + prm['regrasp_clear_m'] * side
             curled = {k: v for k, v in self._targets.items() if k.startswith(on_air)}
         else:
             away, curled = world_M_hand, {}
         M = pin.SE3(pin.exp3(turn * axis), np.asarray(shift, dtype=float))
         self.o_M_g = self.o_M_g * self._hMg_star_inv() * M * self.hMg_star
+        self._search_origin = self.o_M_g          # a contact search now steps from here
         back = away * pin.SE3(np.eye(3), -prm['regrasp_back_m'] * axis)
-        self._retreat(away, [away, back, back * M], t)
-        self._via_open = [splayed if curled else None, None, None]
+        # the fingers preshaped again before the approach (closing from the splay, the
+        # proximal links met the block's top edge first and tipped it 17 deg, measured)
+        self._retreat(away, [away, back, back * M, back * M], t)
+        self._via_open = [splayed if curled else None, None, None, dict(self.preshape)]
         self._targets = {**splayed, **curled}
         self._opening_since = t
         self._fingers = {}
@@ -774,6 +784,7 @@ class GraspController:
                 self.reason = 'contact search: opening the hand'
                 return self._out(np.zeros(6), t, hMg_model)
             self._opening_since, self._t_stage = None, t
+            self._open_tol = self.HAND_OPEN_TOL_RAD
         if force <= prm['reach_collision_force_N']:
             self._collision_since = None
         elif self._collision_since is None:
@@ -824,9 +835,14 @@ class GraspController:
                 if self._search_via:               # backed off: now across
                     self._world_M_hand_goal = self._search_via.pop(0)
                     targets = self._via_open.pop(0) if self._via_open else None
-                    if targets is not None:        # open these fingers there first
+                    if targets is not None:        # move these fingers there first
                         self._targets = dict(targets)
                         self._opening_since = t
+                        # the last leg's (back to the preshape) all the way before the
+                        # approach: f3's last 0.09 rad, moving as the approach ran, shoved
+                        # a block 12 mm and read 20 N, a collision (measured)
+                        self._open_tol = self.HAND_OPEN_TOL_RAD if self._search_via \
+                            else prm['regrasp_settle_rad']
                     self._t_stage = t
                     return self._out(np.zeros(6), t, hMg_model)
                 self._start_approach(hMg_model, t)
@@ -1017,14 +1033,14 @@ class GraspController:
                                          f'{"XYZ"[col]}_G ({tried} mm)')
             return self._out(None, t, hMg_model)
         self._search_k = k + 1
-        current = np.array(self._o_M_g0.actInv(self.o_M_g).translation)   # G's offset now
+        current = np.array(self._search_origin.actInv(self.o_M_g).translation)   # offset now
         shift = np.zeros(3)
         if toward:
             self._landed_side_last = toward
         shift[col] = current[col] + toward * step if toward else offsets[k]
         self._search_tried.append(shift[col])
         moved = shift - current
-        self.o_M_g = self._o_M_g0 * pin.SE3(np.eye(3), shift)
+        self.o_M_g = self._search_origin * pin.SE3(np.eye(3), shift)
         # back off, then across (G's axes are H's near the grasp, HMG* = I), so the next
         # approach runs straight along its axis: a diagonal one cuts the part's edge
         self._back_off_across(world_M_hand, axis, prm['search_retreat_m'], moved, t)

@@ -235,6 +235,7 @@ class TransportController:
             self._w0 = np.asarray(inputs.wrench_hand, dtype=float).copy()
             self.phase = 'interacting'
             self.k = self._nearest(world_M_ee)
+            self._from_the_grasp(world_M_ee, self.k)
             self._set_stage('transport', t, 'transport along the planned path')
         if self._t_start is not None and t - self._t_start > self.timeout:
             return self._fail(t, f'transport timeout after {self.timeout:.1f} s '
@@ -325,6 +326,26 @@ class TransportController:
             return self._out(self._track(world_M_ee, self._retreat, np.zeros(6), t), t,
                              fingers)
         return self._out(self.limiter.stop(t), t)
+
+    def _from_the_grasp(self, world_M_ee: pin.SE3, k0: int) -> None:
+        """Move the waypoints k0 .. the descent by the flange's offset from waypoint k0
+        at the transport's start (D = W_k0⁻¹·world_M_ee, in the flange frame), in full at
+        k0 and fading to none at the descent along the path's length, W_k·exp6(w_k·log6 D):
+        a grasp made off the planned pose (a regrasp turned the hand 9 deg to square the
+        part; an approach stopped short) lifts the part without twisting it on its
+        support (an 18.8 N 'unexpected contact' at the first step, measured), and the
+        place is the plan's."""
+        end = max(k0, self.n_transport)
+        d = pin.log6(self.waypoints[k0].actInv(world_M_ee)).vector
+        steps = [float(np.linalg.norm(self.waypoints[k + 1].translation
+                                      - self.waypoints[k].translation))
+                 for k in range(k0, end)]
+        total = float(sum(steps))
+        s = 0.0
+        for k in range(k0, end):
+            w = 1.0 - s / total if total > 1e-9 else 0.0
+            self.waypoints[k] = self.waypoints[k] * pin.exp6(w * d)
+            s += steps[k - k0]
 
     def _offloaded(self, dw: np.ndarray) -> bool:
         """The support carries the object: the force change cancels `place_offload`
