@@ -991,3 +991,93 @@ def test_a_side_push_stopped_by_what_does_not_give_way_lifts_off_the_face(barret
         assert ctrl.g_shift[0] == pytest.approx(-0.025, abs=1e-6)
     else:
         assert not lifted and x == pytest.approx(0.6, abs=0.002)   # on the body
+
+
+# --- the part squared in the hand by touch (core.control.in_hand, pick and place) --------
+SQUARE_HAND = {
+    'postures': {'cyl': {
+        'contact': 'enclose',
+        'joints': {'spread': 0.0, 'f1_prox': 0.0, 'f1_dist': 0.0, 'f2_prox': 0.0,
+                   'f2_dist': 0.0, 'f3_prox': 0.0, 'f3_dist': 0.0},
+        'close': {'f1_prox': 1.4, 'f2_prox': 1.4, 'f3_prox': 1.4}}},
+    'geometry': {'pad': {'rows': 8, 'cols': 5, 'pitch': 0.0045, 'stiffness_kpa_per_mm': 68.0}},
+    'splay': {'f1_prox': -0.6, 'f2_prox': -0.6, 'f3_prox': -0.6}}
+
+
+class TurnedPartHand(KinematicHand):
+    """A block standing turned `yaw_deg` about the world vertical from where it is
+    believed, centred under G: the three straight fingers stop on it at 0.1 rad, f1 and
+    f2 pads touched across their width, f3's pad pressed by the face as turned against
+    the hand (a plane through the pad centre, 0.3 mm in: its penetration over the taxels
+    of the model's f3 pad, at the hand's current yaw)."""
+
+    def __init__(self, plan, world_M_ee, yaw_deg, **kw):
+        from physint_ros.core.pad_frames import PadFrames
+        super().__init__(plan, world_M_ee, touch=0.1, **kw)
+        self.world_R_part = rot([0, 0, 1], yaw_deg) @ plan.grasp_frame.to_se3().rotation
+        self.pads = PadFrames(plan.hand_frame.to_se3())
+
+    def follow(self, targets, dt):
+        for name, q_cmd in targets.items():
+            q = self.joints.get(name, 0.0)
+            q += np.clip(q_cmd - q, -2.0 * dt, 2.0 * dt)
+            self.joints[name] = min(q, self.touch) if name.endswith('_prox') else q
+
+    def turn_in_hand(self):
+        """The part's rotation about the hand's approach axis Z_H (rad)."""
+        return float(pin.log3(self.world_M_hand.rotation.T @ self.world_R_part)[2])
+
+    def tactile(self):
+        from physint_ros.core.estimation.grasp_link import taxel_xy
+        on = {f: self.joints.get(f'{f}_prox', 0.0) >= self.touch - 1e-3
+              for f in ('f1', 'f2', 'f3')}
+        pads = {f: np.full((8, 5), 30.0 if on[f] and f != 'f3' else 0.0)
+                for f in ('f1', 'f2', 'f3')}
+        if on['f3']:
+            frame = self.pads(self.joints)['f3']
+            x, y = taxel_xy(0.0045)
+            taxels = np.stack([x, y, np.zeros_like(x)], axis=-1) @ frame.rotation.T
+            normal = rot([0, 0, 1], np.degrees(self.turn_in_hand())) @ frame.rotation[:, 2]
+            pads['f3'] = 68.0e3 * np.clip(taxels @ normal + 0.0003, 0.0, None)
+        return pads
+
+
+def square_in_hand(yaw_deg):
+    """A pick-and-place-like plan (limits.part_extent_y_m) closing round a block turned
+    yaw_deg, with the model's pad frames: (ctrl, hand, log), run until it interacts."""
+    from physint_ros.core.pad_frames import PadFrames
+    plan = make_plan(preshape='cylindrical_power', posture='cyl',
+                     joints=SQUARE_HAND['postures']['cyl']['joints'])
+    plan.limits['part_extent_y_m'] = 0.06
+    ctrl = GraspController(plan, SQUARE_HAND, pad_frames=PadFrames(plan.hand_frame.to_se3()))
+    hand = TurnedPartHand(plan, start_pose(), yaw_deg, surface_z=0.9)
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('interacting', 'failed'))
+    assert log[-1][1].phase == 'interacting', log[-1][1].reason
+    return ctrl, hand, log
+
+
+@pytest.mark.parametrize('yaw_deg', [6.0, -8.0])
+def test_a_part_turned_in_the_hand_is_grasped_again_square(yaw_deg):
+    """The lone finger's pad reads the block turned in the hand: the controller lets go
+    (fingers to the hand's splay, holding still), backs off, turns the hand about its
+    approach axis by what it read, brings the fingers back to the preshape and closes
+    again; the second grasp holds the block square (within 1 deg), so it interacts."""
+    ctrl, hand, log = square_in_hand(yaw_deg)
+    regrasps = [o.reason for _, o, _ in log if o.reason.startswith('regrasp')]
+    assert len(set(regrasps)) == 1, set(regrasps)
+    read = float(re.search(r'sits ([-+0-9.]+) deg', regrasps[0]).group(1))
+    # the part turned +yaw about the world vertical is turned -yaw about Z_H (pointing down)
+    assert read == pytest.approx(-yaw_deg, abs=0.5)
+    assert abs(np.degrees(hand.turn_in_hand())) < 1.0
+    splayed = [o for _, o, _ in log if o.finger_targets.get('f3_prox') == -0.6]
+    assert splayed and not any(np.any(o.twist_ee) for o in splayed[:5])
+    closing = [o for _, o, _ in log if o.stage == 'closing']
+    assert closing[-1].finger_targets['f3_prox'] > 0.0          # closed from the preshape
+    assert ctrl.finger_states == {'f1': 'contact', 'f2': 'contact', 'f3': 'contact'}
+
+
+def test_a_part_square_within_the_tolerance_is_not_grasped_again():
+    """1.5 deg (under regrasp_turn_deg): the first grasp stands, no regrasp."""
+    ctrl, hand, log = square_in_hand(1.5)
+    assert not [o for _, o, _ in log if o.reason.startswith('regrasp')]
+    assert abs(np.degrees(hand.turn_in_hand())) == pytest.approx(1.5, abs=1.0)

@@ -132,6 +132,8 @@ def _write(tmp_path, data, name='hand.yaml'):
     (lambda d: d['geometry'].update(distal_length='long'),
      'geometry.distal_length: expected a finite number'),
     (lambda d: d['size_thresholds'].update(small_max=0.5), 'size_thresholds.small_max'),
+    (lambda d: d.update(splay={'f1_prox': 'wide'}), 'splay.f1_prox: expected a finite number'),
+    (lambda d: d.update(splay=[-0.6]), 'splay: expected a mapping'),
 ])
 def test_invalid_hand_configs_name_file_and_field(tmp_path, barrett_yaml, edit, field):
     data = copy.deepcopy(barrett_yaml)
@@ -141,6 +143,16 @@ def test_invalid_hand_configs_name_file_and_field(tmp_path, barrett_yaml, edit, 
         load_hand(path)
     assert str(err.value).startswith(f'{path}: ')
     assert field in str(err.value)
+
+
+def test_the_splay_is_read_for_the_regrasp(barrett_yaml):
+    """The regrasp opens the fingers past the preshape to the hand's `splay` (proximals
+    turned outward to their -0.6 rad limit); a hand without one has none."""
+    hand = hand_from_dict(barrett_yaml, 'barrett.yaml')
+    assert dict(hand.splay) == {'f1_prox': -0.6, 'f2_prox': -0.6, 'f3_prox': -0.6}
+    bare = copy.deepcopy(barrett_yaml)
+    del bare['splay']
+    assert dict(hand_from_dict(bare).splay) == {}
 
 
 def test_finger_size_is_read_from_the_geometry(barrett_yaml):

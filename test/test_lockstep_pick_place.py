@@ -32,15 +32,18 @@ def plan(scenario):
     return task
 
 
-def _ideal_run(plan, scenario, wrench_at=None, t_end=80.0):
-    """The controller on an arm that moves exactly as commanded (ee twist integrated)."""
+def _ideal_run(plan, scenario, wrench_at=None, t_end=80.0, start=None, log=None):
+    """The controller on an arm that moves exactly as commanded (ee twist integrated),
+    from waypoint 0 or `start` (a flange pose); `log`: a list to get (t, world_M_ee, stage)."""
     ctl = TransportController(plan, scenario.robot.world_M_base)
-    world_M_ee = ctl.waypoints[0]
+    world_M_ee = ctl.waypoints[0] if start is None else start
     stages, t = [], 0.0
     out = None
     while t < t_end:
         w = np.zeros(6) if wrench_at is None else wrench_at(ctl, t)
         out = ctl.step(TaskInputs(w, None, 'interacting', world_M_ee), t)
+        if log is not None:
+            log.append((t, world_M_ee, out.stage))
         if not stages or stages[-1] != out.stage:
             stages.append(out.stage)
         if out.status.phase in ('done', 'failed'):
@@ -63,6 +66,26 @@ def test_transport_follows_the_path_releases_and_retreats(plan, scenario):
     assert t < 60.0
     # the speed limit held (m/s, flange)
     assert ctl.limiter.limits.v_max <= 0.15
+
+
+def test_transport_lifts_from_a_grasp_off_the_planned_pose_and_places_on_plan(plan, scenario):
+    """A regrasp left the hand turned 9 deg about its approach axis and 15 mm aside of the
+    planned pick pose: the transport starts from there (the offset fades along the path,
+    so the part is not twisted back on its support: under 1 deg in the first 0.5 s) and
+    the hand still holds the planned place pose at the release (2 mm, 0.5 deg)."""
+    e_M_h = plan.hand_frame.to_se3()
+    turn = pin.SE3(pin.exp3(np.radians(9.0) * np.array([0.0, 0.0, 1.0])),
+                   np.array([0.0, 0.015, 0.0]))
+    planned = TransportController(plan, scenario.robot.world_M_base).waypoints
+    start = planned[0] * e_M_h * turn * e_M_h.inverse()
+    log = []
+    ctl, out, stages, world_M_ee, t = _ideal_run(plan, scenario, start=start, log=log)
+    assert out.status.phase == 'done', (stages, out.status.reason)
+    early = [M for t_k, M, _ in log if t_k <= 0.5][-1]
+    assert np.degrees(np.linalg.norm(pin.log3(start.rotation.T @ early.rotation))) < 1.0
+    hold = next(M for _, M, stage in log if stage == 'release')
+    err = pin.log6(planned[-1].actInv(hold)).vector
+    assert np.linalg.norm(err[:3]) < 0.002 and np.degrees(np.linalg.norm(err[3:])) < 0.5
 
 
 def test_transport_holds_the_arms_redundancy_on_the_planned_path(plan, scenario):
@@ -155,3 +178,28 @@ def test_pick_place_under_a_drawn_error_reaches_onto_the_planned_branch():
     assert res['success'], res['reason']
     assert res['disturbed'] == {}
     assert res['feasibility']['reason'] == 'feasible'
+
+
+def test_the_selection_keeps_the_pick_configuration_off_the_joint_limits(scenario):
+    """Benchmark seed 8, trial 18's believed pose (±5° / ±2 cm): the most comfortable pick
+    configuration put panda_joint7 at 2.897 of its 2.8973 rad limit, where the grasp
+    controller's 9 deg regrasp turn could not go (a kinematic-limit stop). The selection
+    keeps the pick and place configurations `end_margin_rad` inside every limit; without
+    the margin the same draw plans at the limit."""
+    from physint_ros.cli.bench import trial_seed
+    from physint_ros.core.episode import believed_models
+    from physint_ros.core.grasp_selection.select import SelectionConfig
+    seed = trial_seed(8, 'pick_place', 18)
+    episode = Episode(scenario, seed=seed, rotation_deg=5.0, translation_m=0.02)
+    believed = believed_models(scenario.models, episode.believed_poses(scenario.models))
+    ends = {}
+    for margin in (0.2, 0.0):
+        selector = GraspSelector(config=SelectionConfig(end_margin_rad=margin))
+        task, _ = plan_pick_place(believed, scenario.request, selector,
+                                  rng=np.random.default_rng(seed),
+                                  world_M_base=scenario.robot.world_M_base)
+        kin = selector.kin
+        q = np.asarray([task.joint_path[0], task.joint_path[-1]])
+        ends[margin] = float(np.min(np.minimum(q - kin.lower, kin.upper - q)))
+    assert ends[0.2] >= 0.2 - 1e-9
+    assert ends[0.0] < 0.05
