@@ -286,7 +286,10 @@ def test_a_plan_with_its_own_arm_path_gets_a_reach_onto_that_path(checker):
     assert np.linalg.norm(reached.actInv(target).translation) < 1e-3
     q_grasp = np.asarray(plan.joint_path[0])
     assert np.max(np.abs(path[-1] - q_grasp)) < 1.0, path[-1] - q_grasp
-    assert abs(q_start[6] - q_grasp[6]) > 2.0          # a long way round from the start
+    # a long way round from the start: joint 7 at 2.697 rad, 1.9 from the ready posture's,
+    # since the selection keeps the grasp configuration 0.2 rad inside the limits (it was
+    # at -2.871 of its -2.897 rad limit, 3.7 rad away, before; the bound was 2.0)
+    assert abs(q_start[6] - q_grasp[6]) > 1.5
     # every configuration of the reach inside the limits and clear of the boxes
     scene = checker.scene(sc.robot.world_M_base, believed,
                           {m.name: m.world_M_object() for m in believed}, {},
