@@ -543,6 +543,25 @@ def channel_off_sim_after(seen, channel: str, t: float) -> float | None:
     return None
 
 
+def channel_off_after_last_command(seen, channel: str, key: str) -> float | None:
+    """Simulated s from the header stamp of the last command on `seen[key]` (a killed
+    controller's last step, on the graph's clock) to the first emulator status stamped
+    after it without `channel` among the active: the watchdog's delay from the silence
+    itself. `channel_off_sim_after` starts from the probe's view of the kill, the newest
+    status it had before it, which a loaded probe can date 0.1-0.2 s early (0.31 s read
+    once in a full clean-clone suite, 0.20 allowed; the same run alone passes)."""
+    inbox = seen[key]
+    if not inbox.items:
+        return None
+    stamp = inbox.items[-1].header.stamp
+    t_last = stamp.sec + 1e-9 * stamp.nanosec
+    for msg in seen['emulator/status'].items:
+        status = json.loads(msg.data)
+        if status['t'] >= t_last and channel not in status['active_channels']:
+            return status['t'] - t_last
+    return None
+
+
 def first_zero_sim_after(seen, key: str, t: float) -> float | None:
     """`first_zero_after` on the graph's clock: simulated s from the emulator's clock at
     wall time `t` to the header stamp of the first twist of the final run of zero twists

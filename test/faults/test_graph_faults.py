@@ -27,9 +27,9 @@ import json
 import numpy as np
 import pytest
 
-from fault_helpers import (channel_off_sim_after, DOMAIN, first_zero_sim_after,
-                           node_processes, RESUME_KILL_AT_M, RTF, run_with_fault,
-                           SAFETY_CAP_N, SLACK_S, WATCHDOG_S)
+from fault_helpers import (channel_off_after_last_command, channel_off_sim_after, DOMAIN,
+                           first_zero_sim_after, node_processes, RESUME_KILL_AT_M, RTF,
+                           run_with_fault, SAFETY_CAP_N, SLACK_S, WATCHDOG_S)
 
 
 def common_checks(run: dict, returncode: int = 1) -> None:
@@ -61,9 +61,11 @@ def test_a_controller_killed_mid_task_is_reported_and_its_channel_stops(tmp_path
     run = run_with_fault('kill grasp_controller', tmp_path)
     death_checks(run, 'grasp_controller')
     seen, t = run['seen'], run['t_fault']
-    # on the emulator's clock: the watchdog, a control period, and the probe's slack
-    off = channel_off_sim_after(seen, 'grasp', t)
-    assert off is not None and off <= WATCHDOG_S + 0.002 + SLACK_S * RTF, off
+    # on the emulator's clock, from the dead controller's last twist: the watchdog, a
+    # control period, and the probe's slack
+    off = channel_off_after_last_command(seen, 'grasp', 'grasp/twist')
+    assert off is not None and off <= WATCHDOG_S + 0.002 + SLACK_S * RTF, \
+        (off, channel_off_sim_after(seen, 'grasp', t))
     # the task controller's wrench and grasp link came from the dead node: it holds
     # (simulated s, the graph's clock, as every delay here)
     stop = first_zero_sim_after(seen, 'task/twist', t)
