@@ -1081,3 +1081,62 @@ def test_a_part_square_within_the_tolerance_is_not_grasped_again():
     ctrl, hand, log = square_in_hand(1.5)
     assert not [o for _, o, _ in log if o.reason.startswith('regrasp')]
     assert abs(np.degrees(hand.turn_in_hand())) == pytest.approx(1.5, abs=1.0)
+
+
+def test_a_part_carried_along_the_plans_arm_path_is_not_held_against_it(barrett):
+    """Pick and place (a plan with its own joint path): the transport moves the hand and
+    the part goes with it, so the grasp controller sends no twist while interacting,
+    whatever the grasp-link estimate reads (a 4 deg in-hand turn had held the arm still
+    at a waypoint, the two controllers' twists cancelling). Without a joint path the same
+    estimate is held (eq. 4)."""
+    est = GraspLinkState(pin.SE3(rot([0, 0, 1], 4.0), np.zeros(3)), 1.0, ['test'], 'tilted_x')
+    twists = {}
+    for carried in (True, False):
+        plan = make_plan(Sc=(1, 1, 1, 1, 1, 1))
+        if carried:
+            plan.joint_path = [[0.0] * 7, [0.1] * 7]
+        ctrl = GraspController(plan, barrett)
+        ctrl.phase, ctrl.stage = 'interacting', 'holding'
+        world_M_ee = start_pose()
+        outs = [ctrl.step(GraspInputs(world_M_ee, WORLD_M_O, {}, None, np.zeros(6), est,
+                                      'interacting'), k * DT) for k in range(200)]
+        assert all(o.phase == 'interacting' for o in outs)
+        twists[carried] = max(np.linalg.norm(o.twist_ee) for o in outs)
+    assert twists[True] == 0.0 and twists[False] > 0.01, twists
+
+
+class OneAirFingerHand(TurnedPartHand):
+    """The block square in the hand but f2 past its end: f2 closes on air (no stop, no
+    touch) while f1 and f3 stop on the block."""
+
+    def follow(self, targets, dt):
+        for name, q_cmd in targets.items():
+            q = self.joints.get(name, 0.0)
+            q += np.clip(q_cmd - q, -2.0 * dt, 2.0 * dt)
+            stops = name.endswith('_prox') and not name.startswith('f2')
+            self.joints[name] = min(q, self.touch) if stops else q
+
+    def tactile(self):
+        pads = super().tactile()
+        pads['f2'][:] = 0.0
+        return pads
+
+
+def test_a_finger_closed_on_air_beside_the_part_goes_back_to_the_preshape():
+    """A pick-and-place-like grasp (no regrasp left) with f2 closed on air past the
+    block's end, f1 and f3 holding it: f2 goes back to its preshape at once, while the
+    others hold (curled past the end it swept the end's corner when the hand opened at
+    the place and turned a block placed within 1 deg by 37 deg)."""
+    from physint_ros.core.pad_frames import PadFrames
+    plan = make_plan(preshape='cylindrical_power', posture='cyl',
+                     joints=SQUARE_HAND['postures']['cyl']['joints'])
+    plan.limits['part_extent_y_m'] = 0.06
+    ctrl = GraspController(plan, SQUARE_HAND, pad_frames=PadFrames(plan.hand_frame.to_se3()),
+                           regrasps=0)
+    hand = OneAirFingerHand(plan, start_pose(), 0.0, surface_z=0.9)
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('interacting', 'failed'))
+    assert log[-1][1].phase == 'interacting', log[-1][1].reason
+    assert ctrl.finger_states == {'f1': 'contact', 'f2': 'closed', 'f3': 'contact'}
+    targets = log[-1][1].finger_targets
+    assert targets['f2_prox'] == 0.0                       # the preshape
+    assert targets['f1_prox'] > 0.1 and targets['f3_prox'] > 0.1   # squeezing

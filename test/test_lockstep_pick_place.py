@@ -32,16 +32,17 @@ def plan(scenario):
     return task
 
 
-def _ideal_run(plan, scenario, wrench_at=None, t_end=80.0, start=None, log=None):
+def _ideal_run(plan, scenario, wrench_at=None, t_end=80.0, start=None, log=None, hMg=None):
     """The controller on an arm that moves exactly as commanded (ee twist integrated),
-    from waypoint 0 or `start` (a flange pose); `log`: a list to get (t, world_M_ee, stage)."""
+    from waypoint 0 or `start` (a flange pose), with the grasp-link estimate `hMg` (None:
+    not engaged); `log`: a list to get (t, world_M_ee, stage)."""
     ctl = TransportController(plan, scenario.robot.world_M_base)
     world_M_ee = ctl.waypoints[0] if start is None else start
     stages, t = [], 0.0
     out = None
     while t < t_end:
         w = np.zeros(6) if wrench_at is None else wrench_at(ctl, t)
-        out = ctl.step(TaskInputs(w, None, 'interacting', world_M_ee), t)
+        out = ctl.step(TaskInputs(w, hMg, 'interacting', world_M_ee), t)
         if log is not None:
             log.append((t, world_M_ee, out.stage))
         if not stages or stages[-1] != out.stage:
@@ -86,6 +87,29 @@ def test_transport_lifts_from_a_grasp_off_the_planned_pose_and_places_on_plan(pl
     hold = next(M for _, M, stage in log if stage == 'release')
     err = pin.log6(planned[-1].actInv(hold)).vector
     assert np.linalg.norm(err[:3]) < 0.002 and np.degrees(np.linalg.norm(err[3:])) < 0.5
+
+
+def test_the_place_is_turned_by_the_parts_turn_in_the_hand(plan, scenario):
+    """The grasp-link estimate reads the part turned 6 deg about the approach axis in the
+    hand: the descent turns the hand back by as much about that axis, so the part (not
+    the hand) is placed as planned (the hold at the release within 2 mm / 0.5 deg)."""
+    turn = np.radians(6.0)
+    z_h = plan.HMG_star.to_se3().rotation[:, 2]
+    hMg = pin.SE3(pin.exp3(turn * z_h), np.zeros(3)) * plan.HMG_star.to_se3()
+    log = []
+    ctl, out, stages, _, _ = _ideal_run(plan, scenario, log=log, hMg=hMg)
+    assert out.status.phase == 'done', (stages, out.status.reason)
+    assert ctl.place_turn == pytest.approx(turn)
+    e_M_h = plan.hand_frame.to_se3()
+    planned = TransportController(plan, scenario.robot.world_M_base).waypoints[-1]
+    expected = planned * e_M_h * pin.SE3(pin.exp3(-turn * z_h), np.zeros(3)) * e_M_h.inverse()
+    hold = next(M for _, M, stage in log if stage == 'release')
+    err = pin.log6(expected.actInv(hold)).vector
+    assert np.linalg.norm(err[:3]) < 0.002 and np.degrees(np.linalg.norm(err[3:])) < 0.5
+    # the part's frame, through the estimate, is where the plan puts it
+    part = hold * e_M_h * hMg
+    part_planned = planned * e_M_h * plan.HMG_star.to_se3()
+    assert np.degrees(np.linalg.norm(pin.log3(part_planned.rotation.T @ part.rotation))) < 0.5
 
 
 def test_transport_holds_the_arms_redundancy_on_the_planned_path(plan, scenario):

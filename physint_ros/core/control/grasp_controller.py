@@ -296,7 +296,10 @@ class GraspController:
         'regrasp_offset_m': 0.006,       # approach axis or off centre along the finger
         'regrasp_back_m': 0.02,          # pair (core.control.in_hand) is grasped again,
         'regrasp_clear_m': 0.008,        # the hand backed off this much, turned and moved
-        'regrasp_settle_rad': 0.02,      # (the fingers back at the preshape to this)
+        'regrasp_settle_rad': 0.02,      # (the fingers back at the preshape to this;
+        'regrasp_speed': 0.06,           # the legs at this speed and eq. 4 gain, 1/s: 6-7 s
+        'regrasp_gain': 3.0,             # a regrasp at approach speed ran into the 60 s
+        #                                  scenario limit, measured)
         #                                  onto it (_regrasp), at most `regrasps` times
     }
 
@@ -621,6 +624,22 @@ class GraspController:
                f'{1e3 * offset:+.0f} mm along {a}-{b} in the hand')
         return turn, offset * spread, why, on_air[0] if len(on_air) == 1 else None
 
+    def _uncurl_on_air(self) -> None:
+        """A plan whose part is squared in the hand (limits.part_extent_y_m): a finger
+        that closed on air beside the part, while the others hold it, goes back to the
+        preshape now. Curled past the part's end, it sweeps the end's corner when the hand
+        opens at the place (it turned a block placed within 1 deg by 37 deg, measured);
+        now the part is held by the others while it passes."""
+        if self.part_extent_y is None:
+            return
+        held = [f for f in self._fingers.values() if f.state in ('contact', 'stalled')]
+        if len(held) < 2:
+            return
+        for f in self._fingers.values():
+            if f.state == 'closed':
+                f.command.update({n: self.preshape.get(n, f.start[n]) for n in f.joints})
+                self._targets.update(f.command)
+
     def _regrasp(self, world_M_hand: pin.SE3, turn: float, shift: np.ndarray, why: str,
                  on_air: str | None, t: float, hMg_model: pin.SE3) -> GraspOutputs:
         """Let go and grasp again `turn` about the approach axis and `shift` across it
@@ -734,6 +753,7 @@ class GraspController:
                     fix = self._in_hand_fix(inputs)
                     if fix is not None:
                         return self._regrasp(world_M_hand, *fix, t, hMg_model)
+                    self._uncurl_on_air()
                     self._set_phase('interacting', t, f'grasped ({states})' if states
                                     else 'grasped')
                     self._set_stage('holding', t)
@@ -752,6 +772,12 @@ class GraspController:
 
         if self.stage in ('release', 'depart'):
             return self._release(t, hMg_model, world_M_hand, w_env_h)
+        if self.grasp_q is not None:
+            # a part carried along the plan's own arm path (pick and place): the transport
+            # moves the hand and the part goes with it, so holding HMG* would only fight
+            # it (a part read 3.8 deg turned in the hand held the arm still at a waypoint
+            # until the timeout, the two twists cancelling, measured)
+            return self._out(np.zeros(6), t, hMg_model)
         # interacting: eq. 4 on the constrained DOFs, from the estimated grasp link; the free
         # DOFs are free within +-free_limit (beyond it they are pulled back to its edge, so
         # a steady torque about a free axis cannot roll the hand off the part)
@@ -847,8 +873,11 @@ class GraspController:
                     return self._out(np.zeros(6), t, hMg_model)
                 self._start_approach(hMg_model, t)
                 return self._out(np.zeros(6), t, hMg_model)
-            lim = self._limits(prm['v_approach'], prm['w_max'], prm['a_max'], prm['alpha_max'])
-            v_h = self._servo(hMh_star, prm['gain'])
+            # a regrasp's legs run with the fingers splayed clear of the part: faster
+            speed, gain = (prm['regrasp_speed'], prm['regrasp_gain']) if self._via_open \
+                else (prm['v_approach'], prm['gain'])
+            lim = self._limits(speed, prm['w_max'], prm['a_max'], prm['alpha_max'])
+            v_h = self._servo(hMh_star, gain)
             v_h[:3] += prm['reach_compliance'] * f_env      # off a face it rubs on
             return self._out(v_h, t, hMg_model, lim)
         if self.stage == 'edge':

@@ -147,6 +147,7 @@ class TransportController:
         self._last_p: np.ndarray | None = None
         self._arrived_t: float | None = None
         self._retreat: pin.SE3 | None = None
+        self.place_turn = 0.0               # the descent turned by the in-hand turn (rad)
 
     # --- helpers --------------------------------------------------------------------------
     def ee_M_task(self, hMg: pin.SE3 | None = None) -> pin.SE3:
@@ -251,6 +252,7 @@ class TransportController:
         if self.stage == 'transport' and self.k >= self.n_transport:
             self._set_stage('lower', t, 'lowering onto the support')
             self._w0 = w.copy()
+            self._place_through(inputs.hMg)
         dw = w - self._w0
         df, dm = float(np.linalg.norm(dw[:3])), float(np.linalg.norm(dw[3:]))
 
@@ -346,6 +348,26 @@ class TransportController:
             w = 1.0 - s / total if total > 1e-9 else 0.0
             self.waypoints[k] = self.waypoints[k] * pin.exp6(w * d)
             s += steps[k - k0]
+
+    def _place_through(self, hMg: pin.SE3 | None) -> None:
+        """Turn the descent's waypoints about the approach axis by the part's turn in the
+        hand that the grasp-link estimate reads (HMG against HMG*; eq. 7's task frame
+        through the estimated grasp link): the part, not the hand, goes to the place
+        (a block read 7.9 deg turned in the hand, 8.6 true, was placed 8-9 deg off; the
+        grasp controller's hold of HMG* had fought the transport for it instead). Only
+        that axis: the tactile cue reads it to a degree, and the place checks it."""
+        if hMg is None:
+            return
+        z = np.array(self.hMg_star.rotation[:, 2])          # the approach axis, in H
+        turn = float(pin.log3(np.array(hMg.rotation) @ np.array(self.hMg_star.rotation).T)
+                     @ z)
+        if abs(turn) < 1e-6:
+            return
+        D = self.ee_M_hand * pin.SE3(pin.exp3(-turn * z), np.zeros(3)) * \
+            self.ee_M_hand.inverse()
+        for k in range(self.k, len(self.waypoints)):
+            self.waypoints[k] = self.waypoints[k] * D
+        self.place_turn = turn
 
     def _offloaded(self, dw: np.ndarray) -> bool:
         """The support carries the object: the force change cancels `place_offload`
