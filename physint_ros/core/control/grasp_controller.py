@@ -41,10 +41,14 @@ Phases (GraspOutputs.phase; `step` in GraspOutputs.stage):
   `close` target until its tactile pad reports contact or its joint stalls. An enclosing
   posture (hand config `contact: enclose`) whose fingers all closed on air is a failed
   grasp, not an interaction. Hook, face and point postures (and hook / one-finger
-  preshapes) get the guarded overtravel.
+  preshapes) get the guarded overtravel. With `limits.part_extent_y_m` (pick and place)
+  the part's pose in the hand is read from the pads (core.control.in_hand) once the
+  fingers settle; a part turned or off centre is let go and grasped again (`_regrasp`).
 - interacting: keeps HMG at HMG* on the DOFs Sc constrains, from the *estimated* grasp
   link, until the task controller reports done or failed; the free DOFs are left alone
   within `free_limit_deg` / `free_limit_m` of HMG* and pulled back to that edge beyond.
+  A plan with its own arm path (pick and place) gets no twist here: the transport
+  carries the part.
   With `limits.release_m` in the plan (a step of an object task another one follows), a
   done task is followed by `release` (fingers to the preshape) and `depart` (back along
   the approach axis): the grasp is done when the hand is clear.

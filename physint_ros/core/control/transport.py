@@ -9,15 +9,19 @@ and retreat.
 
 Stages (TransportOutputs.stage):
 - wait: the grasp is not closed yet; zero twist.
-- transport: reference = waypoint k (world_M_e*_k = world_M_base . FK(q_k)); the twist of
-  the flange in ee axes is eq. 4 of 001 on the pose error, `v = λ·h(eMe*_k)`
+- transport: from where the grasp was made (the flange's offset from the nearest
+  waypoint fades out along the path, `_from_the_grasp`), reference = waypoint k
+  (world_M_e*_k = world_M_base . FK(q_k)); the twist of the flange in ee axes is eq. 4
+  of 001 on the pose error, `v = λ·h(eMe*_k)`
   (h = translation, axis-angle), plus a feed-forward along the segment k -> k+1 at
   `v_ff` (m/s); speed and acceleration limited (TwistLimiter). k advances when the error
   is within `switch_tol_m` / `switch_tol_deg`. The F/T is monitored: a change of the
   compensated force (or torque) from its value when the transport started beyond the
   plan's `force_cap_N` (`torque_cap_Nm`) is an unexpected contact: stop, `failed`.
 - lower: the waypoints within `lower_zone_m` of the place pose (the straight descent
-  onto the support): the same tracking at `v_lower`; the support is expected, so a force
+  onto the support, turned about the approach axis by the part's turn in the hand that
+  the grasp-link estimate reads, `_place_through`): the same tracking at `v_lower`;
+  the support is expected, so a force
   change beyond `place_force_N` from the wrench at the descent's start (the object
   hanging free; the one at the transport's start may still hold the hand's press on
   the pick support: 6 N of it released on the way read as the support and dropped a
