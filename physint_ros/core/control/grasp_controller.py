@@ -585,8 +585,8 @@ class GraspController:
     def _in_hand_fix(self, inputs: GraspInputs
                      ) -> tuple[float, np.ndarray, str, str | None] | None:
         """(turn about the approach axis (rad), shift along the pair (m, in H), why, the
-        pair finger closed on air or None) that
-        squares and centres the part in the hand, read from the pads (core.control.in_hand:
+        pair finger closed on air or None) that squares and centres the part in the hand,
+        read from the pads (core.control.in_hand:
         the lone finger's pad for the turn; the pair's first touches, or a pair finger
         closed on air, for the offset along the pair, read only when the part is square:
         a turned face also touches a pad on one side); None when it sits within
@@ -663,10 +663,10 @@ class GraspController:
             side = _unit_or(shift, np.zeros(3), 1e-9)
             away = world_M_hand * pin.SE3(np.eye(3), -prm['regrasp_clear_m'] * side)
             shift = shift + prm['regrasp_clear_m'] * side
-            curled = {k: v for k, v in self._targets.items() if k.startswith(on_air)}
+            curled = {n: self._targets[n] for n in self._fingers[on_air].joints}
         else:
             away, curled = world_M_hand, {}
-        M = pin.SE3(pin.exp3(turn * axis), np.asarray(shift, dtype=float))
+        M = pin.SE3(pin.exp3(turn * axis), shift)
         self.o_M_g = self.o_M_g * self._hMg_star_inv() * M * self.hMg_star
         self._search_origin = self.o_M_g          # a contact search now steps from here
         back = away * pin.SE3(np.eye(3), -prm['regrasp_back_m'] * axis)
