@@ -7,7 +7,8 @@ import pytest
 
 from control_plans import G_DOWN, integrate, make_plan, rot
 from physint_ros.core.control.grasp_controller import GraspController, GraspInputs, pose_vector
-from physint_ros.core.estimation.grasp_link import GraspLinkState
+from physint_ros.core.estimation.grasp_link import GraspLinkState, taxel_xy
+from physint_ros.core.pad_frames import PadFrames
 
 DT = 0.002
 EE_M_S = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.03]))
@@ -1012,7 +1013,6 @@ class TurnedPartHand(KinematicHand):
     of the model's f3 pad, at the hand's current yaw)."""
 
     def __init__(self, plan, world_M_ee, yaw_deg, **kw):
-        from physint_ros.core.pad_frames import PadFrames
         super().__init__(plan, world_M_ee, touch=0.1, **kw)
         self.world_R_part = rot([0, 0, 1], yaw_deg) @ plan.grasp_frame.to_se3().rotation
         self.pads = PadFrames(plan.hand_frame.to_se3())
@@ -1028,7 +1028,6 @@ class TurnedPartHand(KinematicHand):
         return float(pin.log3(self.world_M_hand.rotation.T @ self.world_R_part)[2])
 
     def tactile(self):
-        from physint_ros.core.estimation.grasp_link import taxel_xy
         on = {f: self.joints.get(f'{f}_prox', 0.0) >= self.touch - 1e-3
               for f in ('f1', 'f2', 'f3')}
         pads = {f: np.full((8, 5), 30.0 if on[f] and f != 'f3' else 0.0)
@@ -1042,15 +1041,16 @@ class TurnedPartHand(KinematicHand):
         return pads
 
 
-def square_in_hand(yaw_deg):
+def square_in_hand(yaw_deg, hand_cls=None, **params):
     """A pick-and-place-like plan (limits.part_extent_y_m) closing round a block turned
-    yaw_deg, with the model's pad frames: (ctrl, hand, log), run until it interacts."""
-    from physint_ros.core.pad_frames import PadFrames
+    yaw_deg (hand_cls, default TurnedPartHand), with the model's pad frames and the grasp
+    controller's `params`: (ctrl, hand, log), run until it interacts."""
     plan = make_plan(preshape='cylindrical_power', posture='cyl',
                      joints=SQUARE_HAND['postures']['cyl']['joints'])
     plan.limits['part_extent_y_m'] = 0.06
-    ctrl = GraspController(plan, SQUARE_HAND, pad_frames=PadFrames(plan.hand_frame.to_se3()))
-    hand = TurnedPartHand(plan, start_pose(), yaw_deg, surface_z=0.9)
+    ctrl = GraspController(plan, SQUARE_HAND, pad_frames=PadFrames(plan.hand_frame.to_se3()),
+                           **params)
+    hand = (hand_cls or TurnedPartHand)(plan, start_pose(), yaw_deg, surface_z=0.9)
     log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('interacting', 'failed'))
     assert log[-1][1].phase == 'interacting', log[-1][1].reason
     return ctrl, hand, log
@@ -1127,15 +1127,7 @@ def test_a_finger_closed_on_air_beside_the_part_goes_back_to_the_preshape():
     block's end, f1 and f3 holding it: f2 goes back to its preshape at once, while the
     others hold (curled past the end it swept the end's corner when the hand opened at
     the place and turned a block placed within 1 deg by 37 deg)."""
-    from physint_ros.core.pad_frames import PadFrames
-    plan = make_plan(preshape='cylindrical_power', posture='cyl',
-                     joints=SQUARE_HAND['postures']['cyl']['joints'])
-    plan.limits['part_extent_y_m'] = 0.06
-    ctrl = GraspController(plan, SQUARE_HAND, pad_frames=PadFrames(plan.hand_frame.to_se3()),
-                           regrasps=0)
-    hand = OneAirFingerHand(plan, start_pose(), 0.0, surface_z=0.9)
-    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('interacting', 'failed'))
-    assert log[-1][1].phase == 'interacting', log[-1][1].reason
+    ctrl, hand, log = square_in_hand(0.0, OneAirFingerHand, regrasps=0)
     assert ctrl.finger_states == {'f1': 'contact', 'f2': 'closed', 'f3': 'contact'}
     targets = log[-1][1].finger_targets
     assert targets['f2_prox'] == 0.0                       # the preshape

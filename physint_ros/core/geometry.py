@@ -98,6 +98,10 @@ class PartGeometry:
     support: Face | None      # face of the parent the part stands on (None for the root)
     clearance: float          # m, along the support normal (inf for the root)
 
+    def extent(self, u: np.ndarray) -> float:
+        """Full extent of the part's box along the unit vector u (in O, m)."""
+        return float(2.0 * (np.abs(self.R.T @ u) @ self.half))
+
 
 class _ModelCache:
     def __init__(self):

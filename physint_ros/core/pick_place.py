@@ -32,6 +32,7 @@ from physint_msgs_py.records import Frame, PhysicalInteractionTask, PRESHAPES, T
 from physint_ros.core.grasp_selection import GraspCandidate, GraspSelector, Retreat, \
     SelectionResult
 from physint_ros.core.grasp_selection.support import consistent_scene, SupportConfig
+from physint_ros.core.geometry import part_geometry
 from physint_ros.core.object_model import ObjectModel
 
 
@@ -104,12 +105,6 @@ def describe_failure(result: SelectionResult) -> str:
            f'({counts}): {per}'
 
 
-def _extent_along(model: ObjectModel, part: str, d_o: np.ndarray) -> float:
-    """The extent (m) of the box `part` along the direction `d_o` (in O)."""
-    d_part = np.array(model.object_M_part(part).rotation).T @ np.asarray(d_o, dtype=float)
-    return float(np.abs(d_part) @ model.part(part).size)
-
-
 def task_from_selection(request: TaskRequest, model: ObjectModel, result: SelectionResult,
                         world_M_goal: pin.SE3, selector: GraspSelector,
                         params: PickPlaceParams = PickPlaceParams(),
@@ -153,7 +148,7 @@ def task_from_selection(request: TaskRequest, model: ObjectModel, result: Select
                 'timeout_s': float(math.ceil(timeout)),
                 # the place is as good as the part's pose in the hand: the grasp controller
                 # squares and centres it along Y_G by touch (core.control.in_hand)
-                'part_extent_y_m': _extent_along(model, part, oMg.rotation[:, 1])},
+                'part_extent_y_m': part_geometry(model, part).extent(oMg.rotation[:, 1])},
         pregrasp_offset_m=params.pregrasp_offset_m, pregrasp_frame=_frame(oMp),
         approach='-Z_G', direction=[float(v) + 0.0 for v in direction_o], sense_known=True,
         gap=True, size_class='large', planner='full', task_frame_placement='grasp_frame',

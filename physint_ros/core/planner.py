@@ -625,11 +625,6 @@ def _travel(model: ObjectModel, task: _Task, params: PlannerParams, action: str,
     return travel
 
 
-def _extent(g: geo.PartGeometry, u: np.ndarray) -> float:
-    """Full extent of the part's box along the unit vector u (m)."""
-    return float(2.0 * (np.abs(g.R.T @ u) @ g.half))
-
-
 def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
            origin: np.ndarray, oRg: np.ndarray, where: str, name: str | None = None,
            action: str | None = None) -> tuple[Posture, np.ndarray]:
@@ -657,9 +652,9 @@ def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
     room, out_max = math.inf, 0.0
     if g.support is not None and IDEAL_PRESHAPES[preshape].prehensile:
         # G may move out along the approach to 2 mm short of the part's outer face
-        room = 0.5 * _extent(g, z) + max(0.0, float(g.clearance))
-        out_max = max(0.0, 0.5 * _extent(g, z) - 0.002)
-    fit = GraspFit(_extent(g, oRg[:, 0]), _extent(g, z), behind, float(g.clearance), twist,
+        room = 0.5 * g.extent(z) + max(0.0, float(g.clearance))
+        out_max = max(0.0, 0.5 * g.extent(z) - 0.002)
+    fit = GraspFit(g.extent(oRg[:, 0]), g.extent(z), behind, float(g.clearance), twist,
                    room + out_max)
     try:
         posture, skipped = hand.select(preshape, fit, name, action)   # a lift: its own
@@ -674,7 +669,7 @@ def _adapt(hand: HandAdaptor, preshape: str, g: geo.PartGeometry, task: _Task,
         origin = _patch_off_parent(posture, g, oRg, np.asarray(origin), task.notes)
     if posture.reach_past_h is not None and g.support is not None:
         n = g.support.normal
-        half = 0.5 * _extent(g, n)
+        half = 0.5 * g.extent(n)
         shift = min(max(0.0, posture.reach_past_h + TIP_CLEARANCE_M - half),
                     max(0.0, half - 0.002))
         if shift > 0.0:
@@ -703,7 +698,7 @@ def _patch_off_parent(posture: Posture, g: geo.PartGeometry, oRg: np.ndarray,
     # H = G at the grasp (HMG* = I): the patch spans X_G x Y_G
     reach = 0.5 * (sx * abs(float(oRg[:, 0] @ n)) + sy * abs(float(oRg[:, 1] @ n)))
     room = float((origin - g.support.center) @ n) - reach      # patch edge to the parent
-    shift = min(max(0.0, PATCH_CLEARANCE_M - room), max(0.0, reach - 0.5 * _extent(g, n)))
+    shift = min(max(0.0, PATCH_CLEARANCE_M - room), max(0.0, reach - 0.5 * g.extent(n)))
     if shift <= 0.0:
         return origin
     notes.append(f'{posture.name}: G {1e3 * shift:.1f} mm out from the face centre, the '
@@ -747,7 +742,7 @@ def _patch_to_lever_end(model: ObjectModel, dof: str, posture: Posture,
     r = float((origin - point) @ u)
     sx, sy = posture.contact_patch
     reach = 0.5 * (sx * abs(float(oRg[:, 0] @ u)) + sy * abs(float(oRg[:, 1] @ u)))
-    r_end = float((g.center - point) @ u) + 0.5 * _extent(g, u)    # the lever's free end
+    r_end = float((g.center - point) @ u) + 0.5 * g.extent(u)    # the lever's free end
     shift = r_end - reach - r
     if shift <= 0.0:
         return origin

@@ -331,8 +331,10 @@ class GraspController:
         self._stop_x = 0.0       # where along X_H the contact that ended the approach was
         self._search_first = -1.0                  # the side the contact search tries first
         self._top_depth: float | None = None       # the shallowest landing on the part's top
-        self._search_via: list[pin.SE3] = []
-        self._via_open: list[dict[str, float] | None] = []  # finger targets at each via
+        # the retreat's poses to go through, each with the finger targets to take there
+        # first (None: keep them); a regrasp's legs run faster (_regrasp)
+        self._search_via: list[tuple[pin.SE3, dict[str, float] | None]] = []
+        self._regrasp_legs = False
         self._opening_since: float | None = None   # a search waits for the hand to open
         self._open_tol = self.HAND_OPEN_TOL_RAD    # ... to within this of its targets
         self.o_M_p = plan.pregrasp_frame.to_se3()
@@ -607,8 +609,8 @@ class GraspController:
         pitch, stiffness = self._pad
         threshold = prm['tactile_contact_kpa']
         axis = self._approach_h
-        turn = pad_turn(np.asarray(inputs.tactile[roles.lone], dtype=float), frames[roles.lone],
-                        axis, threshold, pitch, stiffness) or 0.0
+        lone = (np.asarray(inputs.tactile[roles.lone], dtype=float), frames[roles.lone])
+        turn = pad_turn(*lone, axis, threshold, pitch, stiffness) or 0.0
         a, b = roles.pair
         spread = np.array(opened[a].translation - opened[b].translation)
         spread = _unit_or(spread - float(spread @ axis) * axis, np.array([0.0, 1.0, 0.0]))
@@ -618,7 +620,6 @@ class GraspController:
         if len(on_air) == 1 or square:
             touches = {f: (image, self.pad_frames(joints)[f])
                        for f, (image, joints) in self._first_touch.items() if f in roles.pair}
-            lone = (np.asarray(inputs.tactile[roles.lone], dtype=float), frames[roles.lone])
             offset = pair_offset(touches, on_air[0] if len(on_air) == 1 else None, opened, roles,
                                  self.part_extent_y, spread, threshold, pitch, lone)
         offset = 0.0 if offset is None else offset
@@ -672,8 +673,8 @@ class GraspController:
         back = away * pin.SE3(np.eye(3), -prm['regrasp_back_m'] * axis)
         # the fingers preshaped again before the approach (closing from the splay, the
         # proximal links met the block's top edge first and tipped it 17 deg, measured)
-        self._retreat(away, [away, back, back * M, back * M], t)
-        self._via_open = [splayed if curled else None, None, None, dict(self.preshape)]
+        self._retreat(away, [away, back, back * M, back * M], t,
+                      opens=[splayed if curled else None, None, None, dict(self.preshape)])
         self._targets = {**splayed, **curled}
         self._opening_since = t
         self._fingers = {}
@@ -863,8 +864,7 @@ class GraspController:
             if self._within(hMh_star, prm['grasp_tol_m'], prm['grasp_tol_deg']) or \
                     t - self._t_stage > prm['search_leg_timeout_s']:
                 if self._search_via:               # backed off: now across
-                    self._world_M_hand_goal = self._search_via.pop(0)
-                    targets = self._via_open.pop(0) if self._via_open else None
+                    self._world_M_hand_goal, targets = self._search_via.pop(0)
                     if targets is not None:        # move these fingers there first
                         self._targets = dict(targets)
                         self._opening_since = t
@@ -877,8 +877,10 @@ class GraspController:
                     return self._out(np.zeros(6), t, hMg_model)
                 self._start_approach(hMg_model, t)
                 return self._out(np.zeros(6), t, hMg_model)
-            # a regrasp's legs run with the fingers splayed clear of the part: faster
-            speed, gain = (prm['regrasp_speed'], prm['regrasp_gain']) if self._via_open \
+            # a regrasp's legs run with the fingers splayed clear of the part: faster (the
+            # last, onto the preshaped fingers' pose, at approach speed)
+            fast = self._regrasp_legs and bool(self._search_via)
+            speed, gain = (prm['regrasp_speed'], prm['regrasp_gain']) if fast \
                 else (prm['v_approach'], prm['gain'])
             lim = self._limits(speed, prm['w_max'], prm['a_max'], prm['alpha_max'])
             v_h = self._servo(hMh_star, gain)
@@ -1430,12 +1432,14 @@ class GraspController:
         self.o_M_g = self.o_M_g * M
         self.o_M_p = self.o_M_p * M
 
-    def _retreat(self, goal: pin.SE3, via: list[pin.SE3], t: float) -> None:
+    def _retreat(self, goal: pin.SE3, via: list[pin.SE3], t: float,
+                 opens: list[dict[str, float] | None] | None = None) -> None:
         """Into `retreat`: the hand to `goal`, then through `via` (backed off, then
-        across), then a fresh approach (`_reach`)."""
+        across), then a fresh approach (`_reach`). `opens` (a regrasp's): per via, the
+        finger targets the hand takes, holding still, before it moves there."""
         self._world_M_hand_goal = goal
-        self._search_via = via
-        self._via_open = []
+        self._search_via = list(zip(via, opens if opens is not None else [None] * len(via)))
+        self._regrasp_legs = opens is not None
         self._touch_since = None
         self._set_stage('retreat', t)
 

@@ -30,7 +30,7 @@ from typing import Mapping
 import numpy as np
 import pinocchio as pin
 
-from physint_ros.core.estimation.grasp_link import taxel_xy
+from physint_ros.core.estimation.grasp_link import PAD_COLS, PAD_ROWS, taxel_xy
 
 
 @dataclass(frozen=True)
@@ -92,16 +92,27 @@ def pad_turn(pressure_kpa: np.ndarray, hand_M_pad: pin.SE3, axis_h: np.ndarray,
     return float((np.array(hand_M_pad.rotation) @ tilt_pad) @ np.asarray(axis_h, float))
 
 
-def _ends(pressure_kpa: np.ndarray, hand_M_pad: pin.SE3, spread_h: np.ndarray,
-          threshold_kpa: float, pitch: float) -> tuple[float | None, float | None]:
-    """Where along `spread_h` the part's ends lie on this pad: (the end toward -spread,
-    the end toward +spread), each None when the touch reaches the pad's border there."""
+def _touched_span(pressure_kpa: np.ndarray, hand_M_pad: pin.SE3, spread_h: np.ndarray,
+                  threshold_kpa: float, pitch: float
+                  ) -> tuple[float, float, np.ndarray] | None:
+    """(lowest, highest) taxel centre along `spread_h` that touches, with every taxel's
+    coordinate along it; None when nothing touches."""
     p = np.asarray(pressure_kpa, dtype=float)
     s = _taxels_h(hand_M_pad, p.shape, pitch) @ np.asarray(spread_h, float)
     touch = np.isfinite(p) & (p > threshold_kpa)
     if not touch.any():
+        return None
+    return float(s[touch].min()), float(s[touch].max()), s
+
+
+def _ends(pressure_kpa: np.ndarray, hand_M_pad: pin.SE3, spread_h: np.ndarray,
+          threshold_kpa: float, pitch: float) -> tuple[float | None, float | None]:
+    """Where along `spread_h` the part's ends lie on this pad: (the end toward -spread,
+    the end toward +spread), each None when the touch reaches the pad's border there."""
+    span = _touched_span(pressure_kpa, hand_M_pad, spread_h, threshold_kpa, pitch)
+    if span is None:
         return None, None
-    lo, hi = float(s[touch].min()), float(s[touch].max())
+    lo, hi, s = span
     half = 0.5 * pitch
     end_lo = lo - half if lo > float(s.min()) + half else None
     end_hi = hi + half if hi < float(s.max()) - half else None
@@ -127,11 +138,13 @@ def pair_offset(touches: Mapping[str, tuple[np.ndarray, pin.SE3]], closed_on_air
     half_extent = 0.5 * float(extent_m)
     if closed_on_air is not None:
         other = roles.pair[1] if closed_on_air == roles.pair[0] else roles.pair[0]
-        s = _taxels_h(hand_M_pad[closed_on_air], (8, 5), pitch) @ spread_h
+        s = _taxels_h(hand_M_pad[closed_on_air], (PAD_ROWS, PAD_COLS), pitch) @ spread_h
         side = math.copysign(1.0, float(hand_M_pad[closed_on_air].translation @ spread_h)
                              - float(hand_M_pad[other].translation @ spread_h))
         inner = float(s.min()) if side > 0 else float(s.max())
-        return inner - side * (0.5 * pitch + half_extent + 0.5 * pitch)
+        # the end half a pitch short of the inner taxel's border, the centre half the
+        # extent on from it
+        return inner - side * (pitch + half_extent)
     centres = []
     for finger in roles.pair:
         if finger not in touches:
@@ -144,15 +157,12 @@ def pair_offset(touches: Mapping[str, tuple[np.ndarray, pin.SE3]], closed_on_air
             centres.append(end_hi - half_extent)
         elif end_lo is not None:
             centres.append(end_lo + half_extent)
-    if lone is not None and centres:
-        pressure, frame = lone
-        p = np.asarray(pressure, dtype=float)
-        touch = np.isfinite(p) & (p > threshold_kpa)
-        if touch.any():
-            s = (_taxels_h(frame, p.shape, pitch) @ spread_h)[touch]
-            lo, hi = float(s.min()) - 0.5 * pitch, float(s.max()) + 0.5 * pitch
-            centres = [c for c in centres
-                       if c - half_extent <= lo + pitch and c + half_extent >= hi - pitch]
+    span = None if lone is None or not centres else \
+        _touched_span(*lone, spread_h, threshold_kpa, pitch)
+    if span is not None:
+        lo, hi = span[0] - 0.5 * pitch, span[1] + 0.5 * pitch
+        centres = [c for c in centres
+                   if c - half_extent <= lo + pitch and c + half_extent >= hi - pitch]
     return float(np.mean(centres)) if centres else None
 
 

@@ -257,17 +257,17 @@ class GraspSelector:
                 out.detail = 'hand, wrist or object within its safety radius at the pose'
                 out.time_s = time.perf_counter() - t0
                 return out
+
+        def roomy(q: np.ndarray) -> bool:
+            """Within the joint limits less `end_margin_rad`."""
+            return self.kin.within_limits(q, tol=-cfg.end_margin_rad)
+
         for which in ('pick', 'place'):
             t = time.perf_counter()
             base_M_e = base_M_e_at[which]
             first = _posture_seeds(base_M_e)
             seeds = first + ik_seeds(self.kin, rng, cfg.comfort.ik_attempts - 1)[1:]
             alternatives = []
-            lo, hi = self.kin.lower + cfg.end_margin_rad, self.kin.upper - cfg.end_margin_rad
-
-            def roomy(q: np.ndarray) -> bool:
-                return bool(np.all(q >= lo) and np.all(q <= hi))
-
             if comfort:
                 res = comfort_search(self.ik, base_M_e,
                                      lambda q: scene.cost(q, which) if roomy(q)
@@ -288,7 +288,8 @@ class GraspSelector:
             if q is None or not np.isfinite(c):
                 out.status = f'ik_failed_{which}'
                 out.detail = 'unreachable' if n_sol == 0 else \
-                    f'no collision-free configuration {cfg.end_margin_rad:g} rad inside the joint limits'
+                    f'no collision-free configuration {cfg.end_margin_rad:g} rad inside ' \
+                    f'the joint limits'
                 out.time_s = time.perf_counter() - t0
                 return out
             setattr(out, f'q_{which}', q)
