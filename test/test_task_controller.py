@@ -205,6 +205,59 @@ def test_travel_done_from_the_motion_of_the_grasp_frame():
     assert ctrl.params['turn_travel_margin'] == pytest.approx(1.5)
 
 
+def _tip_push(turn_per_mm_rad: float, steps: int = 60):
+    """A book-style push (v* along -X_T, f* into the part along +Z_T, limits.travel 30 mm
+    and travel_turn_rad 0.2): T moves 1 mm a step along -X_T turning `turn_per_mm_rad`
+    about Y_T (d x n: the part tips about a hinge below the contact). Returns the step
+    the task ended at, its output and the controller."""
+    from dataclasses import replace
+    base = make_plan(Sf=(0, 0, 1, 0, 0, 0), f_ref=(0, 0, 10.0, 0, 0, 0),
+                     v_ref=(-0.02, 0, 0, 0, 0, 0), travel=0.03, force_cap=15.0)
+    plan = replace(base, limits={**base.limits, 'travel_turn_rad': 0.2})
+    ctrl = TaskController(plan, EE_M_S)
+    ee_M_t = ctrl.ee_M_task(pin.SE3.Identity())
+    world_M_t0 = WORLD_M_EE * ee_M_t
+    out = None
+    for k in range(steps):
+        world_M_t = world_M_t0 * pin.SE3(rot((0, 1, 0), np.degrees(k * turn_per_mm_rad)),
+                                         np.array([-0.001 * k, 0.0, 0.0]))
+        out = step(ctrl, [0, 0, 10.0, 0, 0, 0], 0.01 * k,
+                   world_M_ee=world_M_t * ee_M_t.inverse())
+        if out.status.phase != 'interacting':
+            return k, out, ctrl
+    return steps, out, ctrl
+
+
+def test_a_tip_push_ends_when_both_its_turn_and_its_travel_are_done():
+    """limits.travel_turn_rad (the book): the part's turn, read as T's rotation about
+    d x n, must be done as well as the travel; each alone overstates the tip (the pad
+    creeps along the top; a pad near the edge rocks over it)."""
+    # turning 0.02 rad per mm: the 0.2 rad after 10 mm, the travel (30 mm) ends it
+    k, out, ctrl = _tip_push(0.02)
+    assert out.status.phase == 'done' and 'turn and travel done' in out.status.reason
+    assert 29 <= k <= 31 and ctrl.turn == pytest.approx(0.02 * k, abs=0.011)
+    # 0.005 rad per mm: the 30 mm travel alone does not end it; the turn does, at 40 mm
+    k, out, ctrl = _tip_push(0.005)
+    assert out.status.phase == 'done' and 'turn and travel done' in out.status.reason
+    assert 39 <= k <= 41 and out.travel == pytest.approx(0.040, abs=1.5e-3)
+    # no turn (the pad slides over a part that does not tip), or a turn the wrong way:
+    # 1.5 x the travel bounds the push
+    for rate in (0.0, -0.01):
+        k, out, ctrl = _tip_push(rate)
+        assert out.status.phase == 'done' and out.status.reason.startswith('travel done'), \
+            out.status.reason
+        assert 44 <= k <= 46 and 'turned' in out.status.reason
+        assert ctrl.turn == pytest.approx(rate * k, abs=0.011)
+
+
+def test_a_turn_goal_needs_a_force_axis_across_the_task_direction():
+    from dataclasses import replace
+    base = make_plan(travel=0.03)             # v* along Z_T, no force axis
+    with pytest.raises(ValueError, match='travel_turn_rad'):
+        TaskController(replace(base, limits={**base.limits, 'travel_turn_rad': 0.2}),
+                       EE_M_S)
+
+
 def test_a_straight_task_counts_its_displacement_not_its_path_length():
     """limits.straight_travel (the planner's, for lifts and prismatic parts): the flange
     zigzags 2 mm sideways on each 1 mm step along the task direction (world -Z here); the

@@ -27,6 +27,13 @@
 # when a landing meets nothing (GraspController._feel_step: G then goes its planned 45 mm
 # behind it), never slid to (a slide toward the spine tipped green and the palm gave false
 # support, measured).
+# travel_turn_rad 0.30 (= travel_joint): the task ends when the book's turn, read as the
+# task frame's rotation (the pad held flat on the tipping top by the quadrant rule turns
+# with it; TaskController.turn_goal), is done as well as the hand's 80 mm: the pad creeps
+# along the top (17 mm of the 80 under a 5 deg / 2 cm error) and the book stopped at
+# 13-15 deg; a pad near the spine rocks over its edge and T turned 17 deg for the book's
+# 13 (measured). 1.5 times the travel bounds the push. A task-side end condition: the
+# book, its joint and the 15 deg check are unchanged.
 # Success (DESIGN.md): the book tipped by at least 15 deg (its joint, ground truth).
 name: book_grasp
 description: tip the red book out of the shelf with one finger pressing on its top
@@ -53,6 +60,7 @@ task:
   Sf: [0, 0, 1, 0, 0, 0]
   stiffness: [500, 500, 500, 20, 20, 20]
   limits: {force_cap_N: 15.0, torque_cap_Nm: 1.5, travel: 0.08, travel_joint: 0.30,
+           travel_turn_rad: 0.30,
            timeout_s: 30.0, free_edge_x_m: -0.1175, edge_room_x_m: 0.033,
            free_face_y_m: -0.14}
   pregrasp_offset_m: 0.10

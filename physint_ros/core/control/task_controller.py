@@ -135,6 +135,8 @@ class TaskController:
         'travel_margin': 1.0,            # done on travel at margin x the planned travel: a
         #                                  translation's travel is the path length of the
         #                                  estimated G, the part's own
+        'turn_overrun': 1.5,             # with limits.travel_turn_rad, the turn and the travel
+        #                                  end the task, the travel alone past this x the plan
         'turn_travel_margin': 1.5,       # ... and a turn's (the hand's rotation through the
         #                                  grasp link overestimates a part turned by friction:
         #                                  a tip press slips, 135 deg of hand for 116 of knob)
@@ -178,6 +180,16 @@ class TaskController:
         self.to_stop = bool(limits.get('travel_to_stop', 0.0))
         self.torque_cap = float(limits.get('torque_cap_Nm', 0.0)) or None
         self.travel_goal = float(limits.get('travel', 0.0)) or None
+        # a push that tips a hinged part at a pad kept flat on its face (the book): the
+        # part's turn, read as T's rotation about d x n (the force axis n pointing into
+        # the part, toward its hinge), must be done too (limits.travel_turn_rad). Each
+        # overstates the tip: the pad creeps along the top (17 mm of 80) and the hand's
+        # travel ran ahead of the book; a pad near the spine rocks over its edge and T
+        # turned 17 deg for the book's 13. The task ends when both are done.
+        self.turn_goal = float(limits.get('travel_turn_rad', 0.0)) or None
+        self.turn = 0.0
+        self._turn_axis_t: np.ndarray | None = None
+        self._turn_R0: np.ndarray | None = None
         timeout = prm['timeout_s'] if prm['timeout_s'] is not None \
             else limits.get('timeout_s', 30.0)
         self.timeout = float(timeout)
@@ -206,6 +218,13 @@ class TaskController:
         # lateral compliance and the jitter (a lift's T went 114 mm for 99 mm of rise,
         # and the box stayed 3 mm short of its 0.10 m)
         self.straight = self.kind == 'linear' and bool(limits.get('straight_travel', 0.0))
+        if self.turn_goal and self.kind == 'linear' and np.linalg.norm(f_lin) > 1e-9:
+            axis = np.cross(self.dir_t, f_lin / np.linalg.norm(f_lin))
+            if np.linalg.norm(axis) > 1e-6:
+                self._turn_axis_t = axis / np.linalg.norm(axis)
+        if self.turn_goal and self._turn_axis_t is None:
+            raise ValueError('TaskController: limits.travel_turn_rad needs a linear task '
+                             'direction and a force axis across it (Sf, f_ref)')
         self._travel_origin: tuple[np.ndarray, np.ndarray, float] | None = None
         self.limits = TwistLimits(prm['v_max'], prm['w_max'], prm['a_max'], prm['alpha_max'],
                                   prm['a_brake'], prm['alpha_brake'])
@@ -254,7 +273,7 @@ class TaskController:
         v_t = self.Sf * self.K_inv * (self.f_ref - f_t) + (1.0 - self.Sf) * self.v_ref
         vel = 1.0 - self.Sf
         d = self.dir_t
-        near_end = bool(self.travel_goal) and self.travel >= prm['end_fraction'] * self.travel_goal
+        near_end = self._progress() >= prm['end_fraction']
         if self.kind == 'linear':
             speed = float(self.v_ref[:3] @ d)
             target = speed * (prm['end_speed'] if near_end else 1.0)
@@ -336,6 +355,22 @@ class TaskController:
         if step is None:
             step = steps[k] = q1 - q0
         return q0 + step * ((f - f0) / (f1 - f0))
+
+    def _progress(self) -> float:
+        """The fraction of the task done: of the planned travel, and with a turn goal the
+        smaller of that and the turn's (0 without a travel)."""
+        if not self.travel_goal:
+            return 0.0
+        done = self.travel / self.travel_goal
+        return min(done, self.turn / self.turn_goal) if self.turn_goal else done
+
+    def _update_turn(self, world_M_task: pin.SE3) -> None:
+        """The part's turn (`turn_goal`): T's rotation since the task began, about d x n
+        of T as it was then."""
+        R = np.array(world_M_task.rotation)
+        if self._turn_R0 is None:
+            self._turn_R0 = R
+        self.turn = float(pin.log3(R @ self._turn_R0.T) @ (self._turn_R0 @ self._turn_axis_t))
 
     def _finish(self, phase: str, reason: str, t: float, f_task: float) -> TaskOutputs:
         self.phase, self.reason = phase, reason
@@ -474,7 +509,12 @@ class TaskController:
                 self._first_grasp_phase == 'interacting' and inputs.world_M_object is not None:
             self.travel = self.resumed_from = \
                 self.travel_since_plan(inputs.world_M_object, world_M_task)
+            if self.turn_goal:
+                self._turn_R0 = np.array((inputs.world_M_object *
+                                          self.plan.task_frame.to_se3()).rotation)
         self._update_travel(world_M_hand, world_M_task)
+        if self.turn_goal:
+            self._update_turn(world_M_task)
         if inputs.wrench_hand is None:
             self.reason = 'wrench stale: holding still'
             return self._status(self.limiter.stop(t), t, 0.0)
@@ -500,9 +540,17 @@ class TaskController:
             return self._finish('done', f'torque cap reached ({m_task:.2f} N·m)', t, m_task)
         margin = prm['turn_travel_margin'] if self.kind in ('angular', 'force') or \
             self.to_stop else prm['travel_margin']
-        if self.travel_goal and self.travel >= margin * self.travel_goal:
-            return self._finish('done', f'travel done ({self.travel:.3f} >= '
+        if self.turn_goal and self.turn >= self.turn_goal and self.travel_goal and \
+                self.travel >= margin * self.travel_goal:
+            return self._finish('done', f'turn and travel done ({self.turn:.3f} >= '
+                                        f'{self.turn_goal:.3f} rad, {self.travel:.3f} >= '
                                         f'{self.travel_goal:.3f})', t, f_task)
+        if self.turn_goal:      # past `turn_overrun` times the travel, whatever the turn
+            margin = prm['turn_overrun']
+        if self.travel_goal and self.travel >= margin * self.travel_goal:
+            turned = f', turned {self.turn:.3f} rad' if self.turn_goal else ''
+            return self._finish('done', f'travel done ({self.travel:.3f} >= '
+                                        f'{margin * self.travel_goal:.3f}{turned})', t, f_task)
         if self._force_held(f_task, t):
             return self._finish('done', f'force reference held ({f_task:.2f} N for '
                                         f'{prm["force_hold_s"]:.1f} s, travel '
