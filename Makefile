@@ -29,7 +29,7 @@ test-all: venv
 # and at +-10 deg / +-4 cm, 2 jobs (hours on 2 cores).
 bench: venv
 	$(BIN)/python bench/make_benchmarks_md.py --out docs/benchmarks.md \
-		--bounds 5:0.02 --bounds 10:0.04 -- --all --trials 100 --jobs 2 --seed 0 \
+		--bounds 5:0.02 --bounds 10:0.04 -- --all --trials 100 --jobs 2 --seed 100 \
 		--sensor-sets ft,ft_tactile
 
 clean:

@@ -3,7 +3,7 @@ with the tables, the figures and what produced them (command, trials, seed, date
 git commit).
 
     .venv/bin/python bench/make_benchmarks_md.py [--out docs/benchmarks.md] \
-        [--bounds 5:0.02 --bounds 10:0.04] [--note TEXT] -- PHYSINT-BENCH ARGS...
+        [--bounds 5:0.02 --bounds 10:0.04[:SENSOR_SETS]] [--note TEXT] -- PHYSINT-BENCH ARGS...
 
 Everything after `--` goes to physint-bench unchanged (scenarios or --all, --trials,
 --seed, --jobs, --sensor-sets, --transport, ...); this script adds the bounds, --json and
@@ -31,13 +31,18 @@ sys.path.insert(0, str(REPO))
 from physint_ros.cli.bench import format_paired, format_table  # noqa: E402
 
 
-def parse_bounds(text: str) -> tuple[float, float]:
-    """`DEG:M` -> (max rotation deg, max translation m)."""
+def parse_bounds(text: str) -> tuple[float, float, str | None]:
+    """`DEG:M[:SENSOR_SETS]` -> (max rotation deg, max translation m, sensor sets or None:
+    physint-bench's --sensor-sets for that bound, e.g. 10:0.04:ft_tactile)."""
+    parts = text.split(':')
     try:
-        deg, m = (float(v) for v in text.split(':'))
+        if len(parts) not in (2, 3):
+            raise ValueError
+        deg, m = float(parts[0]), float(parts[1])
     except ValueError:
-        raise argparse.ArgumentTypeError(f'bounds are DEG:M (e.g. 5:0.02), got {text!r}')
-    return deg, m
+        raise argparse.ArgumentTypeError(f'bounds are DEG:M[:SENSOR_SETS] (e.g. 5:0.02 or '
+                                         f'10:0.04:ft_tactile), got {text!r}')
+    return deg, m, (parts[2] or None) if len(parts) == 3 else None
 
 
 def bounds_tag(deg: float, m: float) -> str:
@@ -79,12 +84,14 @@ def git_commit() -> str:
     return head + (' + uncommitted changes' if dirty else '')
 
 
-def run_bench(bench_args: list[str], deg: float, m: float, out_dir: Path) -> dict:
+def run_bench(bench_args: list[str], deg: float, m: float, sensors: str | None,
+              out_dir: Path) -> dict:
     """One physint-bench run; returns its JSON report plus the command and wall time.
     Exit 1 (a cell below --min-success) still makes a page; 2 is an error."""
     out_dir = out_dir.resolve()   # physint-bench runs in the repository
     out_dir.mkdir(parents=True, exist_ok=True)
-    args = [*bench_args, '--max-rotation-deg', f'{deg:g}', '--max-translation-m', f'{m:g}',
+    args = [*bench_args, *(['--sensor-sets', sensors] if sensors else []),
+            '--max-rotation-deg', f'{deg:g}', '--max-translation-m', f'{m:g}',
             '--json', _shown(out_dir / 'trials.json'), '--plots', _shown(out_dir)]
     env = {**os.environ, 'PYTHONPATH': os.pathsep.join(
         [str(REPO)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p])}
@@ -115,7 +122,7 @@ def _rel(path: str, page: Path) -> str:
 
 def comparison_table(runs: list[tuple[tuple[float, float], dict]]) -> list[str]:
     """Success rate (Wilson 95 %) per scenario x sensor set, one column per bound setting."""
-    head = ['scenario', 'sensors'] + [bounds_label(*b) for b, _ in runs]
+    head = ['scenario', 'sensors'] + [bounds_label(*b[:2]) for b, _ in runs]
     keys = list(dict.fromkeys((r['scenario'], r['sensor_set'])
                               for _, rep in runs for r in rep['table']))
     lines = ['| ' + ' | '.join(head) + ' |', '|---|---|' + '---:|' * len(runs)]
@@ -131,8 +138,9 @@ def comparison_table(runs: list[tuple[tuple[float, float], dict]]) -> list[str]:
     return lines
 
 
-def run_section(bounds: tuple[float, float], rep: dict, page: Path) -> list[str]:
-    lines = [f'## {bounds_label(*bounds)}', '',
+def run_section(bounds: tuple[float, float, str | None], rep: dict, page: Path
+                ) -> list[str]:
+    lines = [f'## {bounds_label(*bounds[:2])}', '',
              f'`{rep["command"]}` ({rep["trials"]} trials, {rep["wall_min"]:.1f} min wall '
              f'with {rep["jobs"]} job(s){", Ray" if rep.get("cluster") else ""})', '',
              format_table(rep['table'], markdown=True), '']
@@ -190,13 +198,15 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     p.add_argument('--out', type=Path, default=REPO / 'docs' / 'benchmarks.md')
     p.add_argument('--bounds', type=parse_bounds, action='append', default=None,
-                   metavar='DEG:M', help='error bounds, repeatable (default 5:0.02, 10:0.04)')
+                   metavar='DEG:M[:SENSOR_SETS]',
+                   help='error bounds, repeatable (default 5:0.02, 10:0.04); SENSOR_SETS '
+                        'overrides --sensor-sets for that bound')
     p.add_argument('--note', default=None, help='a line quoted at the top (e.g. SMOKE RUN)')
     args = p.parse_args(own)
-    bounds = args.bounds or [(5.0, 0.02), (10.0, 0.04)]
+    bounds = args.bounds or [(5.0, 0.02, None), (10.0, 0.04, None)]
     figures = args.out.with_suffix('')
     commit = git_commit()     # before the runs: their own figures and trials.json are tracked
-    runs = [(b, run_bench(bench_args, *b, figures / bounds_tag(*b))) for b in bounds]
+    runs = [(b, run_bench(bench_args, *b, figures / bounds_tag(*b[:2]))) for b in bounds]
     args.out.write_text(render(runs, args.out, argv, args.note, machine(), commit))
     print(f'wrote {args.out}')
     return 0
