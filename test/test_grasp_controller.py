@@ -695,6 +695,44 @@ def test_an_edge_search_held_back_by_a_step_up_grasps_where_it_is(barrett):
     assert max(wall) < most
 
 
+class GrippedSlabHand(SlabHand):
+    """A slab whose top grips the finger once it slides: from where the finger first
+    pressed it, a force across the slide grows `k_grip` N/m with the travel along x (the
+    book: the pad's static friction under the landing press held the slide's first
+    millimetre at 16.5 N, 9.7 N of it against the slide and the rest along the pad
+    normal)."""
+
+    def __init__(self, *a, k_grip=5000.0, **kw):
+        super().__init__(*a, **kw)
+        self.k_grip, self.x0 = k_grip, None
+
+    def wrench(self):
+        w = super().wrench()
+        x, _, z = self.world_M_hand.translation
+        if z < 0.999 and self.x0 is None:
+            self.x0 = x
+        if self.x0 is not None and z < 1.0:
+            w = w + self.sensor_wrench(np.array([0.0, self.k_grip * abs(x - self.x0), 0.0]))
+        return w
+
+
+def test_an_edge_search_held_past_the_collision_force_grasps_where_it_is(barrett):
+    """The slide's force past reach_collision_force_N (here across it, so the resistance
+    along it stays under 2.5 x edge_block_N) ends the search as a step up does, and the
+    hand grasps there: it is the landing's grip, not an unexpected contact (failed)."""
+    plan = edge_plan(barrett)
+    ctrl = GraspController(plan, barrett)
+    hand = GrippedSlabHand(plan, start_pose(), edge_x=1.0)
+    log = run(ctrl, hand, 60.0, until=lambda o: o.phase in ('grasping', 'failed'))
+    out = log[-1][1]
+    assert out.phase == 'grasping' and out.reason.startswith('edge search blocked'), out.reason
+    assert any(o.stage == 'edge' for _, o, _ in log)
+    # stopped within the few millimetres the grip takes to pass the collision force
+    prm = ctrl.params
+    assert abs(hand.world_M_hand.translation[0] - hand.x0) < \
+        1.5 * prm['reach_collision_force_N'] / hand.k_grip + 1e-3
+
+
 def test_no_edge_within_the_sweep_grasps_where_the_slide_ended(barrett):
     plan = edge_plan(barrett)
     ctrl = GraspController(plan, barrett)

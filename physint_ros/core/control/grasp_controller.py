@@ -816,7 +816,8 @@ class GraspController:
                 return self._out(np.zeros(6), t, hMg_model)
             self._opening_since, self._t_stage = None, t
             self._open_tol = self.HAND_OPEN_TOL_RAD
-        if force <= prm['reach_collision_force_N']:
+        if force <= prm['reach_collision_force_N'] or self.stage == 'edge':
+            # (an edge search slides pressing on the part: its own step judges the force)
             self._collision_since = None
         elif self._collision_since is None:
             self._collision_since = t
@@ -1117,8 +1118,8 @@ class GraspController:
         that): the footprint's rear left the edge where the press was lost, so the edge is
         there, the footprint's extent behind the hand's centre. No edge within
         `edge_sweep_m`, or the slide held back by `edge_block_N` beyond the pad's friction
-        (by a taller neighbour; at once beyond 2.5 times that): grasp where the hand is,
-        as without the search."""
+        (by a taller neighbour; at once beyond 2.5 times that, or the force on the hand
+        past `reach_collision_force_N`): grasp where the hand is, as without the search."""
         prm = self.params
         e = self._edge
         axis, d = e['axis'], e['d']
@@ -1138,9 +1139,13 @@ class GraspController:
         trail.append((t, s))
         while t - trail[0][0] > prm['blocked_time_s']:
             trail.popleft()
+        # or the slide's first step held by the landing's grip: the pad's static friction
+        # under the landing press (10 N, 1.2 x that) rose past the reach's collision force
+        # before the 2.5 x edge_block_N (book_grasp: 16.5 N at 9.7 N against the slide,
+        # read as an unexpected contact, measured)
         stuck = resist > 2.5 * prm['edge_block_N'] or (
             resist > prm['edge_block_N'] and t - e['M0_t'] > prm['blocked_time_s'] and
-            s - trail[0][1] < 1e-3)
+            s - trail[0][1] < 1e-3) or vec_norm(w_env_h[:3]) > prm['reach_collision_force_N']
         # falling at the sweep's end (the edge just before it): the fall decides
         sweep = prm['edge_sweep_m'] + (1.5 * prm['edge_drop_m'] if e['lost'] is not None
                                        else 0.0)
