@@ -27,8 +27,9 @@ Every step, with f the wrench the hand exerts on the object in the task frame T
 
 The twist is rate-limited in the hand frame (the hand's point keeps its direction).
 Phases: idle, reaching, grasping (mirroring the grasp controller), interacting, done
-(force cap reached along the task direction, or the planned travel done, or on a
-force-reference task the reference held past most of the travel), failed
+(force cap reached along the task direction, or the planned travel done, with
+`limits.travel_turn_rad` the part's turn too, or on a force-reference task the reference
+held past most of the travel), failed
 (timeout, lost contact, safety stop, grasp failure). A stale wrench gives a zero twist.
 
 Resume (issue 11): a controller whose first grasp phase seen is already `interacting` (it
