@@ -113,6 +113,7 @@ class Supervisor:
         self._old_handlers: dict = {}
         self._env: dict[str, str] = {}
         self.restarts: dict[str, list[str]] = {}     # node: how each of its deaths went
+        self.started: float | None = None            # time.monotonic() at start()
 
     # signals: SIGINT / SIGTERM only set `interrupted`; the run then stops in order
     def catch_signals(self) -> None:
@@ -136,6 +137,7 @@ class Supervisor:
 
     def start(self) -> None:
         """Start the five nodes (NODES) on the run's domain, logs in `log_dir`."""
+        self.started = time.monotonic()
         env = localhost_env(dict(os.environ), self.domain_id)
         env['PYTHONUNBUFFERED'] = '1'
         self._env = env
@@ -228,8 +230,11 @@ class Supervisor:
 
     def wait_graph(self, monitor, timeout: float) -> str | None:
         """Spin the monitor until the graph is ready: None then, else the reason it is not
-        (interrupted, a child died, `timeout` s passed)."""
-        deadline = time.monotonic() + timeout
+        (interrupted, a child died, `timeout` s passed since the children were started:
+        the monitor's own start-up counts, it took the nodes' whole start on 2 loaded
+        cores, and a 0.5 s deadline then found all five up at its first look)."""
+        start = self.started if self.started is not None else time.monotonic()
+        deadline = start + timeout
         while True:
             monitor.spin(0.1)
             if self.interrupted:
@@ -238,9 +243,12 @@ class Supervisor:
             if dead is not None:
                 return self.death(dead, 'during start-up')
             missing = self.graph_missing(monitor)
-            if not missing:
+            late = time.monotonic() > deadline
+            if not missing and not late:
                 log(f'graph ready after {monitor.now():.1f} s')
                 return None
-            if time.monotonic() > deadline:
-                return (f'graph not ready after {timeout:g} s: missing '
-                        f'{"; ".join(missing)}')
+            if late:       # a deadline: a graph first seen ready after it is not in time
+                return (f'graph not ready after {timeout:g} s: ' +
+                        (f'missing {"; ".join(missing)}' if missing else
+                         f'first seen ready {time.monotonic() - start:.1f} s after the '
+                         f'start'))
