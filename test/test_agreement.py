@@ -2,7 +2,8 @@
 same ±5° / ±2 cm bound give the same believed pose (core.episode's draw in both) and the
 same judged outcome, on the same signals. A short run: two seeds of button_push through
 the lockstep loop and through the five ROS processes (`physint-run`); the longer
-agreement figure is in docs/benchmarks.md (physint-bench --transport inproc|ros)."""
+agreement figure (physint-bench --transport inproc|ros) is in the README (the "One
+episode" bullet)."""
 from __future__ import annotations
 
 import json
