@@ -229,6 +229,28 @@ def test_plots_one_bar_chart_and_a_force_profile_per_scenario_with_series(tmp_pa
     assert all(p.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' for p in paths)
 
 
+def test_an_all_success_cell_plots_and_its_interval_ends_at_one():
+    """100/100: the Wilson bound is 1 exactly (rounding had left it 1e-16 below the rate,
+    the error bar negative and matplotlib refusing it after a 2400-trial run)."""
+    for n in (1, 7, 100, 1000):
+        assert bench.wilson_interval(n, n)[1] == 1.0
+        assert bench.wilson_interval(0, n)[0] == 0.0
+        lo, hi = bench.wilson_interval(n, n)
+        assert lo < 1.0
+
+
+def test_a_failing_plot_does_not_lose_the_json(tmp_path, monkeypatch):
+    def broken(*a, **k):
+        raise ValueError('plot failed')
+    monkeypatch.setattr(bench, 'write_plots', broken)
+    out = tmp_path / 'trials.json'
+    with pytest.raises(ValueError, match='plot failed'):
+        bench.main(['button_push', '--trials', '2', '--sensor-sets', 'ft', '--transport',
+                    'synthetic', '--json', str(out), '--plots', str(tmp_path), '--no-progress'])
+    report = json.loads(out.read_text())
+    assert len(report['trial_results']) == 2 and report['trials'] == 2
+
+
 def test_min_success_exit_codes_and_json(tmp_path, capsys):
     args = ['button_push', 'door_open', '--transport', 'synthetic', '--trials', '20',
             '--no-progress', '--json', str(tmp_path / 'b.json')]

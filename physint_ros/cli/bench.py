@@ -101,7 +101,10 @@ def wilson_interval(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     denom = 1.0 + z2 / n
     centre = (p + z2 / (2 * n)) / denom
     half = z / denom * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # at k = 0 / k = n the bound is 0 / 1 exactly (rounding left 100/100 at 1 - 1e-16,
+    # below the rate, and the success plot's error bar negative: a 75 min bench lost)
+    return (0.0 if k == 0 else max(0.0, centre - half)), \
+        (1.0 if k == n else min(1.0, centre + half))
 
 
 # --- trials -----------------------------------------------------------------------------------
@@ -496,7 +499,8 @@ def plot_success_rates(rows: Sequence[dict], path: Path) -> Path:
               if sc in cells]
         cs = [cells[sc] for sc in scenarios if sc in cells]
         rates = [c['rate'] for c in cs]
-        err = [[c['rate'] - c['ci95'][0] for c in cs], [c['ci95'][1] - c['rate'] for c in cs]]
+        err = [[max(0.0, c['rate'] - c['ci95'][0]) for c in cs],
+               [max(0.0, c['ci95'][1] - c['rate']) for c in cs]]
         ax.bar(xs, rates, width, yerr=err, capsize=3, label=s)
         for x, c in zip(xs, cs):
             ax.text(x, 0.02, f'{c["successes"]}/{c["trials"]}', ha='center', va='bottom',
@@ -662,12 +666,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(format_paired(report['paired']))
     if report['failures']:
         print('failures: ' + ', '.join(f'{k} x{v}' for k, v in report['failures'].items()))
+    trial_dicts = [{**asdict(r), 'trial': asdict(r.trial)} for r in results]
+
+    def write_json() -> None:
+        if args.json_path:
+            args.json_path.parent.mkdir(parents=True, exist_ok=True)
+            args.json_path.write_text(json.dumps({**report, 'trial_results': trial_dicts}))
+    write_json()          # before the plots: a plot that fails does not lose the trials
     if args.plots:
         report['plots'] = [str(p) for p in write_plots(results, rows, args.plots)]
-    if args.json_path:
-        args.json_path.parent.mkdir(parents=True, exist_ok=True)
-        trial_dicts = [{**asdict(r), 'trial': asdict(r.trial)} for r in results]
-        args.json_path.write_text(json.dumps({**report, 'trial_results': trial_dicts}))
+        write_json()
     print(json.dumps(report))
     low = below_threshold(rows, args.min_success) if args.min_success is not None else []
     for r in low:
