@@ -24,6 +24,7 @@ import shlex
 import subprocess
 import sys
 import time
+from typing import NamedTuple
 
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
@@ -31,9 +32,25 @@ sys.path.insert(0, str(REPO))
 from physint_ros.cli.bench import format_paired, format_table  # noqa: E402
 
 
-def parse_bounds(text: str) -> tuple[float, float, str | None]:
-    """`DEG:M[:SENSOR_SETS]` -> (max rotation deg, max translation m, sensor sets or None:
-    physint-bench's --sensor-sets for that bound, e.g. 10:0.04:ft_tactile)."""
+class Bound(NamedTuple):
+    """One error-bound setting: max rotation (deg), max translation (m), and the sensor
+    sets for it (physint-bench's --sensor-sets; None: those of the bench arguments)."""
+
+    deg: float
+    m: float
+    sensors: str | None = None
+
+    @property
+    def tag(self) -> str:
+        return f'{self.deg:g}deg_{100 * self.m:g}cm'
+
+    @property
+    def label(self) -> str:
+        return f'±{self.deg:g}° / ±{100 * self.m:g} cm'
+
+
+def parse_bounds(text: str) -> Bound:
+    """`DEG:M[:SENSOR_SETS]` -> Bound (e.g. 10:0.04:ft_tactile)."""
     parts = text.split(':')
     try:
         if len(parts) not in (2, 3):
@@ -42,15 +59,7 @@ def parse_bounds(text: str) -> tuple[float, float, str | None]:
     except ValueError:
         raise argparse.ArgumentTypeError(f'bounds are DEG:M[:SENSOR_SETS] (e.g. 5:0.02 or '
                                          f'10:0.04:ft_tactile), got {text!r}')
-    return deg, m, (parts[2] or None) if len(parts) == 3 else None
-
-
-def bounds_tag(deg: float, m: float) -> str:
-    return f'{deg:g}deg_{100 * m:g}cm'
-
-
-def bounds_label(deg: float, m: float) -> str:
-    return f'±{deg:g}° / ±{100 * m:g} cm'
+    return Bound(deg, m, (parts[2] or None) if len(parts) == 3 else None)
 
 
 def cpu_model() -> str:
@@ -84,14 +93,13 @@ def git_commit() -> str:
     return head + (' + uncommitted changes' if dirty else '')
 
 
-def run_bench(bench_args: list[str], deg: float, m: float, sensors: str | None,
-              out_dir: Path) -> dict:
+def run_bench(bench_args: list[str], bound: Bound, out_dir: Path) -> dict:
     """One physint-bench run; returns its JSON report plus the command and wall time.
     Exit 1 (a cell below --min-success) still makes a page; 2 is an error."""
     out_dir = out_dir.resolve()   # physint-bench runs in the repository
     out_dir.mkdir(parents=True, exist_ok=True)
-    args = [*bench_args, *(['--sensor-sets', sensors] if sensors else []),
-            '--max-rotation-deg', f'{deg:g}', '--max-translation-m', f'{m:g}',
+    args = [*bench_args, *(['--sensor-sets', bound.sensors] if bound.sensors else []),
+            '--max-rotation-deg', f'{bound.deg:g}', '--max-translation-m', f'{bound.m:g}',
             '--json', _shown(out_dir / 'trials.json'), '--plots', _shown(out_dir)]
     env = {**os.environ, 'PYTHONPATH': os.pathsep.join(
         [str(REPO)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p])}
@@ -120,9 +128,9 @@ def _rel(path: str, page: Path) -> str:
     return os.path.relpath(Path(path).resolve(), page.resolve().parent)
 
 
-def comparison_table(runs: list[tuple[tuple[float, float], dict]]) -> list[str]:
+def comparison_table(runs: list[tuple[Bound, dict]]) -> list[str]:
     """Success rate (Wilson 95 %) per scenario x sensor set, one column per bound setting."""
-    head = ['scenario', 'sensors'] + [bounds_label(*b[:2]) for b, _ in runs]
+    head = ['scenario', 'sensors'] + [b.label for b, _ in runs]
     keys = list(dict.fromkeys((r['scenario'], r['sensor_set'])
                               for _, rep in runs for r in rep['table']))
     lines = ['| ' + ' | '.join(head) + ' |', '|---|---|' + '---:|' * len(runs)]
@@ -138,9 +146,8 @@ def comparison_table(runs: list[tuple[tuple[float, float], dict]]) -> list[str]:
     return lines
 
 
-def run_section(bounds: tuple[float, float, str | None], rep: dict, page: Path
-                ) -> list[str]:
-    lines = [f'## {bounds_label(*bounds[:2])}', '',
+def run_section(bound: Bound, rep: dict, page: Path) -> list[str]:
+    lines = [f'## {bound.label}', '',
              f'`{rep["command"]}` ({rep["trials"]} trials, {rep["wall_min"]:.1f} min wall '
              f'with {rep["jobs"]} job(s){", Ray" if rep.get("cluster") else ""})', '',
              format_table(rep['table'], markdown=True), '']
@@ -163,7 +170,7 @@ def run_section(bounds: tuple[float, float, str | None], rep: dict, page: Path
     return lines + ['']
 
 
-def render(runs: list[tuple[tuple[float, float], dict]], page: Path, argv: list[str],
+def render(runs: list[tuple[Bound, dict]], page: Path, argv: list[str],
            note: str | None, info: dict, commit: str) -> str:
     first = runs[0][1]
     lines = ['# Benchmarks', '']
@@ -186,8 +193,8 @@ def render(runs: list[tuple[tuple[float, float], dict]], page: Path, argv: list[
         '(simulated s, all trials); median and max over trials of the peak force along the '
         'task direction (free axis) and across it (constrained axes).', '',
         '## Success rate by bound setting', '', *comparison_table(runs), '']
-    for bounds, rep in runs:
-        lines += run_section(bounds, rep, page)
+    for bound, rep in runs:
+        lines += run_section(bound, rep, page)
     return '\n'.join(lines)
 
 
@@ -203,10 +210,10 @@ def main(argv: list[str] | None = None) -> int:
                         'overrides --sensor-sets for that bound')
     p.add_argument('--note', default=None, help='a line quoted at the top (e.g. SMOKE RUN)')
     args = p.parse_args(own)
-    bounds = args.bounds or [(5.0, 0.02, None), (10.0, 0.04, None)]
+    bounds = args.bounds or [Bound(5.0, 0.02), Bound(10.0, 0.04)]
     figures = args.out.with_suffix('')
     commit = git_commit()     # before the runs: their own figures and trials.json are tracked
-    runs = [(b, run_bench(bench_args, *b, figures / bounds_tag(*b[:2]))) for b in bounds]
+    runs = [(b, run_bench(bench_args, b, figures / b.tag)) for b in bounds]
     args.out.write_text(render(runs, args.out, argv, args.note, machine(), commit))
     print(f'wrote {args.out}')
     return 0
