@@ -250,10 +250,16 @@ def test_a_tip_push_ends_when_both_its_turn_and_its_travel_are_done():
         assert ctrl.turn == pytest.approx(rate * k, abs=0.011)
 
 
-def test_a_turn_goal_needs_a_force_axis_across_the_task_direction():
+def test_a_turn_goal_needs_a_force_axis_across_the_task_direction_and_a_travel():
     from dataclasses import replace
     base = make_plan(travel=0.03)             # v* along Z_T, no force axis
     with pytest.raises(ValueError, match='travel_turn_rad'):
+        TaskController(replace(base, limits={**base.limits, 'travel_turn_rad': 0.2}),
+                       EE_M_S)
+    # a tip push with no travel: the turn alone never ends it
+    base = make_plan(Sf=(0, 0, 1, 0, 0, 0), f_ref=(0, 0, 10.0, 0, 0, 0),
+                     v_ref=(-0.02, 0, 0, 0, 0, 0))
+    with pytest.raises(ValueError, match='limits.travel'):
         TaskController(replace(base, limits={**base.limits, 'travel_turn_rad': 0.2}),
                        EE_M_S)
 

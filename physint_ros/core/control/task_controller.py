@@ -223,9 +223,11 @@ class TaskController:
             axis = np.cross(self.dir_t, f_lin / np.linalg.norm(f_lin))
             if np.linalg.norm(axis) > 1e-6:
                 self._turn_axis_t = axis / np.linalg.norm(axis)
-        if self.turn_goal and self._turn_axis_t is None:
+        if self.turn_goal and (self._turn_axis_t is None or not self.travel_goal):
+            # (without a travel the turn, which ends the task only with it, never would)
             raise ValueError('TaskController: limits.travel_turn_rad needs a linear task '
-                             'direction and a force axis across it (Sf, f_ref)')
+                             'direction, a force axis across it (Sf, f_ref) and '
+                             'limits.travel')
         self._travel_origin: tuple[np.ndarray, np.ndarray, float] | None = None
         self.limits = TwistLimits(prm['v_max'], prm['w_max'], prm['a_max'], prm['alpha_max'],
                                   prm['a_brake'], prm['alpha_brake'])
